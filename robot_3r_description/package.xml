@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>robot_3r_description</name>
+  <version>0.1.0</version>
+  <description>URDF, scene files, joint limits and RViz configs of the 3R arm; Python loader, batched forward kinematics and safe angle-expression parsing.</description>
+  <maintainer email="maintainers@robot3r.dev">robot_3r maintainers</maintainer>
+  <license>MIT</license>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <!-- From PyPI (no rosdep keys): yourdfpy, python-fcl, mcap, mcap-ros2-support;
+       `pip install yourdfpy python-fcl mcap mcap-ros2-support` (see README). -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,33 @@
+"""colcon (ament_python) build script of robot_3r_planners; pip users install the root pyproject instead."""
+import os
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'robot_3r_planners'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'tests']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='robot_3r maintainers',
+    maintainer_email='maintainers@robot3r.dev',
+    description='Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the 3R collision checker and the planner, obstacle and geometry nodes.',
+    license='MIT',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            'sampling_based_planner = robot_3r_planners.nodes.sampling_based_planner:main',
+            'informed_rrts_planner = robot_3r_planners.nodes.informed_rrts_planner:main',
+            'simple_obstacle_publisher = robot_3r_planners.nodes.obstacle_publisher:main',
+            'robot_geom_publisher = robot_3r_planners.nodes.robot_geom_publisher:main',
+            'robot_3r_param = robot_3r_planners.tools.param:main',
+            'robot_3r_bench = robot_3r_planners.bench.cli:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Kinematic 3R simulator serving FollowJointTrajectory, bringup, MCAP recorder and renderer."""

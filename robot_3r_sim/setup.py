@@ -1,0 +1,40 @@
+"""colcon (ament_python) build script of robot_3r_sim; pip users install the root pyproject instead."""
+import os
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'robot_3r_sim'
+
+
+def _tree(top):
+    """(share dir, files) pairs for every folder under ``top``."""
+    return [
+        (os.path.join('share', PACKAGE, root), [os.path.join(root, f) for f in files])
+        for root, _dirs, files in os.walk(top) if files
+    ]
+
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'tests']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+    ] + _tree('launch'),
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='robot_3r maintainers',
+    maintainer_email='maintainers@robot3r.dev',
+    description='Kinematic 3R simulator serving FollowJointTrajectory, bringup, MCAP recorder and renderer.',
+    license='MIT',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            'robot_3r_sim = robot_3r_sim.sim_node:main',
+            'robot_3r_bringup = robot_3r_sim.bringup:main',
+            'robot_3r_record = robot_3r_sim.recorder:main',
+            'robot_3r_render = robot_3r_sim.render:main',
+        ],
+    },
+)

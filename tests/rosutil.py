@@ -1,0 +1,140 @@
+"""Helpers for tests that run our real nodes as separate processes.
+
+A :class:`NodeProcess` starts one of the project's console scripts (``robot_3r_sim``,
+``sampling_based_planner``, ...) with the test run's ROS environment, collects its output
+line by line in a background thread, lets a test wait for a line with a timeout (never a
+fixed sleep), and stops the process with SIGINT, then SIGTERM, then SIGKILL.
+"""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from typing import Iterable, Sequence
+
+
+def executable(name: str) -> str:
+    """Absolute path of one of our console scripts in the running interpreter's environment."""
+    candidate = os.path.join(os.path.dirname(sys.executable), name)
+    if os.path.exists(candidate):
+        return candidate
+    found = shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"console script {name!r} is not installed in {sys.prefix}")
+    return found
+
+
+class NodeProcess:
+    """One running node (or any command) with captured, line-buffered output."""
+
+    def __init__(self, argv: Sequence[str], env: dict | None = None, cwd: str | None = None):
+        cmd = list(argv)
+        if not os.path.isabs(cmd[0]) and os.sep not in cmd[0]:
+            cmd[0] = executable(cmd[0])
+        full_env = dict(os.environ)
+        full_env["PYTHONUNBUFFERED"] = "1"
+        if env:
+            full_env.update(env)
+        self.argv = cmd
+        self.lines: list[str] = []
+        self._cond = threading.Condition()
+        self.proc = subprocess.Popen(
+            cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            env=full_env, cwd=cwd, text=True, bufsize=1, start_new_session=True)
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            with self._cond:
+                self.lines.append(line.rstrip("\n"))
+                self._cond.notify_all()
+        with self._cond:
+            self._cond.notify_all()
+
+    @property
+    def output(self) -> str:
+        with self._cond:
+            return "\n".join(self.lines)
+
+    def wait_for(self, pattern: str, timeout: float = 30.0, start: int = 0) -> re.Match:
+        """Block until a line matches ``pattern`` (a regex); raise AssertionError on timeout or exit."""
+        regex = re.compile(pattern)
+        deadline = time.monotonic() + timeout
+        index = start
+        with self._cond:
+            while True:
+                while index < len(self.lines):
+                    match = regex.search(self.lines[index])
+                    if match:
+                        return match
+                    index += 1
+                if self.proc.poll() is not None and not self._reader.is_alive():
+                    raise AssertionError(
+                        f"{os.path.basename(self.argv[0])} exited ({self.proc.returncode}) before "
+                        f"printing /{pattern}/; output:\n{self.output_unlocked()}")
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise AssertionError(
+                        f"timeout after {timeout:.0f} s waiting for /{pattern}/ from "
+                        f"{os.path.basename(self.argv[0])}; output:\n{self.output_unlocked()}")
+                self._cond.wait(min(remaining, 0.2))
+
+    def output_unlocked(self) -> str:
+        return "\n".join(self.lines)
+
+    def wait_exit(self, timeout: float = 30.0) -> int:
+        """Wait for the process to exit by itself; return its exit code."""
+        try:
+            code = self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired as exc:
+            self.stop()
+            raise AssertionError(
+                f"{os.path.basename(self.argv[0])} did not exit within {timeout:.0f} s; "
+                f"output:\n{self.output}") from exc
+        self._reader.join(timeout=5)
+        return code
+
+    def stop(self, timeouts: Iterable[float] = (5.0, 3.0, 2.0)) -> int | None:
+        """Stop with SIGINT, then SIGTERM, then SIGKILL; return the exit code."""
+        for sig, limit in zip((signal.SIGINT, signal.SIGTERM, signal.SIGKILL), timeouts):
+            if self.proc.poll() is not None:
+                break
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(timeout=limit)
+            except subprocess.TimeoutExpired:
+                continue
+        self._reader.join(timeout=5)
+        return self.proc.returncode
+
+    def __enter__(self) -> "NodeProcess":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def run(argv: Sequence[str], timeout: float = 120.0, env: dict | None = None,
+        cwd: str | None = None) -> subprocess.CompletedProcess:
+    """Run a command to completion with the test environment; output captured as text."""
+    cmd = list(argv)
+    if not os.path.isabs(cmd[0]) and os.sep not in cmd[0] and cmd[0] != sys.executable:
+        try:
+            cmd[0] = executable(cmd[0])
+        except FileNotFoundError:
+            pass
+    full_env = dict(os.environ)
+    if env:
+        full_env.update(env)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=full_env,
+                          cwd=cwd, stdin=subprocess.DEVNULL)
