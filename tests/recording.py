@@ -1,1 +1,110 @@
-"""pytest plugin: MCAP recording around node tests (filled in by the simulator work)."""
+"""pytest plugin: record what a node test produced into an MCAP file, and read it back.
+
+The ``mcap_recorder`` fixture starts the real ``robot_3r_record`` executable around a test, so
+that every node test leaves ``artifacts/<test>.mcap`` (git-ignored; open it in Foxglove) and can
+assert on what was actually published::
+
+    def test_something(mcap_recorder):
+        rec = mcap_recorder()                    # default selection, or mcap_recorder(["/x"])
+        ...start nodes...
+        rec.wait_for_topic("/joint_states")      # the recorder has subscribed
+        ...do things...
+        messages = rec.stop()                    # SIGINT, file closed; {topic: [Recorded]}
+        assert messages["/joint_states"][-1].msg.position == ...
+
+:func:`read_mcap` decodes any file with mcap_ros2 (the reader Foxglove's libraries use).
+"""
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+import re
+from typing import Any, Sequence
+
+import pytest
+
+from rosutil import NodeProcess
+
+
+@dataclasses.dataclass(frozen=True)
+class Recorded:
+    """One decoded message: log time (ns), the decoded object, its schema name."""
+
+    log_time: int
+    msg: Any
+    schema: str
+
+
+def read_mcap(path) -> dict[str, list[Recorded]]:
+    """Decode every message of an MCAP file with mcap_ros2: {topic: [Recorded, ...]} in time order."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    out: dict[str, list[Recorded]] = {}
+    for m in read_ros2_messages(str(path)):
+        out.setdefault(m.channel.topic, []).append(
+            Recorded(m.log_time_ns, m.ros_msg, m.schema.name))
+    return out
+
+
+def mcap_channels(path) -> dict[str, dict]:
+    """{topic: {"schema": name, "encoding": ..., "metadata": {...}, "schema_text": ...}}."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    out = {}
+    for channel in summary.channels.values():
+        schema = summary.schemas[channel.schema_id]
+        out[channel.topic] = {"schema": schema.name, "schema_encoding": schema.encoding,
+                              "encoding": channel.message_encoding,
+                              "metadata": dict(channel.metadata),
+                              "schema_text": schema.data.decode("utf-8")}
+    return out
+
+
+class Recording:
+    """A running ``robot_3r_record`` process writing ``path``."""
+
+    def __init__(self, path: pathlib.Path, topics: Sequence[str] | None, extra: Sequence[str]):
+        self.path = path
+        argv = ["robot_3r_record", "-o", str(path), "--discovery-period", "0.05"]
+        argv += list(topics or []) + list(extra)
+        self.process = NodeProcess(argv)
+        self.process.wait_for(r"^Recording to ", timeout=30)
+        self.messages: dict[str, list[Recorded]] | None = None
+
+    def wait_for_topic(self, topic: str, timeout: float = 30.0) -> None:
+        """Block until the recorder has subscribed to ``topic``."""
+        self.process.wait_for(rf"^Recording {re.escape(topic)} \[", timeout=timeout)
+
+    def stop(self) -> dict[str, list[Recorded]]:
+        """Stop with SIGINT (file closed cleanly) and return the decoded messages."""
+        if self.messages is None:
+            code = self.process.stop()
+            assert code == 0, f"robot_3r_record exited with {code}:\n{self.process.output}"
+            self.process.wait_for(r"^Wrote \d+ messages", timeout=5)
+            self.messages = read_mcap(self.path)
+        return self.messages
+
+
+def _artifact_name(nodeid: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", nodeid.split("::", 1)[-1]).strip("_")[:120]
+
+
+@pytest.fixture
+def mcap_recorder(request, artifacts_dir):
+    """Factory: ``mcap_recorder(topics=None, *extra_flags, name=None) -> Recording``."""
+    started: list[Recording] = []
+
+    def start(topics: Sequence[str] | None = None, *extra: str, name: str | None = None
+              ) -> Recording:
+        stem = name or _artifact_name(request.node.nodeid)
+        if started:
+            stem += f"_{len(started)}"
+        rec = Recording(artifacts_dir / f"{stem}.mcap", topics, extra)
+        started.append(rec)
+        return rec
+
+    yield start
+    for rec in started:
+        rec.process.stop()

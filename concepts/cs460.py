@@ -1,0 +1,935 @@
+"""Shared pieces of the CS460 planning-assignment scripts (environments, robots, SAT, metrics, CLI).
+
+The scripts ``environments.py``, ``nearest_neighbors.py``, ``collision_checking.py``, ``prm.py``,
+``rrt.py``, ``rrt_star.py`` and ``compare_planners.py`` import this module; the planners themselves
+(PRM, RRT, RRT*) come from the planning core ``robot_3r_planners.core``.  This file holds what is
+specific to the assignment's 2-D world:
+
+* the world: a 20 m x 20 m square with obstacles that are rotated rectangles ``(x, y, theta, width,
+  height)``; ``(x, y)`` is the rectangle's centre and ``theta`` its rotation in radians;
+* the map text format (one obstacle a line, see ``concepts/CS460.md``);
+* the Separating Axis Theorem for rotated rectangles, once as the readable per-pair test of the
+  report and once batched over many configurations and obstacles at a time (the planners spend most
+  of their time here, so the batched version is what they use);
+* the three robots ``freeBody`` (a 0.5 m x 0.3 m rectangle, C-space R^2 x S^1), ``arm`` (two links of
+  2.0 m and 1.5 m based at (10, 10), C-space the torus S^1 x S^1) and ``car`` (the rectangle driven by
+  the kinematic bicycle model);
+* metrics (wrapped angles), edge discretisation, path length;
+* plotting and animation helpers (matplotlib; the scripts pick the Agg backend unless ``--show``);
+* command-line parsing that accepts the report's single-dash long flags (``-robot arm``) as well as
+  the usual double-dash ones (``--robot arm``), and turns every usage error into one line + exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from robot_3r_description.expr import angle_type, shield_negative_angles
+from robot_3r_planners.core import Primitives, Space, se2_space, torus_space
+
+HERE = Path(__file__).resolve().parent
+#: Folder with the shipped maps Env1.txt .. Env5.txt and the example configuration files.
+MAPS_DIR = HERE / "maps"
+
+#: The world is the square [0, WORLD_SIZE] x [0, WORLD_SIZE] (metres).
+WORLD_SIZE = 20.0
+#: freeBody and car footprint (length along the heading, width across it), metres.
+BODY_SIZE = (0.5, 0.3)
+#: Planar arm: base position, link lengths (m) and the width of the rectangles that model the links.
+ARM_BASE = (10.0, 10.0)
+ARM_LINK_LENGTHS = (2.0, 1.5)
+ARM_LINK_WIDTH = 0.1
+#: Car: distance from the rear axle (the bicycle model's reference point) to the front axle, and how
+#: far the body reaches behind the rear axle.  The body is BODY_SIZE long, so the front overhang is
+#: 0.5 - 0.4 - 0.05 = 0.05 m.
+CAR_WHEELBASE = 0.4
+CAR_REAR_OVERHANG = 0.05
+#: Weight of the heading in the freeBody / car metric: the report weighs orientation half as much as
+#: position ("we also weigh the orientation to have half the importance of position").
+ANGLE_WEIGHT = 0.5
+
+ROBOT_NAMES = ("freeBody", "arm", "car")
+#: Configuration values each robot takes on the command line (the report's formats).
+CONFIG_LABELS = {
+    "freeBody": ("x", "y", "theta"),
+    "arm": ("theta1", "theta2"),
+    "car": ("x", "y", "theta", "steering"),
+}
+
+
+# --------------------------------------------------------------------------------------------------
+# Angles
+
+
+def wrap_angle(angle):
+    """Map angles (any shape) to [-pi, pi): ``(a + pi) mod 2 pi - pi``, the report's wrapping rule."""
+    return np.mod(np.asarray(angle, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
+
+
+# --------------------------------------------------------------------------------------------------
+# Obstacles and maps
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A rotated rectangle: centre ``(x, y)``, rotation ``theta`` (rad), ``width`` along its own x axis
+    and ``height`` along its own y axis (metres)."""
+
+    x: float
+    y: float
+    theta: float
+    width: float
+    height: float
+
+    def corners(self) -> np.ndarray:
+        """The four corners (4, 2), counter-clockwise."""
+        return rectangle_corners(self.x, self.y, self.theta, self.width, self.height)
+
+
+class MapFormatError(ValueError):
+    """A map file that cannot be read; the message is one line naming the file and line."""
+
+
+def rectangle_corners(x, y, theta, width, height) -> np.ndarray:
+    """Corners of rotated rectangles, shape ``(..., 4, 2)`` counter-clockwise from (-w/2, -h/2).
+
+    corner = centre + R(theta) @ (+-w/2, +-h/2), R the 2-D rotation matrix.
+    """
+    x, y, theta, width, height = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, theta, width, height)))
+    local = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
+    lx = local[:, 0] * width[..., None]
+    ly = local[:, 1] * height[..., None]
+    c, s = np.cos(theta)[..., None], np.sin(theta)[..., None]
+    return np.stack([x[..., None] + c * lx - s * ly, y[..., None] + s * lx + c * ly], axis=-1)
+
+
+_NUMBER_SPLIT = re.compile(r"[\s,]+")
+
+
+def parse_obstacle_line(text: str, where: str) -> Obstacle | None:
+    """Parse one map line: ``x y theta width height`` (the report's ``(x, y, theta, w, h)`` tuple form
+    with parentheses and commas is accepted too).  Blank lines and ``#`` comments give ``None``."""
+    body = text.split("#", 1)[0].strip()
+    if not body:
+        return None
+    body = body.replace("(", " ").replace(")", " ").strip(" ,")
+    fields = [f for f in _NUMBER_SPLIT.split(body) if f]
+    if len(fields) != 5:
+        raise MapFormatError(f"{where}: expected 5 numbers 'x y theta width height', got {len(fields)}: {text.strip()!r}")
+    try:
+        values = [float(f) for f in fields]
+    except ValueError:
+        raise MapFormatError(f"{where}: not a number in {text.strip()!r} (expected 'x y theta width height')") from None
+    if not all(math.isfinite(v) for v in values):
+        raise MapFormatError(f"{where}: values must be finite: {text.strip()!r}")
+    if values[3] <= 0.0 or values[4] <= 0.0:
+        raise MapFormatError(f"{where}: width and height must be positive: {text.strip()!r}")
+    return Obstacle(*values)
+
+
+def scene_from_file(filename) -> list[Obstacle]:
+    """Read a map file (one obstacle a line, ``x y theta width height``) into a list of obstacles.
+
+    Raises ``FileNotFoundError`` for a missing file and :class:`MapFormatError` naming the line for a
+    malformed one."""
+    path = Path(filename)
+    obstacles = []
+    with path.open(encoding="utf-8") as stream:
+        for number, line in enumerate(stream, start=1):
+            obstacle = parse_obstacle_line(line, f"{path.name} line {number}")
+            if obstacle is not None:
+                obstacles.append(obstacle)
+    return obstacles
+
+
+def scene_to_file(env, filename, header: str | None = None) -> Path:
+    """Write obstacles to ``filename``, one ``x y theta width height`` line each (4 decimals)."""
+    path = Path(filename)
+    lines = []
+    if header:
+        lines += [f"# {line}".rstrip() for line in header.splitlines()]
+    lines.append("# x y theta width height  (centre in m, rotation in rad, size in m)")
+    for o in env:
+        lines.append(f"{o.x:.4f} {o.y:.4f} {o.theta:.4f} {o.width:.4f} {o.height:.4f}")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def resolve_map(name: str) -> Path:
+    """Find a map given on the command line: as a path, else in ``concepts/maps/`` (so that the report's
+    ``-map Env3.txt`` works from ``concepts/``).  Raises ``FileNotFoundError`` with a one-line message."""
+    candidates = [Path(name), MAPS_DIR / name]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    shipped = ", ".join(sorted(p.name for p in MAPS_DIR.glob("Env*.txt")))
+    raise FileNotFoundError(f"unknown map file {name!r} (looked in the working directory and {MAPS_DIR}; shipped maps: {shipped})")
+
+
+# --------------------------------------------------------------------------------------------------
+# Separating Axis Theorem
+
+
+def edge_normals(corners: np.ndarray) -> np.ndarray:
+    """Normals of a convex polygon's edges (n, 2); they are the candidate separating axes."""
+    edges = np.roll(corners, -1, axis=0) - corners
+    return np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+
+
+def project(corners: np.ndarray, axis: np.ndarray) -> tuple[float, float]:
+    """Interval ``[min, max]`` of the polygon's corners projected on ``axis``."""
+    values = corners @ axis
+    return float(values.min()), float(values.max())
+
+
+def polygons_overlap(corners_a: np.ndarray, corners_b: np.ndarray) -> bool:
+    """SAT for two convex polygons, as the report describes it (one pair at a time).
+
+    Two convex shapes are disjoint iff some axis separates them, and for polygons it is enough to try
+    the normals of their edges (Gottschalk, Lin & Manocha 1996, "OBBTree"; Ericson, *Real-Time
+    Collision Detection* 2005, sec. 5.2.1).  Touching counts as overlapping.
+    """
+    for axis in np.vstack([edge_normals(corners_a), edge_normals(corners_b)]):
+        min_a, max_a = project(corners_a, axis)
+        min_b, max_b = project(corners_b, axis)
+        if max_a < min_b or max_b < min_a:
+            return False
+    return True
+
+
+def boxes_overlap(centre_a, angle_a, half_a, centre_b, angle_b, half_b) -> np.ndarray:
+    """Batched SAT for oriented rectangles; all arguments broadcast (centres and halves end in 2).
+
+    For rectangles A, B with unit axes (u_a, v_a), (u_b, v_b), half sizes h_a, h_b and centre offset
+    d = c_b - c_a, an axis L separates them iff |d.L| > r_a(L) + r_b(L) with r(L) = h_1|u.L| + h_2|v.L|.
+    The four candidate axes are u_a, v_a, u_b, v_b; with c = cos(angle_b - angle_a), s = sin(...):
+        u_a: |d.u_a| > h_a1 + h_b1|c| + h_b2|s|      v_a: |d.v_a| > h_a2 + h_b1|s| + h_b2|c|
+        u_b: |d.u_b| > h_b1 + h_a1|c| + h_a2|s|      v_b: |d.v_b| > h_b2 + h_a1|s| + h_a2|c|
+    (Ericson 2005, sec. 4.4.1, specialised to 2-D).  Returns True where they overlap (or touch).
+    """
+    dx = centre_b[..., 0] - centre_a[..., 0]
+    dy = centre_b[..., 1] - centre_a[..., 1]
+    ca, sa = np.cos(angle_a), np.sin(angle_a)
+    cb, sb = np.cos(angle_b), np.sin(angle_b)
+    c = np.abs(ca * cb + sa * sb)
+    s = np.abs(sa * cb - ca * sb)
+    ha1, ha2 = half_a[..., 0], half_a[..., 1]
+    hb1, hb2 = half_b[..., 0], half_b[..., 1]
+    sep = np.abs(dx * ca + dy * sa) > ha1 + hb1 * c + hb2 * s
+    sep |= np.abs(-dx * sa + dy * ca) > ha2 + hb1 * s + hb2 * c
+    sep |= np.abs(dx * cb + dy * sb) > hb1 + ha1 * c + ha2 * s
+    sep |= np.abs(-dx * sb + dy * cb) > hb2 + ha1 * s + ha2 * c
+    return ~sep
+
+
+class ObstacleSet:
+    """Obstacles as arrays (centres (M, 2), angles (M,), half sizes (M, 2)) for the batched SAT."""
+
+    def __init__(self, obstacles):
+        self.obstacles = tuple(obstacles)
+        m = len(self.obstacles)
+        self.centres = np.array([[o.x, o.y] for o in self.obstacles], dtype=float).reshape(m, 2)
+        self.angles = np.array([o.theta for o in self.obstacles], dtype=float).reshape(m)
+        self.halves = 0.5 * np.array([[o.width, o.height] for o in self.obstacles], dtype=float).reshape(m, 2)
+        self.radii = np.hypot(self.halves[:, 0], self.halves[:, 1])
+
+    def __len__(self):
+        return len(self.obstacles)
+
+    def subset(self, mask) -> "ObstacleSet":
+        return ObstacleSet([o for o, keep in zip(self.obstacles, mask) if keep])
+
+
+# --------------------------------------------------------------------------------------------------
+# Robots
+
+
+class Robot:
+    """A robot of the assignment: its C-space (a core ``Space``), metric and footprint (rectangles).
+
+    The metric, interpolation, wrapping and sampling are those of ``self.space``
+    (``robot_3r_planners.core.Space``), so the planners of the core and these scripts agree on them.
+    Subclasses define ``footprint(Q) -> (centres (N, K, 2), angles (N, K), halves (K, 2))``.
+    """
+
+    name = ""
+    labels: tuple[str, ...] = ()
+    #: Default edge-check resolution (metric units) and steer step.
+    default_resolution = 0.05
+    default_step_size = 1.0
+    space: Space
+
+    @property
+    def dim(self) -> int:
+        return len(self.labels)
+
+    # configuration space (delegated to the core's Space)
+    def canonical(self, q) -> np.ndarray:
+        """Wrap the angular coordinates into [-pi, pi)."""
+        return self.space.wrap(np.asarray(q, dtype=float))
+
+    def difference(self, q_from, q_to) -> np.ndarray:
+        """Shortest displacement from ``q_from`` to ``q_to`` (angles the short way round); broadcasts."""
+        return self.space.difference(q_from, q_to)
+
+    def distance(self, q_a, q_b):
+        """Metric ``||w * difference||_2`` (the core Space's), broadcasting over leading axes."""
+        delta = self.difference(q_a, q_b) * self.space.weights
+        return np.sqrt(np.sum(delta * delta, axis=-1))
+
+    def interpolate(self, q_from, q_to, t) -> np.ndarray:
+        """Configurations at fractions ``t`` (K,) along the shortest way, shape (K, d)."""
+        return self.space.interpolate(np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float), np.asarray(t, dtype=float).reshape(-1))
+
+    def lower(self) -> np.ndarray:
+        return self.space.lower
+
+    def upper(self) -> np.ndarray:
+        return self.space.upper
+
+    def sample(self, rng: np.random.Generator, n: int | None = None):
+        """Uniform samples of the C-space box (one (d,) or (n, d))."""
+        return self.space.sample(rng) if n is None else self.space.sample_many(rng, n)
+
+    def in_bounds(self, Q) -> np.ndarray:
+        """Inside the C-space box (for freeBody and car: the reference point inside the world)."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        return np.all(np.isfinite(Q) & (Q >= self.space.lower) & (Q <= self.space.upper), axis=1)
+
+    def footprint(self, Q):
+        raise NotImplementedError
+
+    def footprint_corners(self, q) -> list[np.ndarray]:
+        """Corner arrays (4, 2) of the robot's rectangles at one configuration (for drawing)."""
+        centres, angles, halves = self.footprint(np.atleast_2d(q))
+        return [rectangle_corners(c[0], c[1], a, 2 * h[0], 2 * h[1]) for c, a, h in zip(centres[0], angles[0], halves)]
+
+
+class FreeBody(Robot):
+    """The 0.5 m x 0.3 m rectangle that translates and rotates freely: q = (x, y, theta), R^2 x S^1.
+
+    Metric: d = sqrt(dx^2 + dy^2 + (ANGLE_WEIGHT * wrap(dtheta))^2), Euclidean position plus the
+    wrapped angle weighted by one half (the report gives orientation half the importance of position;
+    it added the two terms, we combine them as a weighted Euclidean norm, so that the PRM's KD-tree
+    finds exactly the metric's nearest neighbours).
+    Bounds: the centre (x, y) lies in the world square; the body may overhang the border, so the
+    report's start (0, 0, 0) is valid.
+    """
+
+    name = "freeBody"
+    labels = CONFIG_LABELS["freeBody"]
+    default_resolution = 0.05
+    default_step_size = 1.0
+
+    def __init__(self, size=BODY_SIZE):
+        self.size = tuple(size)
+        self.halves = 0.5 * np.array([self.size], dtype=float)
+        self.space = se2_space((0.0, 0.0), (WORLD_SIZE, WORLD_SIZE), heading_weight=ANGLE_WEIGHT)
+
+    def footprint(self, Q):
+        Q = np.atleast_2d(Q)
+        return Q[:, None, :2], Q[:, None, 2], self.halves
+
+
+class Arm(Robot):
+    """Planar 2-link arm based at ARM_BASE, q = (theta1, theta2) on the torus S^1 x S^1.
+
+    theta1 is link 1's angle from the x axis, theta2 link 2's angle relative to link 1 (forward
+    kinematics: elbow = base + l1 (cos t1, sin t1), tip = elbow + l2 (cos(t1 + t2), sin(t1 + t2))).
+    Metric: d = sqrt(wrap(dt1)^2 + wrap(dt2)^2), the report's angular distance on the torus; motions go
+    the short way round.  Links are rectangles of their length and ARM_LINK_WIDTH.
+    """
+
+    name = "arm"
+    labels = CONFIG_LABELS["arm"]
+    default_resolution = 0.02
+    default_step_size = 0.5
+
+    def __init__(self, base=ARM_BASE, link_lengths=ARM_LINK_LENGTHS, link_width=ARM_LINK_WIDTH):
+        self.base = np.asarray(base, dtype=float)
+        self.link_lengths = tuple(float(v) for v in link_lengths)
+        self.halves = 0.5 * np.array([[length, link_width] for length in self.link_lengths])
+        self.space = torus_space(2)
+
+    @property
+    def reach(self) -> float:
+        return sum(self.link_lengths)
+
+    def joints(self, Q) -> np.ndarray:
+        """Base, elbow and tip positions, shape (N, 3, 2)."""
+        Q = np.atleast_2d(Q)
+        l1, l2 = self.link_lengths
+        a1, a12 = Q[:, 0], Q[:, 0] + Q[:, 1]
+        elbow = self.base + l1 * np.stack([np.cos(a1), np.sin(a1)], axis=1)
+        tip = elbow + l2 * np.stack([np.cos(a12), np.sin(a12)], axis=1)
+        return np.stack([np.broadcast_to(self.base, elbow.shape), elbow, tip], axis=1)
+
+    def footprint(self, Q):
+        Q = np.atleast_2d(Q)
+        pts = self.joints(Q)
+        centres = 0.5 * (pts[:, :2] + pts[:, 1:])
+        angles = np.stack([Q[:, 0], Q[:, 0] + Q[:, 1]], axis=1)
+        return centres, angles, self.halves
+
+
+class Car(Robot):
+    """The rectangle as a car: state (x, y, theta, steering) with (x, y) the rear-axle midpoint.
+
+    Kinematic bicycle model (LaValle, *Planning Algorithms* 2006, sec. 13.1.2.1, the simple car;
+    Rajamani, *Vehicle Dynamics and Control* 2012, sec. 2.2):
+        dx/dt = v cos(theta),  dy/dt = v sin(theta),  dtheta/dt = (v / L) tan(phi)
+    with speed v, steering angle phi (|phi| <= max_steering) and wheelbase L = CAR_WHEELBASE.  The
+    steering is the control held along the motion that reached the state; the metric is freeBody's on
+    (x, y, theta), the steering counts only with the tiny weight STEERING_WEIGHT (the space needs a
+    positive weight).
+    """
+
+    name = "car"
+    labels = CONFIG_LABELS["car"]
+    default_resolution = 0.05
+    default_step_size = 1.0
+    STEERING_WEIGHT = 1e-3
+
+    def __init__(self, max_steering=0.6, speed=1.0, size=BODY_SIZE, wheelbase=CAR_WHEELBASE):
+        self.size = tuple(size)
+        self.halves = 0.5 * np.array([self.size], dtype=float)
+        self.max_steering = float(max_steering)
+        self.speed = float(speed)
+        self.wheelbase = float(wheelbase)
+        # The body centre is ahead of the rear axle by half the length minus the rear overhang.
+        self.centre_offset = 0.5 * self.size[0] - CAR_REAR_OVERHANG
+        self.space = Space([0.0, 0.0, -math.pi, -self.max_steering], [WORLD_SIZE, WORLD_SIZE, math.pi, self.max_steering],
+                           wrapped=[False, False, True, False], weights=[1.0, 1.0, ANGLE_WEIGHT, self.STEERING_WEIGHT])
+
+    @property
+    def min_turning_radius(self) -> float:
+        """R = L / tan(phi_max), the tightest circle the rear axle can drive."""
+        return self.wheelbase / math.tan(self.max_steering)
+
+    def position_heading_error(self, Q, goal):
+        """Distance of the rear axle from the goal position and absolute wrapped heading error."""
+        Q = np.atleast_2d(Q)
+        return np.hypot(Q[:, 0] - goal[0], Q[:, 1] - goal[1]), np.abs(wrap_angle(Q[:, 2] - goal[2]))
+
+    def footprint(self, Q):
+        Q = np.atleast_2d(Q)
+        heading = np.stack([np.cos(Q[:, 2]), np.sin(Q[:, 2])], axis=1)
+        centres = Q[:, :2] + self.centre_offset * heading
+        return centres[:, None, :], Q[:, None, 2], self.halves
+
+    def simulate(self, state, speeds, steerings, duration: float, dt: float) -> np.ndarray:
+        """Forward-simulate constant controls (one per row of speeds/steerings) from ``state``.
+
+        Returns (C, K + 1, 4) states at t = 0, dt, ..., duration.  With v and phi constant the bicycle
+        model integrates in closed form, a circular arc of curvature kappa = tan(phi) / L (or a straight
+        line when phi = 0):
+            theta(t) = theta0 + v kappa t
+            x(t) = x0 + (sin theta(t) - sin theta0) / kappa,   y(t) = y0 - (cos theta(t) - cos theta0) / kappa
+        so the samples carry no integration drift whatever ``dt`` is.
+        """
+        state = np.asarray(state, dtype=float)
+        speeds = np.asarray(speeds, dtype=float).reshape(-1, 1)
+        steerings = np.asarray(steerings, dtype=float).reshape(-1, 1)
+        steps = max(1, int(math.ceil(duration / dt - 1e-9)))
+        t = np.linspace(0.0, duration, steps + 1)[None, :]
+        kappa = np.tan(steerings) / self.wheelbase
+        theta = state[2] + speeds * kappa * t
+        straight = np.abs(kappa) < 1e-9
+        safe = np.where(straight, 1.0, kappa)
+        x = np.where(straight, state[0] + speeds * t * math.cos(state[2]), state[0] + (np.sin(theta) - math.sin(state[2])) / safe)
+        y = np.where(straight, state[1] + speeds * t * math.sin(state[2]), state[1] - (np.cos(theta) - math.cos(state[2])) / safe)
+        phi = np.broadcast_to(steerings, theta.shape)
+        return np.stack([x, y, wrap_angle(theta), phi], axis=-1)
+
+
+def make_robot(name: str, **options) -> Robot:
+    """``freeBody`` | ``arm`` | ``car`` (car options: max_steering, speed)."""
+    if name == "freeBody":
+        return FreeBody()
+    if name == "arm":
+        return Arm()
+    if name == "car":
+        return Car(**options)
+    raise ValueError(f"unknown robot {name!r} (choose from {', '.join(ROBOT_NAMES)})")
+
+
+# --------------------------------------------------------------------------------------------------
+# Collision checking
+
+
+def edge_configurations(robot: Robot, starts, ends, resolution: float):
+    """Discretise the motions starts[i] -> ends[i] (shortest way) for checking, all at once.
+
+    Edge i gets n_i = ceil(d_i / resolution) equal steps; its states are at t = 1/n_i, ..., 1 (the
+    start excluded, as in OMPL's DiscreteMotionValidator and the core's ``Space.edge_states``).
+    Returns (configurations (sum n_i, d), owner (sum n_i,) = index of the edge of each row).
+    """
+    ends = np.atleast_2d(np.asarray(ends, dtype=float))
+    starts = np.broadcast_to(np.asarray(starts, dtype=float), ends.shape)
+    n = np.maximum(1, np.ceil(robot.distance(starts, ends) / resolution - 1e-9).astype(int))
+    offsets = np.concatenate([[0], np.cumsum(n)])
+    owner = np.repeat(np.arange(len(ends)), n)
+    t = (np.arange(offsets[-1]) - offsets[owner] + 1) / n[owner]
+    delta = robot.difference(starts, ends)
+    return robot.canonical(starts[owner] + t[:, None] * delta[owner]), owner
+
+
+class CollisionChecker:
+    """Validity of configurations and motions of one robot among one map's obstacles (batched SAT).
+
+    ``valid(Q)`` checks many configurations in one vectorised SAT call (N configurations x K robot
+    rectangles x M obstacles); ``motions_valid`` discretises many edges at a resolution and checks all
+    their configurations in one such call.  ``checks`` counts the configurations checked.
+    """
+
+    def __init__(self, robot: Robot, obstacles):
+        self.robot = robot
+        self.obstacles = obstacles if isinstance(obstacles, ObstacleSet) else ObstacleSet(obstacles)
+        self.checks = 0
+        # The arm never leaves the disc of radius `reach` around its base: obstacles beyond that disc
+        # (plus the link half width) cannot collide, so they are left out of every check.
+        if isinstance(robot, Arm) and len(self.obstacles):
+            gap = np.linalg.norm(self.obstacles.centres - robot.base, axis=1) - self.obstacles.radii
+            self._near = self.obstacles.subset(gap <= robot.reach + robot.halves[0, 1])
+        else:
+            self._near = self.obstacles
+
+    def collisions(self, Q) -> np.ndarray:
+        """(N, M) bool: which obstacles each configuration's footprint overlaps (all obstacles)."""
+        return self._collisions(np.atleast_2d(np.asarray(Q, dtype=float)), self.obstacles)
+
+    def _collisions(self, Q, obstacles: ObstacleSet) -> np.ndarray:
+        centres, angles, halves = self.robot.footprint(Q)
+        # robot rectangles (N, K, 1) against obstacles (M,) -> (N, K, M); any over the rectangles.
+        hit = boxes_overlap(centres[:, :, None, :], angles[:, :, None], halves[None, :, None, :],
+                            obstacles.centres[None, None], obstacles.angles[None, None], obstacles.halves[None, None])
+        return hit.any(axis=1)
+
+    def valid(self, Q) -> np.ndarray:
+        """(N,) bool: in bounds and collision-free."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        self.checks += len(Q)
+        ok = self.robot.in_bounds(Q)
+        if len(self._near) and ok.any():
+            ok[ok] = ~self._collisions(Q[ok], self._near).any(axis=1)
+        return ok
+
+    def is_valid(self, q) -> bool:
+        return bool(self.valid(q)[0])
+
+    def why_invalid(self, q) -> str:
+        """Human explanation of why ``q`` is invalid ('' when it is valid)."""
+        q = np.asarray(q, dtype=float)
+        if not self.robot.in_bounds(q)[0]:
+            if isinstance(self.robot, Car) and abs(q[3]) > self.robot.max_steering:
+                return f"steering {q[3]:g} exceeds the maximum steering angle {self.robot.max_steering:g} rad"
+            return f"position ({q[0]:g}, {q[1]:g}) is outside the {WORLD_SIZE:g} m x {WORLD_SIZE:g} m world"
+        hits = np.flatnonzero(self.collisions(q)[0])
+        if len(hits):
+            listed = ", ".join(f"#{i + 1} at ({self.obstacles.obstacles[i].x:.2f}, {self.obstacles.obstacles[i].y:.2f})" for i in hits)
+            return f"it collides with obstacle {listed} of the map"
+        return ""
+
+    def edge(self, q_from, q_to, resolution: float) -> np.ndarray:
+        """Configurations along the shortest motion, at most ``resolution`` apart, both ends included."""
+        configs, _ = edge_configurations(self.robot, q_from, q_to, resolution)
+        return np.vstack([np.asarray(q_from, dtype=float), configs])
+
+    def is_motion_valid(self, q_from, q_to, resolution: float) -> bool:
+        return bool(self.valid(self.edge(q_from, q_to, resolution)).all())
+
+    def motions_valid(self, starts, ends, resolution: float) -> np.ndarray:
+        """(N,) bool: validity of the motions starts[i] -> ends[i] (the starts are not re-checked)."""
+        ends = np.atleast_2d(np.asarray(ends, dtype=float))
+        if len(ends) == 0:
+            return np.zeros(0, dtype=bool)
+        configs, owner = edge_configurations(self.robot, starts, ends, resolution)
+        ok = self.valid(configs)
+        # An edge is free when none of its configurations collides.
+        return np.bincount(owner[~ok], minlength=len(ends)) == 0
+
+
+class SATPrimitives(Primitives):
+    """The core's ``Primitives`` with the edge checks batched over all edges of a call.
+
+    The core discretises each edge in a Python loop; here :func:`edge_configurations` builds every
+    edge's configurations with array arithmetic and the checker tests them in one SAT call, the same
+    states at the same resolution, with the core's counters kept.
+    """
+
+    def is_motion_valid(self, a, b) -> bool:
+        return bool(self.motions_valid(np.asarray(a, dtype=float)[None], np.asarray(b, dtype=float)[None])[0])
+
+    def motions_valid(self, starts, ends) -> np.ndarray:
+        starts = np.atleast_2d(np.asarray(starts, dtype=float))
+        ends = np.atleast_2d(np.asarray(ends, dtype=float))
+        if len(starts) == 0 or len(ends) == 0:
+            return np.zeros(0, dtype=bool)
+        count = max(len(starts), len(ends))
+        self.motion_checks += count
+        configs, owner = edge_configurations(self.robot, starts, ends, self.resolution)
+        ok = self.valid(configs)
+        return np.bincount(owner[~ok], minlength=count) == 0
+
+
+def make_primitives(checker: CollisionChecker, resolution: float) -> SATPrimitives:
+    """Bind a map's collision checker to the core's planner interface."""
+    primitives = SATPrimitives(space=checker.robot.space, valid_batch=checker.valid, resolution=float(resolution))
+    primitives.robot = checker.robot
+    return primitives
+
+
+# --------------------------------------------------------------------------------------------------
+# Metrics
+
+
+def path_length(robot: Robot, path) -> float:
+    """Sum of the robot-metric distances between consecutive configurations of a path."""
+    path = np.asarray(path, dtype=float)
+    if len(path) < 2:
+        return 0.0
+    return float(np.sum(robot.distance(path[:-1], path[1:])))
+
+
+def path_is_valid(checker: CollisionChecker, path, resolution: float) -> bool:
+    """Every configuration of ``path`` and every motion between consecutive ones is valid at
+    ``resolution`` (the tests pass a resolution 10x finer than the planner's)."""
+    path = np.asarray(path, dtype=float)
+    if len(path) == 0 or not checker.valid(path).all():
+        return False
+    if len(path) == 1:
+        return True
+    return bool(np.all(checker.motions_valid(path[:-1], path[1:], resolution)))
+
+
+def densify(robot: Robot, path, resolution: float) -> np.ndarray:
+    """The path with intermediate configurations at most ``resolution`` apart (for animation)."""
+    path = np.atleast_2d(np.asarray(path, dtype=float))
+    if len(path) < 2:
+        return path
+    configs, _ = edge_configurations(robot, path[:-1], path[1:], resolution)
+    return np.vstack([path[:1], configs])
+
+
+# --------------------------------------------------------------------------------------------------
+# Command line
+
+
+class UsageError(Exception):
+    """A usage error found after parsing (bad start/goal, unknown map...); reported as one line, exit 2."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with one-line errors (``prog: error: ...``, exit code 2) instead of usage + error."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+#: Dashes that PDFs make of "--": em dash and en dash (the report prints "—robot" and "–robot").
+_TYPOGRAPHIC_DASHES = re.compile(r"^[\u2014\u2013]+")
+
+
+def normalise_argv(argv) -> list[str]:
+    """Prepare argv: typographic dashes at the start of a flag become ``--``; negative angle
+    expressions (``-pi/2``) are shielded from argparse (robot_3r_description.expr)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    argv = [_TYPOGRAPHIC_DASHES.sub("--", a) if _TYPOGRAPHIC_DASHES.match(a) and len(a) > 1 else a for a in argv]
+    return shield_negative_angles(argv)
+
+
+def make_parser(prog: str, description: str, example: str) -> OneLineParser:
+    return OneLineParser(
+        prog=prog,
+        description=description,
+        epilog=example,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        allow_abbrev=False,
+    )
+
+
+def add_flag(parser: argparse.ArgumentParser, name: str, **kwargs):
+    """Add a long flag under both spellings, ``-name`` (the report's) and ``--name``."""
+    return parser.add_argument(f"-{name}", f"--{name}", dest=name, **kwargs)
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}") from None
+    if not (0.0 <= value <= 1.0):
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}")
+    return value
+
+
+def add_problem_flags(parser, robots=ROBOT_NAMES, goal_rad: float | None = 0.1):
+    """Flags shared by the planners: robot, start, goal, map, goal radius, seed, output options."""
+    add_flag(parser, "robot", choices=robots, required=True, help="robot: " + " | ".join(robots))
+    add_flag(parser, "start", nargs="+", type=angle_type, required=True, metavar="V",
+             help="start configuration: freeBody x y theta | arm theta1 theta2 | car x y theta steering "
+                  "(angles in rad; expressions like pi/2 allowed)")
+    add_flag(parser, "goal", nargs="+", type=angle_type, required=True, metavar="V",
+             help="goal configuration, same format as --start")
+    add_flag(parser, "map", required=True, metavar="FILE",
+             help="map file (a path, or a name in concepts/maps/, e.g. Env3.txt)")
+    if goal_rad is not None:
+        add_flag(parser, "goal_rad", type=non_negative_float, default=goal_rad, metavar="R",
+                 help=f"goal radius in the robot's metric (default {goal_rad})")
+    add_flag(parser, "seed", type=int, default=0, help="seed of the random generator (default 0)")
+    add_flag(parser, "resolution", type=positive_float, default=None, metavar="RES",
+             help="edge collision-check resolution in metric units (default: freeBody/car 0.05, arm 0.02)")
+    add_output_flags(parser)
+
+
+def add_output_flags(parser):
+    add_flag(parser, "no_animation", action="store_true", help="do not write the GIF animation")
+    add_flag(parser, "show", action="store_true", help="also open the figures in a window (default: headless, files only)")
+    add_flag(parser, "out_prefix", default=None, metavar="NAME",
+             help="prefix of the files written in the working directory (default: derived from script, map and robot)")
+    add_flag(parser, "frames", type=positive_int, default=60, metavar="N",
+             help="maximum number of animation frames (default 60; the GIF stays small)")
+
+
+def check_configuration(parser, checker: CollisionChecker, values, which: str) -> np.ndarray:
+    """Validate a start/goal from the command line: count, bounds, collisions -> parser.error (exit 2)."""
+    robot = checker.robot
+    if len(values) != robot.dim:
+        parser.error(f"--{which} takes {robot.dim} values for {robot.name} ({' '.join(robot.labels)}), got {len(values)}")
+    q = robot.canonical(np.asarray(values, dtype=float))
+    if not checker.is_valid(q):
+        parser.error(f"{which} configuration {format_config(values)} is invalid: {checker.why_invalid(q)}")
+    return q
+
+
+def load_map_or_exit(parser, name: str) -> list[Obstacle]:
+    try:
+        return scene_from_file(resolve_map(name))
+    except FileNotFoundError as error:
+        parser.error(str(error).strip('"'))
+    except MapFormatError as error:
+        parser.error(f"malformed map: {error}")
+    except (OSError, UnicodeDecodeError) as error:
+        parser.error(f"cannot read map {name!r}: {error}")
+
+
+def format_config(q) -> str:
+    return "(" + ", ".join(f"{float(v):.3g}" for v in q) + ")"
+
+
+# --------------------------------------------------------------------------------------------------
+# Plotting
+
+
+def use_backend(show: bool) -> None:
+    """Headless (Agg) unless the user asked for windows; called by each script's main()."""
+    import matplotlib
+
+    if not show:
+        matplotlib.use("Agg")
+
+
+def draw_obstacles(ax, obstacles, color="0.35"):
+    from matplotlib.patches import Polygon
+
+    for o in obstacles:
+        ax.add_patch(Polygon(o.corners(), closed=True, facecolor=color, edgecolor="black", linewidth=0.6, alpha=0.9))
+
+
+def setup_workspace_axes(ax, title: str = ""):
+    ax.set_xlim(0, WORLD_SIZE)
+    ax.set_ylim(0, WORLD_SIZE)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def draw_robot(ax, robot: Robot, q, color="tab:blue", alpha=0.8, linewidth=0.8):
+    """Draw the robot's rectangles at configuration q; returns the patches."""
+    from matplotlib.patches import Polygon
+
+    patches = []
+    for corners in robot.footprint_corners(q):
+        patch = Polygon(corners, closed=True, facecolor=color, edgecolor="black", linewidth=linewidth, alpha=alpha)
+        ax.add_patch(patch)
+        patches.append(patch)
+    return patches
+
+
+def cspace_segments(robot: Robot, pairs) -> np.ndarray:
+    """Line segments (S, 2, 2) that draw C-space edges (first two coordinates).  On the torus an edge
+    that wraps is drawn twice, from each end along the shortest way: the axes limits clip the parts
+    that leave [-pi, pi), so the edge appears split at the border, as it is on the torus."""
+    pairs = np.asarray(pairs, dtype=float).reshape(-1, 2, robot.dim)
+    a, b = pairs[:, 0], pairs[:, 1]
+    delta = robot.difference(a, b)
+    out = [np.stack([a[:, :2], (a + delta)[:, :2]], axis=1)]
+    wraps = np.any(np.abs((a + delta) - b)[:, :2] > 1e-9, axis=1)
+    if wraps.any():
+        out.append(np.stack([(b - delta)[wraps, :2], b[wraps, :2]], axis=1))
+    return np.concatenate(out)
+
+
+def workspace_point(robot: Robot, Q) -> np.ndarray:
+    """Where to draw configurations in the workspace: the arm's tip, else the position."""
+    Q = np.atleast_2d(Q)
+    if isinstance(robot, Arm):
+        return robot.joints(Q)[:, 2]
+    return Q[:, :2]
+
+
+def save_figure(fig, filename: str) -> str:
+    path = Path(filename).resolve()
+    fig.savefig(path, dpi=100)
+    return str(path)
+
+
+def animate_path(robot: Robot, obstacles, path, filename: str, max_frames: int = 60, title: str = "",
+                 trajectory=None, fps: int = 10) -> str:
+    """Write a small GIF of the robot following ``path`` (densified), or ``trajectory`` when given
+    (the car's simulated states).  Returns the absolute file name."""
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    frames = np.asarray(trajectory if trajectory is not None else densify(robot, path, robot.default_step_size / 5), dtype=float)
+    if len(frames) > max_frames:
+        frames = frames[np.unique(np.linspace(0, len(frames) - 1, max_frames).round().astype(int))]
+    fig, ax = plt.subplots(figsize=(4, 4))
+    setup_workspace_axes(ax, title)
+    draw_obstacles(ax, obstacles)
+    trace = workspace_point(robot, frames)
+    ax.plot(trace[:, 0], trace[:, 1], color="tab:green", linewidth=1)
+    draw_robot(ax, robot, frames[0], color="tab:purple", alpha=0.4)
+    draw_robot(ax, robot, frames[-1], color="tab:orange", alpha=0.4)
+    moving = []
+
+    def update(i):
+        for patch in moving:
+            patch.remove()
+        moving.clear()
+        moving.extend(draw_robot(ax, robot, frames[i], color="tab:blue", alpha=0.9))
+        return moving
+
+    animation = FuncAnimation(fig, update, frames=len(frames), blit=False)
+    path_out = Path(filename).resolve()
+    animation.save(path_out, writer=PillowWriter(fps=fps), dpi=60)
+    plt.close(fig)
+    return str(path_out)
+
+
+# --------------------------------------------------------------------------------------------------
+# The course report's problems (every command it prints; the tests run them all)
+
+#: The report's planner commands, as printed (single- and double-dash spellings both occur).
+REPORT_PLANNER_COMMANDS = (
+    # 4 PRM (figures 21-28)
+    "prm.py -robot freeBody -start 0 0 0 -goal 16 10 0 -map Env3.txt",
+    "prm.py -robot freeBody -start 2 10 0 -goal 9 16 0 -map Env3.txt",
+    "prm.py -robot arm -start 1.5 0 -goal 1.7 1 -map Env3.txt",
+    "prm.py -robot arm -start 2 0 -goal 1.2 0.7 -map Env3.txt",
+    "prm.py -robot freeBody -start 0 0 0 -goal 16 12 0 -map Env4.txt",
+    "prm.py -robot freeBody -start 2 10 0 -goal 9 16 0 -map Env4.txt",
+    "prm.py -robot arm -start 0 0 -goal 1.7 0 -map Env4.txt",
+    "prm.py --robot arm --start 2 0 --goal -1.2 0.7 --map Env4.txt",
+    # 4.1 RRT (figures 29-42)
+    "rrt.py --robot freeBody --start 5 2.5 0 --goal 15 10 0 --goal_rad 0.1 --map Env3.txt",
+    "rrt.py -robot freeBody -start 5 15 0 -goal 15 1 0 -goal_rad 0.1 -map Env3.txt",
+    "rrt.py -robot arm -start 1.5 0 -goal 1.7 1 -goal_rad 0.1 -map Env3.txt",
+    "rrt.py -robot arm -start 1.5 0 -goal -7 1 -goal_rad 0.1 -map Env3.txt",
+    "rrt.py -robot freeBody -start 2.5 7.5 0 -goal 15 15 0 -goal_rad 0.1 -map Env4.txt",
+    "rrt.py -robot freeBody -start 2.5 7.5 0 -goal 16 5 0 -goal_rad 0.1 -map Env4.txt",
+    "rrt.py --robot arm --start 0 0 --goal 1.7 1 --goal_rad 0.1 --map Env4.txt",
+    "rrt.py --robot arm --start 0 0 --goal -1.8 -1.8 --goal_rad 0.1 --map Env4.txt",
+    # 5 RRT* (figures 43-50)
+    "rrt_star.py -robot freeBody -start 2.5 1 0 -goal 17.5 17.5 0 -goal_rad 0.1 -map Env3.txt",
+    "rrt_star.py -robot freeBody -start 2.5 1 0 -goal 12.5 5 0 -goal_rad 0.1 -map Env3.txt",
+    "rrt_star.py --robot arm --start 0 0 --goal -1.7 1 --goal_rad 0.1 --map Env4.txt",
+    "rrt_star.py -robot arm -start 0 0 -goal -1.8 -1.8 -goal_rad 0.1 -map Env4.txt",
+    # 7 car-like robot (figures 66-75)
+    "rrt.py -robot car -start 0 0 0 0 -goal 10 10 0 0 -goal_rad 0.5 -map Env1.txt",
+    "rrt.py -robot car -start 0 0 0 0 -goal 15 10 0 0 -goal_rad 0.5 -map Env2.txt",
+    "rrt.py -robot car -start 2.5 2.5 0 0 -goal 15 15 0 0 -goal_rad 0.5 -map Env3.txt",
+    "rrt.py -robot car -start 5 1 0 0 -goal 15 15 0 0 -goal_rad 0.5 -map Env4.txt",
+    "rrt.py -robot car -start 2.5 1 0 0 -goal 15 13 0 0 -goal_rad 0.5 -map Env5.txt",
+)
+
+#: Section 6's five comparison problems (each run with PRM, RRT and RRT*).
+COMPARISON_PROBLEMS = (
+    "-robot freeBody -start 0 0 0 -goal 10 10 0 -goal_rad 0.1 -map Env1.txt",
+    "-robot arm -start 0 0 -goal 2 2 -goal_rad 0.1 -map Env2.txt",
+    "-robot freeBody -start 2.5 2.5 0 -goal 2.5 15 0 -goal_rad 0.1 -map Env3.txt",
+    "-robot arm -start 0 0 -goal -1.7 -1.5 -goal_rad 0.1 -map Env4.txt",
+    "-robot freeBody -start 2.5 1 0 -goal 15 16.1 0 -goal_rad 0.1 -map Env5.txt",
+)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A planning problem in the report's terms."""
+
+    robot: str
+    start: tuple[float, ...]
+    goal: tuple[float, ...]
+    map: str
+    goal_rad: float = 0.1
+
+
+def parse_problem(command: str) -> Problem:
+    """Read robot, start, goal, goal radius and map out of a report command line (no script needed)."""
+    tokens = command.split()
+    if tokens and tokens[0].endswith(".py"):
+        tokens = tokens[1:]
+    values: dict[str, list[str]] = {}
+    key = None
+    for token in tokens:
+        if re.match(r"^--?[A-Za-z_]", token):
+            key = token.lstrip("-")
+            values[key] = []
+        elif key is not None:
+            values[key].append(token)
+    return Problem(
+        robot=values["robot"][0],
+        start=tuple(float(v) for v in values["start"]),
+        goal=tuple(float(v) for v in values["goal"]),
+        map=values["map"][0],
+        goal_rad=float(values.get("goal_rad", ["0.1"])[0]),
+    )

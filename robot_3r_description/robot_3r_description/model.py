@@ -1,0 +1,354 @@
+"""The 3R arm as a Python object: joint limits, named states, collision boxes and batched FK.
+
+The URDF is parsed with yourdfpy (the reference URDF reader); from it we keep, for every joint, its
+parent/child links, its fixed origin transform ``T_origin`` (4x4), its axis ``a`` and its limits,
+and for every link its box collision geometry. Forward kinematics is then our own, vectorised over
+many configurations at once, because planners evaluate tens of thousands of configurations per
+second and a Python loop per configuration (what yourdfpy's scene graph does) is far too slow.
+
+Forward kinematics of a serial chain (e.g. Lynch & Park, *Modern Robotics*, ch. 4, in the
+"product of local transforms" form URDF uses)::
+
+    T_world_child = T_world_parent · T_origin(joint) · M(joint, q)
+
+    M = Rot(a, q)    for revolute joints, with Rodrigues' formula
+        Rot(a, q) = I + sin(q)·[a]x + (1 - cos(q))·[a]x²
+    M = Trans(q·a)   for prismatic joints
+    M = I            for fixed joints
+
+Each step is done for all N configurations at once on arrays of shape (N, 4, 4).
+
+Acceleration limits are not part of URDF: they come from ``config/joint_limits.yaml`` (the lab's
+MoveIt joint_limits.yaml, max_acceleration 0.8 rad/s²). Named states (arm_up, arm_ready) and the
+disabled self-collision pairs come from ``config/robot_3r.srdf``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import pathlib
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import yaml
+import yourdfpy
+
+from .resources import share_file
+
+__all__ = [
+    "JOINT_NAMES",
+    "COLLISION_LINKS",
+    "LinkBox",
+    "RobotModel",
+    "RobotModelError",
+    "load_robot",
+]
+
+PACKAGE = "robot_3r_description"
+JOINT_NAMES = ("joint1", "joint2", "joint3")
+#: Links that carry a collision box, from the base up (the lab's RigidBodyGeom order).
+COLLISION_LINKS = ("base_link", "link0", "link1", "link2", "link3")
+
+
+class RobotModelError(ValueError):
+    """The URDF/SRDF/limits files cannot be read or do not describe the expected arm."""
+
+
+@dataclasses.dataclass(frozen=True)
+class LinkBox:
+    """A box collision shape attached to a link.
+
+    ``size`` is the full edge lengths (x, y, z) in metres; ``origin`` the box centre in the link
+    frame (the URDF ``<collision><origin xyz>``); ``origin_transform`` the whole 4x4 collision
+    origin (its rotation is the identity for this robot, but we keep it so that a URDF with ``rpy``
+    on a collision origin is still handled right).
+    """
+
+    link: str
+    size: np.ndarray
+    origin: np.ndarray
+    origin_transform: np.ndarray = dataclasses.field(default_factory=lambda: np.eye(4), repr=False)
+
+    @property
+    def half_size(self) -> np.ndarray:
+        """Half edge lengths, the form box-distance formulas use."""
+        return 0.5 * self.size
+
+
+@dataclasses.dataclass(frozen=True)
+class _Joint:
+    name: str
+    kind: str  # "fixed" | "revolute" | "continuous" | "prismatic"
+    parent: str
+    child: str
+    origin: np.ndarray  # (4, 4)
+    axis: np.ndarray  # (3,) unit vector
+    q_index: int  # column of q for actuated joints, -1 for fixed
+
+
+def _readonly(array) -> np.ndarray:
+    out = np.array(array, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def _rotation_about(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) about a fixed unit ``axis`` by ``angles`` (N,), Rodrigues' formula.
+
+    R = I + sin(q)·K + (1 - cos(q))·K², where K = [axis]x is the cross-product matrix.
+    """
+    x, y, z = axis
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    k2 = k @ k
+    s = np.sin(angles)[:, None, None]
+    c = np.cos(angles)[:, None, None]
+    return np.eye(3) + s * k + (1.0 - c) * k2
+
+
+class RobotModel:
+    """Kinematic and collision description of robot_3r (read-only once built).
+
+    Attributes
+    ----------
+    name : robot name from the URDF (``robot_3r``).
+    joint_names : the actuated joints, in the order of a configuration vector q.
+    lower, upper, velocity_limit, acceleration_limit : arrays of shape (3,).
+    limits : (3, 2) array of (lower, upper) rows.
+    named_states : dict name -> q (3,), from the SRDF group states (arm_up, arm_ready).
+    link_boxes : tuple of :class:`LinkBox`, one per link with a collision box (base_link .. link3).
+    disabled_collision_pairs : frozenset of frozenset({link_a, link_b}) never checked for
+        self-collision (adjacent links and the lab's "Never" pairs).
+    links : every link name, root first; ``root_link`` is ``world``; ``tool_link`` the tool frame.
+    static_links : links fixed to the world whatever q is (world, base_link, link0).
+    urdf_path, urdf_xml : where the URDF came from and its text (for /robot_description).
+    """
+
+    def __init__(self, urdf_path: pathlib.Path, srdf_path: pathlib.Path | None,
+                 limits_path: pathlib.Path | None):
+        self.urdf_path = pathlib.Path(urdf_path)
+        try:
+            self.urdf_xml = self.urdf_path.read_text(encoding="utf-8")
+            urdf = yourdfpy.URDF.load(str(self.urdf_path), build_scene_graph=False,
+                                      load_meshes=False)
+        except FileNotFoundError:
+            raise RobotModelError(f"{self.urdf_path}: no such URDF file") from None
+        except Exception as exc:  # yourdfpy raises several types for bad XML/URDF
+            raise RobotModelError(f"{self.urdf_path}: cannot parse URDF: {exc}") from None
+        self.name = urdf.robot.name
+        self._build_chain(urdf)
+        self._build_boxes(urdf)
+        self._read_limits(urdf, limits_path)
+        self._read_srdf(srdf_path)
+
+    # ------------------------------------------------------------------ construction
+    def _build_chain(self, urdf) -> None:
+        joints = list(urdf.robot.joints)
+        children = {j.child for j in joints}
+        roots = [link.name for link in urdf.robot.links if link.name not in children]
+        if len(roots) != 1:
+            raise RobotModelError(f"{self.urdf_path}: expected one root link, found {roots}")
+        self.root_link = roots[0]
+        missing = [n for n in JOINT_NAMES if n not in urdf.joint_map]
+        if missing:
+            raise RobotModelError(f"{self.urdf_path}: missing joints {missing}")
+        # Topological order: a joint comes after the joint that produces its parent link.
+        by_parent: dict[str, list] = {}
+        for j in joints:
+            by_parent.setdefault(j.parent, []).append(j)
+        ordered, frontier = [], [self.root_link]
+        while frontier:
+            link = frontier.pop(0)
+            for j in by_parent.get(link, []):
+                ordered.append(j)
+                frontier.append(j.child)
+        chain = []
+        for j in ordered:
+            if j.type not in ("fixed", "revolute", "continuous", "prismatic"):
+                raise RobotModelError(f"{self.urdf_path}: joint {j.name}: type {j.type} unsupported")
+            axis = np.array(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+            if j.type != "fixed":
+                axis = axis / np.linalg.norm(axis)
+            origin = np.array(j.origin if j.origin is not None else np.eye(4), dtype=float)
+            q_index = JOINT_NAMES.index(j.name) if j.name in JOINT_NAMES else -1
+            if j.type != "fixed" and q_index < 0:
+                raise RobotModelError(f"{self.urdf_path}: unexpected moving joint {j.name}")
+            chain.append(_Joint(j.name, j.type, j.parent, j.child, _readonly(origin),
+                                _readonly(axis), q_index))
+        self._chain = tuple(chain)
+        # Links whose pose never changes (no moving joint between them and the root).
+        static = {self.root_link}
+        for j in chain:
+            if j.kind == "fixed" and j.parent in static:
+                static.add(j.child)
+        self.static_links = frozenset(static)
+        self.links = (self.root_link,) + tuple(j.child for j in chain)
+        self.tool_link = "tool_link" if "tool_link" in self.links else self.links[-1]
+        self.joint_names = JOINT_NAMES
+
+    def _build_boxes(self, urdf) -> None:
+        boxes = []
+        for name in COLLISION_LINKS:
+            link = urdf.link_map.get(name)
+            if link is None or not link.collisions or link.collisions[0].geometry.box is None:
+                raise RobotModelError(f"{self.urdf_path}: link {name} needs a box collision shape")
+            coll = link.collisions[0]
+            origin = np.array(coll.origin if coll.origin is not None else np.eye(4), dtype=float)
+            boxes.append(LinkBox(name, _readonly(coll.geometry.box.size),
+                                 _readonly(origin[:3, 3]), _readonly(origin)))
+        self.link_boxes = tuple(boxes)
+        self.box_links = tuple(b.link for b in boxes)
+
+    def _read_limits(self, urdf, limits_path) -> None:
+        lower, upper, vel = [], [], []
+        for name in JOINT_NAMES:
+            limit = urdf.joint_map[name].limit
+            if limit is None or limit.lower is None or limit.upper is None:
+                raise RobotModelError(f"{self.urdf_path}: joint {name} has no position limits")
+            lower.append(limit.lower)
+            upper.append(limit.upper)
+            vel.append(limit.velocity)
+        acc = [np.inf] * len(JOINT_NAMES)
+        if limits_path is not None:
+            try:
+                data = yaml.safe_load(pathlib.Path(limits_path).read_text(encoding="utf-8"))
+                table = data["joint_limits"]
+                for i, name in enumerate(JOINT_NAMES):
+                    entry = table[name]
+                    if entry.get("has_acceleration_limits", True):
+                        acc[i] = float(entry["max_acceleration"])
+            except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+                raise RobotModelError(f"{limits_path}: bad joint limits file: {exc!r}") from None
+        self.lower = _readonly(lower)
+        self.upper = _readonly(upper)
+        self.velocity_limit = _readonly(vel)
+        self.acceleration_limit = _readonly(acc)
+        self.limits = _readonly(np.column_stack([self.lower, self.upper]))
+
+    def _read_srdf(self, srdf_path) -> None:
+        states: dict[str, np.ndarray] = {}
+        disabled: set[frozenset] = set()
+        if srdf_path is not None:
+            try:
+                root = ET.parse(str(srdf_path)).getroot()
+            except (OSError, ET.ParseError) as exc:
+                raise RobotModelError(f"{srdf_path}: cannot parse SRDF: {exc}") from None
+            for state in root.iter("group_state"):
+                values = {j.get("name"): float(j.get("value")) for j in state.iter("joint")}
+                if set(values) != set(JOINT_NAMES):
+                    raise RobotModelError(f"{srdf_path}: group_state {state.get('name')} "
+                                          f"must set {', '.join(JOINT_NAMES)}")
+                states[state.get("name")] = _readonly([values[n] for n in JOINT_NAMES])
+            for pair in root.iter("disable_collisions"):
+                disabled.add(frozenset((pair.get("link1"), pair.get("link2"))))
+        self.named_states = states
+        self.disabled_collision_pairs = frozenset(disabled)
+
+    # ------------------------------------------------------------------ queries
+    def self_collision_pairs(self) -> tuple[tuple[str, str], ...]:
+        """Pairs of collision-box links that must be checked: all pairs minus the disabled ones."""
+        pairs = []
+        for i, a in enumerate(self.box_links):
+            for b in self.box_links[i + 1:]:
+                if frozenset((a, b)) not in self.disabled_collision_pairs:
+                    pairs.append((a, b))
+        return tuple(pairs)
+
+    @staticmethod
+    def _as_batch(q) -> np.ndarray:
+        """q of shape (3,) or (N, 3) -> float array (N, 3)."""
+        arr = np.asarray(q, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != len(JOINT_NAMES):
+            raise ValueError(f"configurations must have shape (3,) or (N, 3), got {np.shape(q)}")
+        return arr
+
+    def fk_rotations_positions(self, q) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """World rotation (N, 3, 3) and position (N, 3) of every link, for q (3,) or (N, 3).
+
+        The same chain as :meth:`fk`, kept as (R, p) pairs because that is cheaper than 4x4
+        products: R_child = R_parent R_origin M_R, p_child = p_parent + R_parent p_origin (+ the
+        prismatic offset). Fixed origins without rotation skip the rotation product.
+        """
+        qs = self._as_batch(q)
+        n = qs.shape[0]
+        out = {self.root_link: (np.broadcast_to(np.eye(3), (n, 3, 3)), np.zeros((n, 3)))}
+        for j in self._chain:
+            rot_p, pos_p = out[j.parent]
+            o_rot, o_pos = j.origin[:3, :3], j.origin[:3, 3]
+            pos = pos_p + rot_p @ o_pos
+            rot = rot_p if np.array_equal(o_rot, np.eye(3)) else rot_p @ o_rot
+            if j.kind in ("revolute", "continuous"):
+                rot = rot @ _rotation_about(j.axis, qs[:, j.q_index])
+            elif j.kind == "prismatic":
+                pos = pos + (rot @ j.axis) * qs[:, j.q_index, None]
+            out[j.child] = (rot, pos)
+        return out
+
+    def fk(self, q) -> dict[str, np.ndarray]:
+        """World transforms of every link: dict link -> array (N, 4, 4), for q (3,) or (N, 3).
+
+        A single configuration also gives N = 1 (index ``[0]`` for the 4x4 matrix).
+        """
+        frames = {}
+        for link, (rot, pos) in self.fk_rotations_positions(q).items():
+            t = np.zeros((rot.shape[0], 4, 4))
+            t[:, :3, :3] = rot
+            t[:, :3, 3] = pos
+            t[:, 3, 3] = 1.0
+            frames[link] = t
+        return frames
+
+    def link_box_poses(self, q) -> np.ndarray:
+        """World poses of the collision boxes: (N, len(link_boxes), 4, 4), box centre + orientation.
+
+        Pose = T_world_link · T_collision_origin: the box centre sits at its URDF collision origin
+        (0.2 m along link1/link2, 0.125 m along link3), not at the joint.
+        """
+        frames = self.fk(q)
+        return np.stack([frames[b.link] @ b.origin_transform for b in self.link_boxes], axis=1)
+
+    def tool_positions(self, q) -> np.ndarray:
+        """Tool-frame (tool_link) positions in world, (N, 3)."""
+        return self.fk(q)[self.tool_link][:, :3, 3]
+
+    def within_limits(self, q):
+        """True where every joint is inside [lower, upper] (NaN counts as outside).
+
+        Returns a bool for q of shape (3,), a bool array (N,) for q of shape (N, 3).
+        """
+        arr = np.asarray(q, dtype=float)
+        qs = self._as_batch(arr)
+        ok = np.all((qs >= self.lower) & (qs <= self.upper), axis=1)
+        return bool(ok[0]) if arr.ndim == 1 else ok
+
+    def limit_violations(self, q) -> list[str]:
+        """Human-readable reasons why a single configuration breaks the joint limits."""
+        qs = self._as_batch(q)[0]
+        out = []
+        for name, value, lo, hi in zip(self.joint_names, qs, self.lower, self.upper):
+            if not np.isfinite(value):
+                out.append(f"{name} is not a finite number ({value})")
+            elif value < lo or value > hi:
+                out.append(f"{name} out of limits ({value:.4f} not in [{lo:.2f}, {hi:.2f}])")
+        return out
+
+    def __repr__(self) -> str:
+        return f"RobotModel({self.name!r}, urdf={str(self.urdf_path)!r})"
+
+
+@functools.lru_cache(maxsize=8)
+def _load_cached(urdf_path: str) -> RobotModel:
+    srdf = share_file(PACKAGE, "config", "robot_3r.srdf")
+    limits = share_file(PACKAGE, "config", "joint_limits.yaml")
+    return RobotModel(pathlib.Path(urdf_path), srdf, limits)
+
+
+def load_robot(urdf_path=None) -> RobotModel:
+    """The robot model (cached per URDF path). Default: the package's ``urdf/robot_3r.urdf``.
+
+    Named states, disabled collision pairs and acceleration limits always come from the package's
+    ``config/robot_3r.srdf`` and ``config/joint_limits.yaml``.
+    """
+    path = share_file(PACKAGE, "urdf", "robot_3r.urdf") if urdf_path is None else urdf_path
+    return _load_cached(str(pathlib.Path(path).resolve()))

@@ -1,0 +1,411 @@
+"""The 3R arm's collision checker: obstacles with a clearance margin, self-collision, joint limits.
+
+What counts as a collision (the lab's "proximity" checker, §4.4 of the lab facts, with its two
+gaps fixed):
+
+* every link box link1..link3 is placed at its URDF **collision origin** (the lab forgot the
+  0.2 / 0.2 / 0.125 m offsets and checked boxes centred on the joints);
+* a configuration is invalid when the signed distance d of any of link1..link3 to any obstacle is
+  below the clearance margin ``min_obs_dist`` (0.1 m by default):  d < min_obs_dist, and with a
+  margin of 0 when the boxes touch or overlap (d ≤ 0);
+* self-collision: every pair of robot boxes that the SRDF does not disable (adjacent links and the
+  lab's "Never" pairs) must not touch: for robot_3r that is link2 and link3 against base_link and
+  link0 (the arm folding back onto its own pedestal);
+* every joint inside its limits.
+
+Two implementations live here:
+
+:class:`ArmCollisionChecker` is the fast one the planners use. ``valid(Q)`` checks N
+configurations without a Python loop per configuration, in three stages of increasing cost, each
+run only on the box pairs the previous stage could not decide:
+
+1. batched forward kinematics, then world axis-aligned bounds (AABBs) of every link box; if the
+   AABB distance (a lower bound on the box distance) already reaches the margin, the pair is fine;
+2. the separating-axis test (``boxdist.sat_max_gap``) gives a tighter lower bound, and proves
+   overlap (gap ≤ 0), which is a collision;
+3. what is left (0 < lower bound < margin) gets an upper bound from the 16 vertex-to-box distances
+   (below the margin: collision), and, if still undecided, the exact distance including the 144
+   edge-edge pairs (``boxdist.separated_distance``).
+
+Distances are exact (``boxdist`` module): python-fcl's box-box distance overestimates some
+separations by up to ~0.1 m (fcl issue #508), which near a 0.1 m margin would accept
+configurations that are too close.
+
+:class:`FclLoopChecker` is the straightforward per-configuration python-fcl loop: the reference the
+tests compare against (``fcl.collide`` for overlap) and the baseline of the speed benchmark
+(``bench/collision_speed.py``).
+"""
+from __future__ import annotations
+
+import math
+
+import fcl
+import numpy as np
+
+from robot_3r_description.model import RobotModel, load_robot
+from robot_3r_description.scene import Scene, load_scene
+
+from . import boxdist
+
+__all__ = ["ArmCollisionChecker", "FclLoopChecker", "OBSTACLE_LINKS", "edge_configurations"]
+
+#: Links tested against obstacles (the lab's planners: every link except base_link, link0, world).
+OBSTACLE_LINKS = ("link1", "link2", "link3")
+
+
+def edge_configurations(q1, q2, resolution: float) -> np.ndarray:
+    """Configurations along the straight joint-space segment q1 → q2, both ends included.
+
+    With K = ceil(‖q2 - q1‖∞ / resolution) steps (at least 1), q_k = q1 + (k/K)(q2 - q1) for
+    k = 0..K, so consecutive configurations are at most ``resolution`` apart in every joint
+    (max-norm), as the lab's path_resolution intends. Returns an array (K+1, 3).
+    """
+    a = np.asarray(q1, dtype=float).reshape(-1)
+    b = np.asarray(q2, dtype=float).reshape(-1)
+    if a.shape != b.shape:
+        raise ValueError(f"edge ends must have the same shape, got {a.shape} and {b.shape}")
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise ValueError(f"resolution must be a positive number, got {resolution}")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ValueError("edge ends must be finite")
+    span = float(np.max(np.abs(b - a))) if a.size else 0.0
+    # The tiny relative slack keeps 0.3/0.1 = 3.0000000000000004 from adding a needless step.
+    steps = max(1, math.ceil(span / resolution * (1.0 - 1e-12)))
+    t = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    return a + t * (b - a)
+
+
+class ArmCollisionChecker:
+    """Batched validity checker of robot_3r configurations in a box scene.
+
+    Parameters
+    ----------
+    scene : Scene, or a name/path for ``load_scene`` ("sparse", "dense", "my.yaml").
+    robot : RobotModel (default ``load_robot()``).
+    clearance : the margin ``min_obs_dist`` in metres (≥ 0): signed distance of link1..link3 to an
+        obstacle below it is a collision. 0 means touching or overlapping only.
+    self_collision : also check the non-disabled robot link pairs.
+    self_clearance : margin for self-collision pairs (default 0: touching/overlap only).
+    chunk_size : configurations processed per numpy batch (keeps arrays in cache).
+
+    Attributes
+    ----------
+    checks : number of configurations checked so far (every call adds its configurations).
+    min_obs_dist : the obstacle clearance margin.
+    pairs : tuple of (robot link, other body label, kind) for every tested pair; kind is
+        "obstacle" or "self".
+    """
+
+    def __init__(self, scene, robot: RobotModel | None = None, clearance: float = 0.1,
+                 self_collision: bool = True, self_clearance: float = 0.0,
+                 chunk_size: int = 2048):
+        self.robot = robot if robot is not None else load_robot()
+        self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
+        for name, value in (("clearance", clearance), ("self_clearance", self_clearance)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if int(chunk_size) < 1:
+            raise ValueError(f"chunk_size must be >= 1, got {chunk_size!r}")
+        self.min_obs_dist = float(clearance)
+        self.self_clearance = float(self_clearance)
+        self.self_collision = bool(self_collision)
+        self.chunk_size = int(chunk_size)
+        self.checks = 0
+        self._build_bodies()
+
+    # ------------------------------------------------------------------ set-up
+    def _build_bodies(self) -> None:
+        """Index every box (robot boxes first, then obstacles) and list the pairs to test."""
+        robot = self.robot
+        boxes = robot.link_boxes
+        n_robot = len(boxes)
+        self._robot_links = tuple(b.link for b in boxes)
+        self._moving = np.array([b.link not in robot.static_links for b in boxes])
+        self._coll_rot = np.array([b.origin_transform[:3, :3] for b in boxes])  # (5, 3, 3)
+        self._coll_pos = np.array([b.origin_transform[:3, 3] for b in boxes])  # (5, 3)
+        obstacles = self.scene.boxes
+        self._labels = self._robot_links + tuple(b.label for b in obstacles)
+        self._half = np.concatenate([np.array([b.half_size for b in boxes]),
+                                     self.scene.half_sizes]).reshape(-1, 3)  # (B, 3)
+        # Static poses: robot boxes at any q (only static ones are used) and obstacles (R = I).
+        static_poses = robot.link_box_poses(np.zeros(3))[0]
+        n_bodies = n_robot + len(obstacles)
+        self._static_c = np.zeros((n_bodies, 3))
+        self._static_r = np.tile(np.eye(3), (n_bodies, 1, 1))
+        self._static_c[:n_robot] = static_poses[:, :3, 3]
+        self._static_r[:n_robot] = static_poses[:, :3, :3]
+        self._static_c[n_robot:] = self.scene.centers
+        ia, ib, margin, kinds = [], [], [], []
+        for link in OBSTACLE_LINKS:
+            for k in range(len(obstacles)):
+                ia.append(self._robot_links.index(link))
+                ib.append(n_robot + k)
+                margin.append(self.min_obs_dist)
+                kinds.append("obstacle")
+        if self.self_collision:
+            for a, b in robot.self_collision_pairs():
+                if a in robot.static_links:  # name the moving link first in messages
+                    a, b = b, a
+                ia.append(self._robot_links.index(a))
+                ib.append(self._robot_links.index(b))
+                margin.append(self.self_clearance)
+                kinds.append("self")
+        self._ia = np.array(ia, dtype=int)
+        self._ib = np.array(ib, dtype=int)
+        self._margin = np.array(margin, dtype=float)
+        self._kinds = tuple(kinds)
+        self.pairs = tuple((self._labels[a], self._labels[b], kind)
+                           for a, b, kind in zip(ia, ib, kinds))
+        self._obstacle_pairs = np.array([k == "obstacle" for k in kinds], dtype=bool)
+
+    # ------------------------------------------------------------------ geometry
+    def _box_frames(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (N, B, 3) and rotations (N, B, 3, 3) of every body for configurations qs."""
+        n = qs.shape[0]
+        centres = np.broadcast_to(self._static_c, (n,) + self._static_c.shape).copy()
+        rots = np.broadcast_to(self._static_r, (n,) + self._static_r.shape).copy()
+        frames = self.robot.fk(qs)
+        for i, link in enumerate(self._robot_links):
+            if not self._moving[i]:
+                continue
+            t = frames[link]
+            rot = t[:, :3, :3]
+            # Box pose = link frame · collision origin: R_box = R_link R_o, c = R_link o + p_link.
+            rots[:, i] = rot @ self._coll_rot[i]
+            centres[:, i] = rot @ self._coll_pos[i] + t[:, :3, 3]
+        return centres, rots
+
+    def _pair_arrays(self, centres, rots, rows, pairs):
+        """Gather the two boxes of the (configuration row, pair) combinations."""
+        ia, ib = self._ia[pairs], self._ib[pairs]
+        return (centres[rows, ia], rots[rows, ia], self._half[ia],
+                centres[rows, ib], rots[rows, ib], self._half[ib])
+
+    def _valid_chunk(self, qs: np.ndarray) -> np.ndarray:
+        """Validity of in-limit configurations qs (n, 3): the three-stage test described above."""
+        n = qs.shape[0]
+        ok = np.ones(n, dtype=bool)
+        if self._ia.size == 0 or n == 0:
+            return ok
+        centres, rots = self._box_frames(qs)
+        # Stage 1: world AABBs. e_i = Σ_k |R_ik| h_k per body; distance² between AABBs of each pair.
+        extents = np.einsum("nbij,bj->nbi", np.abs(rots), self._half)
+        gap = np.abs(centres[:, self._ib] - centres[:, self._ia]) - extents[:, self._ia] \
+            - extents[:, self._ib]
+        np.maximum(gap, 0.0, out=gap)
+        lb_sq = np.einsum("npi,npi->np", gap, gap)  # (n, K)
+        margin = self._margin
+        undecided = (lb_sq <= 0.0) | (lb_sq < margin * margin)
+        rows, pairs = np.nonzero(undecided)
+        if rows.size == 0:
+            return ok
+        # Stage 2: separating axes. gap ≤ 0: overlap → collision; gap ≥ margin: fine.
+        boxes = self._pair_arrays(centres, rots, rows, pairs)
+        sat = boxdist.sat_max_gap(*boxes)
+        m = margin[pairs]
+        hit = sat <= 0.0
+        ok[rows[hit]] = False
+        open_ = (~hit) & (sat < m) & ok[rows]  # rows already invalid need no more work
+        if not np.any(open_):
+            return ok
+        rows, pairs, m = rows[open_], pairs[open_], m[open_]
+        boxes = tuple(x[open_] for x in boxes)
+        # Stage 3a: vertex-to-box distances are achieved distances (upper bound): < margin → hit.
+        upper = boxdist.vertex_distance(*boxes)
+        hit = upper < m
+        ok[rows[hit]] = False
+        open_ = (~hit) & ok[rows]
+        if not np.any(open_):
+            return ok
+        # Stage 3b: exact distance (adds the edge-edge pairs).
+        rows, m = rows[open_], m[open_]
+        boxes = tuple(x[open_] for x in boxes)
+        exact = boxdist.separated_distance(*boxes)
+        ok[rows[exact < m]] = False
+        return ok
+
+    # ------------------------------------------------------------------ public API
+    @staticmethod
+    def _batch(q) -> np.ndarray:
+        arr = np.asarray(q, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != 3:
+            raise ValueError(f"configurations must have shape (3,) or (N, 3), got {np.shape(q)}")
+        return arr
+
+    def valid(self, qs) -> np.ndarray:
+        """Validity of many configurations at once: bool array (N,) for qs of shape (N, 3)."""
+        qs = self._batch(qs)
+        self.checks += qs.shape[0]
+        ok = np.asarray(self.robot.within_limits(qs), dtype=bool).reshape(-1)
+        idx = np.nonzero(ok)[0]
+        for start in range(0, idx.size, self.chunk_size):
+            part = idx[start:start + self.chunk_size]
+            ok[part] = self._valid_chunk(qs[part])
+        return ok
+
+    def is_valid(self, q) -> bool:
+        """Validity of one configuration q (3,)."""
+        return bool(self.valid(np.asarray(q, dtype=float).reshape(1, -1))[0])
+
+    def edge(self, q1, q2, resolution: float) -> np.ndarray:
+        """The configurations checked for the straight edge q1 → q2 (see edge_configurations)."""
+        return edge_configurations(q1, q2, resolution)
+
+    def is_motion_valid(self, q1, q2, resolution: float) -> bool:
+        """True if every configuration of ``edge(q1, q2, resolution)`` is valid (one batch)."""
+        return bool(np.all(self.valid(self.edge(q1, q2, resolution))))
+
+    def signed_distances(self, q) -> list[tuple[str, str, str, float]]:
+        """Exact signed distance of every tested pair for one configuration.
+
+        Returns (robot link, other body, kind, distance in m) tuples, kind "obstacle" or "self";
+        negative distances are penetration depths. Joint limits are not looked at.
+        """
+        qs = self._batch(q)[:1]
+        if self._ia.size == 0:
+            return []
+        centres, rots = self._box_frames(qs)
+        k = self._ia.size
+        dist = boxdist.signed_distance(*self._pair_arrays(centres, rots, np.zeros(k, dtype=int),
+                                                          np.arange(k)))
+        return [(a, b, kind, float(d)) for (a, b, kind), d in zip(self.pairs, dist)]
+
+    def clearance(self, q) -> float:
+        """Minimum signed distance (m) of link1..link3 to the obstacles (inf with no obstacles)."""
+        values = [d for _a, _b, kind, d in self.signed_distances(q) if kind == "obstacle"]
+        return min(values) if values else math.inf
+
+    def clearances(self, qs) -> np.ndarray:
+        """Batched :meth:`clearance`: (N,) exact minimum obstacle distances for qs (N, 3)."""
+        qs = self._batch(qs)
+        pairs = np.nonzero(self._obstacle_pairs)[0]
+        out = np.full(qs.shape[0], math.inf)
+        if pairs.size == 0:
+            return out
+        step = max(1, self.chunk_size // 8)
+        for start in range(0, qs.shape[0], step):
+            part = qs[start:start + step]
+            centres, rots = self._box_frames(part)
+            rows = np.repeat(np.arange(part.shape[0]), pairs.size)
+            cols = np.tile(pairs, part.shape[0])
+            dist = boxdist.signed_distance(*self._pair_arrays(centres, rots, rows, cols))
+            out[start:start + part.shape[0]] = dist.reshape(part.shape[0], pairs.size).min(axis=1)
+        return out
+
+    def why_invalid(self, q) -> str:
+        """Why one configuration is invalid, in words; "" if it is valid.
+
+        e.g. "link3 is 0.020 m inside obstacle 1", "link2 is 0.042 m from obstacle 3 (clearance
+        0.100 m)", "link3 collides with link0", "joint2 out of limits (3.2000 not in [-3.14, 3.14])".
+        Several reasons are joined with "; ", the joint limits first, then the deepest contact.
+        """
+        qs = self._batch(q)[:1]
+        reasons = list(self.robot.limit_violations(qs[0]))
+        if reasons:
+            return "; ".join(reasons)
+        found = []
+        for (a, b, kind, d), m in zip(self.signed_distances(qs[0]), self._margin):
+            if d > 0.0 and d >= m:
+                continue
+            if kind == "self":
+                text = f"{a} collides with {b}"
+                if d < 0.0:
+                    text += f" ({-d:.3f} m deep)"
+            elif d < 0.0:
+                text = f"{a} is {-d:.3f} m inside {b}"
+            elif d == 0.0:
+                text = f"{a} touches {b}"
+            else:
+                text = f"{a} is {d:.3f} m from {b} (clearance {m:.3f} m)"
+            found.append((d, text))
+        found.sort(key=lambda item: item[0])
+        return "; ".join(text for _d, text in found)
+
+    def __repr__(self) -> str:
+        return (f"ArmCollisionChecker(scene={self.scene.name!r}, clearance={self.min_obs_dist}, "
+                f"self_collision={self.self_collision}, checks={self.checks})")
+
+
+class FclLoopChecker:
+    """A plain per-configuration python-fcl loop: the reference and the benchmark baseline.
+
+    For each configuration: forward kinematics, set the transforms of the fcl link boxes, then one
+    fcl query per pair, as the lab's planners do.
+
+    mode="collide": ``fcl.collide`` decides overlap (what fcl does right); if the boxes are apart
+        and the margin is positive, the exact ``boxdist`` distance decides the margin. This is the
+        independent reference the tests hold the batched checker to.
+    mode="distance": the lab's "proximity" checker: fcl signed distance < margin. Fast-ish but
+        inherits fcl issue #508 (some separations overestimated), so it is a speed baseline only.
+    """
+
+    def __init__(self, scene, robot: RobotModel | None = None, clearance: float = 0.1,
+                 self_collision: bool = True, mode: str = "collide"):
+        if mode not in ("collide", "distance"):
+            raise ValueError(f"mode must be 'collide' or 'distance', got {mode!r}")
+        self.robot = robot if robot is not None else load_robot()
+        self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
+        self.min_obs_dist = float(clearance)
+        self.mode = mode
+        self.checks = 0
+        boxes = {b.link: b for b in self.robot.link_boxes}
+        self._boxes = boxes
+        self._objects = {link: fcl.CollisionObject(fcl.Box(*box.size), fcl.Transform())
+                         for link, box in boxes.items()}
+        static = self.robot.link_box_poses(np.zeros(3))[0]
+        for i, box in enumerate(self.robot.link_boxes):
+            self._objects[box.link].setTransform(fcl.Transform(static[i, :3, :3], static[i, :3, 3]))
+        self._obstacles = [(b, fcl.CollisionObject(fcl.Box(*b.size), fcl.Transform(b.center)))
+                           for b in self.scene.boxes]
+        self._self_pairs = self.robot.self_collision_pairs() if self_collision else ()
+        self._moving = [b.link for b in self.robot.link_boxes
+                        if b.link not in self.robot.static_links]
+
+    def _place(self, q) -> dict[str, np.ndarray]:
+        poses = self.robot.link_box_poses(np.asarray(q, dtype=float))[0]
+        out = {}
+        for i, box in enumerate(self.robot.link_boxes):
+            out[box.link] = poses[i]
+            if box.link in self._moving:
+                self._objects[box.link].setTransform(fcl.Transform(poses[i, :3, :3], poses[i, :3, 3]))
+        return out
+
+    @staticmethod
+    def _collide(o1, o2) -> bool:
+        return fcl.collide(o1, o2, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+
+    def is_valid(self, q) -> bool:
+        """Validity of one configuration, one fcl call per pair."""
+        self.checks += 1
+        if not self.robot.within_limits(q):
+            return False
+        poses = self._place(q)
+        margin = self.min_obs_dist
+        for link in OBSTACLE_LINKS:
+            obj = self._objects[link]
+            for box, obs in self._obstacles:
+                if self.mode == "distance":
+                    request = fcl.DistanceRequest(enable_signed_distance=True)
+                    d = fcl.distance(obj, obs, request, fcl.DistanceResult())
+                    if d < margin or d <= 0.0:
+                        return False
+                    continue
+                if self._collide(obj, obs):
+                    return False
+                if margin > 0.0:
+                    pose = poses[link]
+                    d = boxdist.separated_distance(pose[:3, 3], pose[:3, :3],
+                                                   self._boxes[link].half_size, box.center,
+                                                   np.eye(3), box.half_size)
+                    if d < margin:
+                        return False
+        for a, b in self._self_pairs:
+            if self._collide(self._objects[a], self._objects[b]):
+                return False
+        return True
+
+    def valid(self, qs) -> np.ndarray:
+        """The loop over configurations (no batching on purpose)."""
+        return np.array([self.is_valid(q) for q in np.asarray(qs, dtype=float)], dtype=bool)

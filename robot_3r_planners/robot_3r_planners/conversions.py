@@ -1,0 +1,181 @@
+"""Conversions between ROS messages and the planners' plain values (numpy arrays).
+
+All message building and reading of the planner nodes lives here, so callbacks stay short and the
+conversions can be tested on their own:
+
+* :func:`joint_state_to_q`: sensor_msgs/JointState → start configuration, matched **by joint name**
+  (the lab's node took ``msg.position`` in message order, which breaks as soon as a publisher lists
+  the joints in another order or adds a gripper joint).
+* :func:`path_to_joint_trajectory`: joint-space path → trajectory_msgs/JointTrajectory, one point per
+  waypoint, timed so that no joint exceeds a fraction of its velocity limit.
+* :func:`joint_trajectory_to_path`: the inverse (joint order taken from the message's names).
+* :func:`ee_path_msg`: tool poses (4×4 transforms) → nav_msgs/Path.
+* :func:`densify_path`: extra configurations along each straight joint-space edge (for drawing the
+  end-effector curve the arm really traces between waypoints).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Pose, PoseStamped
+from nav_msgs.msg import Path
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+__all__ = [
+    "MissingJointsError",
+    "joint_state_to_q",
+    "segment_durations",
+    "duration_msg",
+    "duration_to_seconds",
+    "path_to_joint_trajectory",
+    "joint_trajectory_to_path",
+    "densify_path",
+    "rotation_to_quaternion",
+    "ee_path_msg",
+]
+
+#: Shortest duration given to a segment (s), so time_from_start strictly increases even when two
+#: consecutive waypoints coincide (a trajectory controller rejects equal times).
+MIN_SEGMENT_DURATION = 0.01
+
+
+class MissingJointsError(ValueError):
+    """A JointState lacks one of the arm's joints (or its position)."""
+
+
+def joint_state_to_q(msg: JointState, joint_names: Sequence[str]) -> np.ndarray:
+    """Positions of ``joint_names`` (in that order) from a JointState, matched by name."""
+    index = {name: i for i, name in enumerate(msg.name)}
+    missing = [name for name in joint_names if name not in index]
+    if missing:
+        raise MissingJointsError(
+            f"joint_states has no {', '.join(missing)} (it lists {list(msg.name)})")
+    if len(msg.position) < len(msg.name):
+        raise MissingJointsError(
+            f"joint_states lists {len(msg.name)} joints but only {len(msg.position)} positions")
+    q = np.array([msg.position[index[name]] for name in joint_names], dtype=float)
+    if not np.all(np.isfinite(q)):
+        raise MissingJointsError(f"joint_states has non-finite positions {q.tolist()}")
+    return q
+
+
+def duration_msg(seconds: float) -> Duration:
+    """builtin_interfaces/Duration from seconds (nanoseconds rounded, carried into sec)."""
+    total_ns = int(round(float(seconds) * 1e9))
+    return Duration(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
+
+
+def duration_to_seconds(duration: Duration) -> float:
+    return duration.sec + duration.nanosec * 1e-9
+
+
+def segment_durations(path: np.ndarray, velocity_limit: Sequence[float],
+                      scaling: float) -> np.ndarray:
+    """Duration of each path segment when every joint moves at most ``scaling · v_max``.
+
+    For segment k: T_k = max_j |q_{k+1,j} − q_{k,j}| / (scaling · v_max,j), at least
+    :data:`MIN_SEGMENT_DURATION`. Returns an array of ``len(path) − 1`` durations (s).
+    """
+    path = np.asarray(path, dtype=float)
+    speed = float(scaling) * np.asarray(velocity_limit, dtype=float)
+    if path.shape[0] < 2:
+        return np.zeros(0)
+    per_joint = np.abs(np.diff(path, axis=0)) / speed
+    return np.maximum(per_joint.max(axis=1), MIN_SEGMENT_DURATION)
+
+
+def path_to_joint_trajectory(path: np.ndarray, joint_names: Sequence[str],
+                             velocity_limit: Sequence[float], scaling: float = 0.5,
+                             stamp: Time | None = None,
+                             frame_id: str = "base_link") -> JointTrajectory:
+    """JointTrajectory with one point per waypoint; ``time_from_start`` from :func:`segment_durations`.
+
+    Only positions are filled in: a trajectory controller interpolates between the points. The
+    header stamp stays zero unless given (zero means "start now" to a controller).
+    """
+    path = np.asarray(path, dtype=float)
+    times = np.concatenate([[0.0], np.cumsum(segment_durations(path, velocity_limit, scaling))])
+    msg = JointTrajectory()
+    msg.header = Header(frame_id=frame_id)
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.joint_names = list(joint_names)
+    for q, t in zip(path, times):
+        msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q],
+                                               time_from_start=duration_msg(t)))
+    return msg
+
+
+def joint_trajectory_to_path(msg: JointTrajectory, joint_names: Sequence[str]) -> np.ndarray:
+    """Waypoints (N, len(joint_names)) of a JointTrajectory, columns matched by joint name."""
+    index = {name: i for i, name in enumerate(msg.joint_names)}
+    missing = [name for name in joint_names if name not in index]
+    if missing:
+        raise MissingJointsError(f"trajectory has no {', '.join(missing)}")
+    columns = [index[name] for name in joint_names]
+    return np.array([[point.positions[c] for c in columns] for point in msg.points], dtype=float)
+
+
+def densify_path(path: np.ndarray, step: float) -> np.ndarray:
+    """The path with configurations every ≤ ``step`` rad (Euclidean) along each straight edge.
+
+    Waypoints are kept exactly; an edge of length L gets ceil(L / step) sub-segments.
+    """
+    path = np.asarray(path, dtype=float)
+    if path.shape[0] < 2:
+        return path.copy()
+    pieces = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        count = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        t = np.arange(1, count + 1)[:, None] / count
+        pieces.append(a + t * (b - a))
+    return np.vstack(pieces)
+
+
+def rotation_to_quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of a 3×3 rotation matrix (Shepperd's method: the largest of
+    w, x, y, z is computed from the trace first, which keeps the square root well conditioned)."""
+    m = np.asarray(rotation, dtype=float)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > 0.0:
+        s = 2.0 * np.sqrt(trace + 1.0)
+        w, x = 0.25 * s, (m[2, 1] - m[1, 2]) / s
+        y, z = (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        w, x = (m[2, 1] - m[1, 2]) / s, 0.25 * s
+        y, z = (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        w, x = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s
+        y, z = 0.25 * s, (m[1, 2] + m[2, 1]) / s
+    else:
+        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        w, x = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s
+        y, z = (m[1, 2] + m[2, 1]) / s, 0.25 * s
+    q = np.array([x, y, z, w])
+    q /= np.linalg.norm(q)
+    if q[3] < 0.0:  # one canonical sign, so equal rotations give equal messages
+        q = -q
+    return tuple(float(v) for v in q)
+
+
+def ee_path_msg(transforms: np.ndarray, frame_id: str = "base_link",
+                stamp: Time | None = None) -> Path:
+    """nav_msgs/Path of tool poses given as (N, 4, 4) homogeneous transforms."""
+    header = Header(frame_id=frame_id)
+    if stamp is not None:
+        header.stamp = stamp
+    msg = Path(header=header)
+    for transform in np.asarray(transforms, dtype=float):
+        pose = Pose()
+        pose.position.x, pose.position.y, pose.position.z = (float(v) for v in transform[:3, 3])
+        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+         pose.orientation.w) = rotation_to_quaternion(transform[:3, :3])
+        msg.poses.append(PoseStamped(header=header, pose=pose))
+    return msg

@@ -1,0 +1,28 @@
+"""Planning core: problems, primitives, termination conditions, results and the planners.
+
+No ROS, no plotting: the nodes, benchmark and concept scripts import from here.
+"""
+from .informed import (InformedSampler, ellipsoid_centre, ellipsoid_transform, rotation_to_world_frame,
+                       sample_unit_ball)
+from .nearest import LinearNeighbors, kd_tree
+from .prm import PRM, PRMSettings, PRMStar, prm_star_k
+from .problem import (PlanningProblem, Primitives, Space, euclidean_space, make_primitives, se2_space,
+                      torus_space, unit_ball_volume)
+from .result import PlanResult, Status, path_cost
+from .rrt import RRT, RRTSettings
+from .rrt_star import InformedRRTStar, RRTStar, RRTStarSettings, rrt_star_gamma, rrt_star_k, rrt_star_radius
+from .termination import (SearchProgress, Termination, all_of, any_of, cost_threshold, exact_solution,
+                          iteration_limit, never, time_limit)
+
+__all__ = [
+    "InformedSampler", "ellipsoid_centre", "ellipsoid_transform", "rotation_to_world_frame", "sample_unit_ball",
+    "LinearNeighbors", "kd_tree",
+    "PRM", "PRMSettings", "PRMStar", "prm_star_k",
+    "PlanningProblem", "Primitives", "Space", "euclidean_space", "make_primitives", "se2_space", "torus_space",
+    "unit_ball_volume",
+    "PlanResult", "Status", "path_cost",
+    "RRT", "RRTSettings",
+    "InformedRRTStar", "RRTStar", "RRTStarSettings", "rrt_star_gamma", "rrt_star_k", "rrt_star_radius",
+    "SearchProgress", "Termination", "all_of", "any_of", "cost_threshold", "exact_solution", "iteration_limit",
+    "never", "time_limit",
+]

@@ -1,0 +1,211 @@
+"""PRM and PRM*: probabilistic roadmaps queried with A*.
+
+Papers:
+* L. E. Kavraki, P. Švestka, J.-C. Latombe, M. H. Overmars, "Probabilistic roadmaps for path
+  planning in high-dimensional configuration spaces", IEEE T-RA 12(4), 1996 (PRM).
+* S. Karaman, E. Frazzoli 2011, arXiv:1105.1186 (PRM*: k(n) = ⌈k_PRM · ln n⌉ with
+  k_PRM > e (1 + 1/d); OMPL uses k_PRM = e (1 + 1/d), plain PRM uses a fixed k = 10).
+
+Steps (repeated in batches until a path exists or the termination condition says stop):
+
+1. ``sample``   draw a batch of states, keep the valid ones (one batched validity call)
+2. ``connect``  link each new vertex to its k nearest vertices (or all within ``radius``), found with
+                a scipy ``cKDTree`` in the space's metric (wrapped angles are periodic), when the
+                straight edge is free; all candidate edges of a batch are checked together
+3. ``query``    A* over the roadmap from the start vertex to the goal vertex, heuristic = distance
+                to the goal (admissible: the metric is a lower bound of any path's length)
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from .graph_search import astar_graph
+from .nearest import kd_coordinates, kd_tree
+from .problem import PlanningProblem, Primitives
+from .result import PlanResult, Status
+from .termination import SearchProgress, Termination, as_termination
+
+__all__ = ["prm_star_k", "PRMSettings", "PRM", "PRMStar"]
+
+
+def prm_star_k(n: int, d: int) -> int:
+    """PRM* neighbour count k(n) = ⌈e (1 + 1/d) ln n⌉ (Karaman & Frazzoli 2011; OMPL PRMstar)."""
+    return int(math.ceil(math.e * (1.0 + 1.0 / d) * math.log(max(n, 2))))
+
+
+@dataclass(frozen=True)
+class PRMSettings:
+    #: "k_nearest" (fixed k), "radius" (all within ``radius``) or "star" (k from :func:`prm_star_k`)
+    connection: str = "k_nearest"
+    k: int = 10
+    radius: float = 1.0
+    #: states drawn per growth step
+    batch_size: int = 200
+    #: stop at the first roadmap path (else grow until the termination condition)
+    stop_at_first_solution: bool = True
+
+    def __post_init__(self):
+        if self.connection not in ("k_nearest", "radius", "star"):
+            raise ValueError(f"connection must be 'k_nearest', 'radius' or 'star', got {self.connection!r}")
+        if self.k < 1 or self.batch_size < 1 or not self.radius > 0:
+            raise ValueError("k and batch_size must be >= 1 and radius > 0")
+
+    def replace(self, **changes) -> "PRMSettings":
+        return dataclasses.replace(self, **changes)
+
+
+class PRM:
+    """Multi-batch PRM over the primitives; vertex 0 is the start, vertex 1 the goal."""
+
+    name = "PRM"
+
+    def __init__(self, problem: PlanningProblem, primitives: Primitives,
+                 settings: Optional[PRMSettings] = None, rng=None, **overrides):
+        if problem.dimension != primitives.dimension:
+            raise ValueError("problem and primitives have different dimensions")
+        self.problem = problem
+        self.primitives = primitives
+        self.settings = (settings or PRMSettings()).replace(**overrides)
+        self.rng = np.random.default_rng(rng)
+        d = primitives.dimension
+        self.states = np.empty((0, d))
+        self.adjacency: List[List[Tuple[int, float]]] = []
+        self._tried = set()  # vertex pairs whose edge was already checked
+        self.num_edges = 0
+        self.samples_drawn = 0
+
+    # -- the named steps -----------------------------------------------------------------------
+    def sample(self, n: int) -> np.ndarray:
+        """Step 1: n uniform states, the invalid ones dropped."""
+        candidates = self.primitives.space.sample_many(self.rng, n)
+        self.samples_drawn += n
+        return candidates[self.primitives.valid(candidates)]
+
+    def _neighbour_count(self) -> int:
+        if self.settings.connection == "star":
+            return prm_star_k(len(self.states), self.primitives.dimension)
+        return self.settings.k
+
+    def connect(self, first_new: int) -> int:
+        """Step 2: try edges from the vertices first_new… to their neighbours; returns edges added."""
+        space = self.primitives.space
+        tree = kd_tree(space, self.states)
+        queries, _ = kd_coordinates(space, self.states[first_new:])
+        pairs = []
+        if self.settings.connection == "radius":
+            neighbour_lists = tree.query_ball_point(queries, self.settings.radius)
+        else:
+            k = min(self._neighbour_count() + 1, len(self.states))  # +1: a vertex finds itself
+            _, idx = tree.query(queries, k=k)
+            neighbour_lists = np.atleast_2d(idx).reshape(len(queries), -1).tolist()
+        for offset, neighbours in enumerate(neighbour_lists):
+            v = first_new + offset
+            for w in neighbours:
+                w = int(w)
+                if w == v or w >= len(self.states):
+                    continue
+                key = (v, w) if v < w else (w, v)
+                if key not in self._tried:
+                    self._tried.add(key)
+                    pairs.append(key)
+        if not pairs:
+            return 0
+        pairs = np.asarray(pairs, int)
+        added = 0
+        for chunk in np.array_split(pairs, max(1, len(pairs) // 512)):  # bounded batch size
+            a, b = self.states[chunk[:, 0]], self.states[chunk[:, 1]]
+            free = self.primitives.motions_valid(a, b)
+            for (v, w), ok in zip(chunk.tolist(), free.tolist()):
+                if ok:
+                    cost = self.primitives.distance(self.states[v], self.states[w])
+                    self.adjacency[v].append((w, cost))
+                    self.adjacency[w].append((v, cost))
+                    added += 1
+        self.num_edges += added
+        return added
+
+    def add_vertices(self, states: np.ndarray) -> None:
+        first_new = len(self.states)
+        self.states = np.vstack([self.states, states])
+        self.adjacency.extend([] for _ in range(len(states)))
+        self.connect(first_new)
+
+    def query(self):
+        """Step 3: A* from vertex 0 (start) to vertex 1 (goal); (vertex list or None, cost)."""
+        goal = self.problem.goal
+        space = self.primitives.space
+
+        def heuristic(v: int) -> float:
+            return space.distance(self.states[v], goal)
+
+        path, cost, _ = astar_graph(self.adjacency, 0, 1, heuristic)
+        return path, cost
+
+    # -- driver --------------------------------------------------------------------------------
+    def solve(self, termination: Termination) -> PlanResult:
+        termination = as_termination(termination)
+        start_time = time.perf_counter()
+        progress = SearchProgress(start_time=start_time)
+        termination.start(progress)
+        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
+        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
+        status, message = Status.TIMEOUT, "no roadmap path before the termination condition (timeout)"
+        best_vertices = None
+        if not self.primitives.is_valid(self.problem.start):
+            status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
+        elif not self.primitives.is_valid(self.problem.goal):
+            status, message = Status.INVALID_GOAL, "goal configuration is invalid (in collision or out of bounds)"
+        else:
+            if len(self.states) == 0:
+                self.add_vertices(np.vstack([self.problem.start, self.problem.goal]))
+            best_vertices, cost = self.query()
+            while best_vertices is None or not self.settings.stop_at_first_solution:
+                if termination():
+                    break
+                progress.iterations += 1  # one growth batch
+                self.add_vertices(self.sample(self.settings.batch_size))
+                vertices, cost = self.query()
+                if vertices is not None and cost < progress.best_cost - 1e-12:
+                    now = time.perf_counter() - start_time
+                    if not progress.solved:
+                        result.time_first_solution = now
+                        result.iterations_first_solution = progress.iterations
+                        result.cost_first_solution = cost
+                    progress.solved, progress.best_cost = True, cost
+                    result.progress.append((now, progress.iterations, cost))
+                    best_vertices = vertices
+            if best_vertices is not None:
+                status, message = Status.EXACT_SOLUTION, "solved"
+                result.path = self.states[best_vertices].copy()
+                result.cost = float(sum(self.primitives.distance(a, b)
+                                        for a, b in zip(result.path[:-1], result.path[1:])))
+                if math.isnan(result.time_first_solution):  # found before any growth
+                    result.time_first_solution = time.perf_counter() - start_time
+                    result.iterations_first_solution = 0
+                    result.cost_first_solution = result.cost
+        result.status = status
+        result.message = message
+        result.time = time.perf_counter() - start_time
+        result.iterations = progress.iterations
+        result.graph_states = len(self.states)
+        result.graph_motions = self.num_edges
+        result.state_checks = self.primitives.state_checks - checks0[0]
+        result.motion_checks = self.primitives.motion_checks - checks0[1]
+        return result
+
+
+class PRMStar(PRM):
+    """PRM* = PRM with k(n) = ⌈e (1 + 1/d) ln n⌉ neighbours (a preset)."""
+
+    name = "PRMstar"
+
+    def __init__(self, problem: PlanningProblem, primitives: Primitives,
+                 settings: Optional[PRMSettings] = None, rng=None, **overrides):
+        preset = (settings or PRMSettings()).replace(connection="star")
+        super().__init__(problem, primitives, preset, rng, **overrides)

@@ -1,0 +1,344 @@
+"""Planning problem and primitives: the only things a planner knows about the world.
+
+The split follows OMPL's vocabulary:
+
+* :class:`Space` plays the role of a ``StateSpace``: bounds, metric (``distance``), interpolation,
+  uniform sampling and the measure (volume) used by the RRT* radius rule. Some coordinates may be
+  angles that wrap around (a torus for a 2-link arm, the heading of an R^2 x S^1 body); distance
+  and interpolation then take the short way round.
+* :class:`Primitives` adds validity: ``is_valid(q)`` (OMPL ``StateValidityChecker``) and
+  ``is_motion_valid(a, b)`` (OMPL ``DiscreteMotionValidator``: the straight local path is checked
+  at a fixed ``resolution``), with batched variants so that a collision checker that checks many
+  configurations at once (the 3R arm's) is called once per edge, or once per *set* of edges.
+* :class:`PlanningProblem` is data only: start, goal, bounds and a goal tolerance.
+
+Nothing here knows about robots, ROS or plotting; ``robot_3r_planners.arm_problem`` binds the arm's
+collision checker to these primitives.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+__all__ = [
+    "PlanningProblem",
+    "Space",
+    "Primitives",
+    "euclidean_space",
+    "torus_space",
+    "se2_space",
+    "make_primitives",
+    "unit_ball_volume",
+]
+
+
+def unit_ball_volume(d: int) -> float:
+    """Volume ζ_d of the unit d-ball, ζ_d = π^(d/2) / Γ(d/2 + 1)."""
+    return math.pi ** (d / 2.0) / math.gamma(d / 2.0 + 1.0)
+
+
+def _as_vector(values, name: str, dimension: Optional[int] = None) -> np.ndarray:
+    array = np.asarray(values, dtype=float).reshape(-1)
+    if dimension is not None and array.shape != (dimension,):
+        raise ValueError(f"{name} must have {dimension} values, got {array.size}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {array.tolist()}")
+    return array
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """Start, goal and bounds of one query.
+
+    ``goal_tolerance`` > 0 makes the goal a ball: any tree state within that distance of ``goal``
+    counts as reaching it (the returned path still ends exactly at ``goal``).
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    goal_tolerance: float = 0.0
+
+    def __post_init__(self):
+        lower = _as_vector(self.lower, "lower")
+        d = lower.size
+        upper = _as_vector(self.upper, "upper", d)
+        if np.any(upper <= lower):
+            raise ValueError("every upper bound must exceed its lower bound")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+        object.__setattr__(self, "start", _as_vector(self.start, "start", d))
+        object.__setattr__(self, "goal", _as_vector(self.goal, "goal", d))
+        if not (self.goal_tolerance >= 0.0 and math.isfinite(self.goal_tolerance)):
+            raise ValueError("goal_tolerance must be a finite value >= 0")
+
+    @property
+    def dimension(self) -> int:
+        return self.lower.size
+
+
+class Space:
+    """A box of R^d in which selected coordinates are angles that wrap around.
+
+    Parameters
+    ----------
+    lower, upper:
+        Bounds per coordinate. For a wrapped coordinate they are one period, e.g. (-π, π).
+    wrapped:
+        Boolean mask of the coordinates that wrap (period ``upper - lower``).
+    weights:
+        Per-coordinate metric weights, distance = ‖w ⊙ Δ‖₂ with Δ the (shortest) difference.
+        The default is the plain Euclidean metric.
+    """
+
+    def __init__(self, lower, upper, wrapped=None, weights=None):
+        self.lower = _as_vector(lower, "lower")
+        self.dimension = self.lower.size
+        self.upper = _as_vector(upper, "upper", self.dimension)
+        if np.any(self.upper <= self.lower):
+            raise ValueError("every upper bound must exceed its lower bound")
+        self.wrapped = (np.zeros(self.dimension, bool) if wrapped is None
+                        else np.asarray(wrapped, bool).reshape(self.dimension))
+        self.weights = (np.ones(self.dimension) if weights is None
+                        else _as_vector(weights, "weights", self.dimension))
+        if np.any(self.weights <= 0):
+            raise ValueError("metric weights must be > 0")
+        self.period = np.where(self.wrapped, self.upper - self.lower, 0.0)
+        self._any_wrapped = bool(self.wrapped.any())
+        self._unit_weights = bool(np.all(self.weights == 1.0))
+
+    # -- metric ---------------------------------------------------------------------------------
+    @property
+    def is_euclidean(self) -> bool:
+        """True for a plain box of R^d (no wrapping, unit weights): ellipsoid sampling applies."""
+        return not self._any_wrapped and self._unit_weights
+
+    def difference(self, a, b) -> np.ndarray:
+        """Shortest coordinate difference b − a (wrapped coordinates go the short way round).
+
+        Works on broadcastable arrays, e.g. ``a`` (N, d) and ``b`` (d,).
+        """
+        delta = np.asarray(b, float) - np.asarray(a, float)
+        if self._any_wrapped:
+            period = self.period
+            wrapped_delta = delta - period * np.round(delta / np.where(self.wrapped, period, 1.0))
+            delta = np.where(self.wrapped, wrapped_delta, delta)
+        return delta
+
+    def distance(self, a, b) -> float:
+        """Distance between two states."""
+        delta = self.difference(a, b)
+        if not self._unit_weights:
+            delta = delta * self.weights
+        return float(math.sqrt(float(np.dot(delta, delta))))
+
+    def distances(self, states: np.ndarray, q) -> np.ndarray:
+        """Distances from every row of ``states`` (N, d) to ``q`` (vectorised, for nearest search)."""
+        delta = self.difference(states, q)
+        if not self._unit_weights:
+            delta = delta * self.weights
+        return np.sqrt(np.einsum("ij,ij->i", delta, delta))
+
+    def wrap(self, q) -> np.ndarray:
+        """Map wrapped coordinates back into [lower, upper)."""
+        q = np.asarray(q, float)
+        if not self._any_wrapped:
+            return q
+        shifted = self.lower + np.mod(q - self.lower, np.where(self.wrapped, self.period, 1.0))
+        return np.where(self.wrapped, shifted, q)
+
+    def interpolate(self, a, b, t):
+        """State at fraction ``t`` ∈ [0, 1] of the way from ``a`` to ``b`` (short way for angles).
+
+        ``t`` may be an array of shape (K,), giving K states (K, d).
+        """
+        a = np.asarray(a, float)
+        delta = self.difference(a, b)
+        t = np.asarray(t, float)
+        if t.ndim == 0:
+            return self.wrap(a + float(t) * delta)
+        return self.wrap(a[None, :] + t[:, None] * delta[None, :])
+
+    def steer(self, a, b, max_distance: float) -> np.ndarray:
+        """Move from ``a`` toward ``b`` by at most ``max_distance`` (RRT's "extend")."""
+        d = self.distance(a, b)
+        if d <= max_distance:
+            return np.array(b, float, copy=True)
+        return self.interpolate(a, b, max_distance / d)
+
+    # -- sampling and measure -------------------------------------------------------------------
+    def contains(self, q) -> bool:
+        q = np.asarray(q, float)
+        return bool(np.all(np.isfinite(q)) and np.all(q >= self.lower) and np.all(q <= self.upper))
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """Uniform sample of the box."""
+        return rng.uniform(self.lower, self.upper)
+
+    def sample_many(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return rng.uniform(self.lower, self.upper, size=(int(n), self.dimension))
+
+    def enforce_bounds(self, q) -> np.ndarray:
+        """Clip bounded coordinates into the box and wrap the angles (OMPL ``enforceBounds``)."""
+        return self.wrap(np.where(self.wrapped, q, np.clip(q, self.lower, self.upper)))
+
+    @property
+    def measure(self) -> float:
+        """Lebesgue measure μ(X) of the space in metric units (product of weighted side lengths)."""
+        return float(np.prod((self.upper - self.lower) * self.weights))
+
+    @property
+    def maximum_extent(self) -> float:
+        """Largest possible distance between two states (OMPL ``getMaximumExtent``)."""
+        sides = np.where(self.wrapped, 0.5, 1.0) * (self.upper - self.lower) * self.weights
+        return float(np.linalg.norm(sides))
+
+    def edge_states(self, a, b, resolution: float) -> np.ndarray:
+        """States checked along the straight local path a → b, excluding ``a``, including ``b``.
+
+        n = ⌈d(a, b) / resolution⌉ equal steps (OMPL DiscreteMotionValidator: every step ≤ the
+        resolution), so the states are at t = 1/n, 2/n, …, 1.
+        """
+        d = self.distance(a, b)
+        n = max(1, int(math.ceil(d / resolution - 1e-9)))
+        return self.interpolate(a, b, np.arange(1, n + 1) / n)
+
+
+def euclidean_space(lower, upper) -> Space:
+    """A box of R^d with the Euclidean metric (the 3R arm's joint space: limits ±3.14 rad)."""
+    return Space(lower, upper)
+
+
+def torus_space(dimension: int, lower: float = -math.pi, upper: float = math.pi) -> Space:
+    """The flat torus (S^1)^d of d continuous joints, e.g. a 2-link arm without joint limits."""
+    return Space(np.full(dimension, lower), np.full(dimension, upper), wrapped=np.ones(dimension, bool))
+
+
+def se2_space(lower_xy: Sequence[float], upper_xy: Sequence[float], heading_weight: float = 1.0) -> Space:
+    """R^2 × S^1 (x, y, θ) of a planar rigid body; θ wraps in [-π, π) with metric weight ``heading_weight``."""
+    lower = [lower_xy[0], lower_xy[1], -math.pi]
+    upper = [upper_xy[0], upper_xy[1], math.pi]
+    return Space(lower, upper, wrapped=[False, False, True], weights=[1.0, 1.0, heading_weight])
+
+
+@dataclass
+class Primitives:
+    """The callbacks a planner uses, with counters of the collision checks it made.
+
+    Build it with :func:`make_primitives`. ``valid_batch(Q (N, d)) -> bool (N,)`` is the one
+    validity callback; single-state and edge checks are expressed through it so that one call
+    checks a whole edge (or several edges) at once.
+    """
+
+    space: Space
+    valid_batch: Callable[[np.ndarray], np.ndarray]
+    resolution: float = 0.1
+    #: optional ``edge_fn(a, b, resolution) -> (K, d)`` states checked on the edge a → b (``a``
+    #: excluded); the default is :meth:`Space.edge_states` (steps ≤ resolution in the metric)
+    edge_fn: Optional[Callable[[np.ndarray, np.ndarray, float], np.ndarray]] = None
+    #: number of states handed to the validity checker
+    state_checks: int = field(default=0)
+    #: number of local paths (edges) checked
+    motion_checks: int = field(default=0)
+
+    @property
+    def dimension(self) -> int:
+        return self.space.dimension
+
+    # -- metric passthroughs (planners call these, not the space directly) ----------------------
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return self.space.sample(rng)
+
+    def distance(self, a, b) -> float:
+        return self.space.distance(a, b)
+
+    def distances(self, states, q) -> np.ndarray:
+        return self.space.distances(states, q)
+
+    def interpolate(self, a, b, t):
+        return self.space.interpolate(a, b, t)
+
+    def steer(self, a, b, max_distance: float) -> np.ndarray:
+        return self.space.steer(a, b, max_distance)
+
+    # -- validity --------------------------------------------------------------------------------
+    def valid(self, states: np.ndarray) -> np.ndarray:
+        """Batched state validity, bounds included."""
+        states = np.atleast_2d(np.asarray(states, float))
+        self.state_checks += len(states)
+        inside = np.all((states >= self.space.lower) & (states <= self.space.upper), axis=1)
+        result = np.zeros(len(states), bool)
+        if inside.any():
+            result[inside] = np.asarray(self.valid_batch(states[inside]), bool).reshape(-1)
+        return result
+
+    def is_valid(self, q) -> bool:
+        return bool(self.valid(np.asarray(q, float)[None, :])[0])
+
+    def is_motion_valid(self, a, b) -> bool:
+        """Straight local path a → b checked at ``resolution`` (``a`` is assumed valid)."""
+        self.motion_checks += 1
+        return bool(np.all(self.valid(self.edge_states(a, b))))
+
+    def edge_states(self, a, b) -> np.ndarray:
+        """States checked along a → b (``a`` excluded, ``b`` included)."""
+        if self.edge_fn is not None:
+            return self.edge_fn(a, b, self.resolution)
+        return self.space.edge_states(a, b, self.resolution)
+
+    def motions_valid(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Several edges in one validity call: result[i] tells whether starts[i] → ends[i] is free."""
+        starts = np.atleast_2d(starts)
+        ends = np.atleast_2d(ends)
+        if len(starts) == 0:
+            return np.zeros(0, bool)
+        if len(ends) == 1 and len(starts) > 1:
+            ends = np.repeat(ends, len(starts), axis=0)
+        if len(starts) == 1 and len(ends) > 1:
+            starts = np.repeat(starts, len(ends), axis=0)
+        self.motion_checks += len(starts)
+        pieces = [self.edge_states(a, b) for a, b in zip(starts, ends)]
+        counts = np.fromiter((len(p) for p in pieces), int, len(pieces))
+        ok = self.valid(np.concatenate(pieces, axis=0))
+        offsets = np.concatenate(([0], np.cumsum(counts)[:-1]))
+        return np.logical_and.reduceat(ok, offsets)
+
+    def path_valid(self, path: np.ndarray) -> bool:
+        """Every state and every edge of a path (K, d) is valid at this resolution."""
+        path = np.atleast_2d(path)
+        if not self.is_valid(path[0]):
+            return False
+        if len(path) == 1:
+            return True
+        return bool(np.all(self.motions_valid(path[:-1], path[1:])))
+
+    def reset_counters(self) -> None:
+        self.state_checks = 0
+        self.motion_checks = 0
+
+
+def make_primitives(space: Space, is_valid: Optional[Callable[[np.ndarray], bool]] = None,
+                    valid_batch: Optional[Callable[[np.ndarray], np.ndarray]] = None,
+                    resolution: float = 0.1, edge_fn=None) -> Primitives:
+    """Bundle a space with a validity checker.
+
+    Give ``valid_batch(Q) -> bool (N,)`` when the checker is vectorised (preferred), else
+    ``is_valid(q) -> bool``; with neither, every state inside the bounds is free.
+    ``resolution`` is the longest step between two checked states of an edge, in metric units.
+    """
+    if not (resolution > 0 and math.isfinite(resolution)):
+        raise ValueError(f"resolution must be > 0, got {resolution}")
+    if valid_batch is None:
+        if is_valid is None:
+            def valid_batch(states):
+                return np.ones(len(states), bool)
+        else:
+            point_check = is_valid
+
+            def valid_batch(states):
+                return np.fromiter((bool(point_check(q)) for q in states), bool, len(states))
+    return Primitives(space=space, valid_batch=valid_batch, resolution=float(resolution), edge_fn=edge_fn)

@@ -1,0 +1,163 @@
+"""RRT, the rapidly-exploring random tree.
+
+Paper: S. M. LaValle, "Rapidly-exploring random trees: a new tool for path planning",
+TR 98-11, Computer Science Dept., Iowa State University, 1998.
+
+One iteration:
+
+1. ``sample``           q_rand, uniform or goal-biased (manual eq. (2); σ = 0 is OMPL's goal_bias)
+2. ``nearest``          q_nearest = argmin_v d(v, q_rand)
+3. ``steer``            q_new = q_nearest moved toward q_rand by at most η (``expand_dist``)
+4. ``add``              if the edge q_nearest → q_new is free, q_new joins the tree
+5. ``try_connect_goal`` a free straight edge q_new → goal within ``goal_connect_dist`` ends the search
+
+Distances and steering come from the primitives, so on a torus (a 2-link arm) or on R² × S¹ the tree
+grows the short way round the angles. RRT is not asymptotically optimal (Karaman & Frazzoli 2011):
+it returns the first path it finds.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .problem import PlanningProblem, Primitives
+from .result import PlanResult, Status
+from .sampling import GoalBiasedSampler, UniformSampler
+from .termination import SearchProgress, Termination, as_termination
+from .tree import Tree
+
+__all__ = ["RRTSettings", "RRT"]
+
+
+@dataclass(frozen=True)
+class RRTSettings:
+    #: η, the longest edge a steer produces (OMPL ``range``)
+    expand_dist: float = 0.3
+    #: goal-biased sampling, manual eq. (2)
+    use_goal_biased_sampling: bool = True
+    #: ε of eq. (2) (OMPL's default goal_bias is 0.05)
+    goal_sample_rate: float = 0.05
+    #: σ of eq. (2); 0 samples the goal itself
+    goal_noise_sigma: float = 0.0
+    #: how far from the goal a vertex may connect to it straight (None → expand_dist)
+    goal_connect_dist: Optional[float] = None
+    #: try the straight start → goal edge first
+    connect_start_to_goal: bool = True
+
+    def __post_init__(self):
+        if not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
+            raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
+        if self.goal_connect_dist is not None and not self.goal_connect_dist > 0:
+            raise ValueError("goal_connect_dist must be > 0")
+
+    def replace(self, **changes) -> "RRTSettings":
+        return dataclasses.replace(self, **changes)
+
+
+class RRT:
+    """LaValle's RRT; ``solve(termination)`` returns at the first path or when told to stop."""
+
+    name = "RRT"
+
+    def __init__(self, problem: PlanningProblem, primitives: Primitives,
+                 settings: Optional[RRTSettings] = None, rng=None, **overrides):
+        if problem.dimension != primitives.dimension:
+            raise ValueError("problem and primitives have different dimensions")
+        self.problem = problem
+        self.primitives = primitives
+        self.settings = (settings or RRTSettings()).replace(**overrides)
+        self.rng = np.random.default_rng(rng)
+        space = primitives.space
+        s = self.settings
+        self.sampler = (GoalBiasedSampler(space, problem.goal, s.goal_sample_rate, s.goal_noise_sigma)
+                        if s.use_goal_biased_sampling else UniformSampler(space))
+        self.goal_connect_dist = s.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
+        self.tree = Tree(space, problem.start)
+        self.goal_vertex = -1
+        self.goal_edge = 0.0
+
+    # -- the named steps -----------------------------------------------------------------------
+    def sample(self) -> np.ndarray:
+        return self.sampler.sample(self.rng)
+
+    def nearest(self, q_rand) -> int:
+        return self.tree.nn.nearest(q_rand)
+
+    def steer(self, i_nearest: int, q_rand) -> np.ndarray:
+        return self.primitives.steer(self.tree.state(i_nearest), q_rand, self.settings.expand_dist)
+
+    def add(self, i_nearest: int, q_new) -> int:
+        """Add q_new under q_nearest if the edge is free; -1 otherwise."""
+        q_nearest = self.tree.state(i_nearest)
+        if not self.primitives.is_motion_valid(q_nearest, q_new):
+            return -1
+        cost = self.tree.cost[i_nearest] + self.primitives.distance(q_nearest, q_new)
+        return self.tree.add(q_new, i_nearest, cost)
+
+    def try_connect_goal(self, i: int, max_distance: Optional[float] = None) -> bool:
+        q = self.tree.state(i)
+        d = self.primitives.distance(q, self.problem.goal)
+        if d <= max(self.problem.goal_tolerance, 1e-12):
+            self.goal_vertex, self.goal_edge = i, 0.0
+            return True
+        limit = self.goal_connect_dist if max_distance is None else max_distance
+        if d <= limit and self.primitives.is_motion_valid(q, self.problem.goal):
+            self.goal_vertex, self.goal_edge = i, d
+            return True
+        return False
+
+    def iterate(self) -> bool:
+        q_rand = self.sample()
+        i_nearest = self.nearest(q_rand)
+        q_new = self.steer(i_nearest, q_rand)
+        i_new = self.add(i_nearest, q_new)
+        return i_new >= 0 and self.try_connect_goal(i_new)
+
+    # -- driver --------------------------------------------------------------------------------
+    def solve(self, termination: Termination) -> PlanResult:
+        termination = as_termination(termination)
+        start_time = time.perf_counter()
+        progress = SearchProgress(start_time=start_time)
+        termination.start(progress)
+        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
+        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
+        status = None
+        if not self.primitives.is_valid(self.problem.start):
+            status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
+        elif not self.primitives.is_valid(self.problem.goal):
+            status, message = Status.INVALID_GOAL, "goal configuration is invalid (in collision or out of bounds)"
+        else:
+            direct = math.inf if self.settings.connect_start_to_goal else None
+            solved = self.goal_vertex >= 0 or self.try_connect_goal(0, direct)
+            while not solved:
+                if termination():
+                    break
+                progress.iterations += 1
+                solved = self.iterate()
+            if solved:
+                status, message = Status.EXACT_SOLUTION, "solved"
+                path = self.tree.path_to(self.goal_vertex)
+                if self.goal_edge > 0.0:
+                    path = np.vstack([path, self.problem.goal])
+                result.path = path
+                result.cost = float(self.tree.cost[self.goal_vertex] + self.goal_edge)
+                result.time_first_solution = time.perf_counter() - start_time
+                result.iterations_first_solution = progress.iterations
+                result.cost_first_solution = result.cost
+                result.progress.append((result.time_first_solution, progress.iterations, result.cost))
+            else:
+                status, message = Status.TIMEOUT, "no solution before the termination condition (timeout)"
+        result.status = status
+        result.message = message
+        result.time = time.perf_counter() - start_time
+        result.iterations = progress.iterations
+        result.graph_states = len(self.tree)
+        result.graph_motions = self.tree.num_edges
+        result.state_checks = self.primitives.state_checks - checks0[0]
+        result.motion_checks = self.primitives.motion_checks - checks0[1]
+        return result

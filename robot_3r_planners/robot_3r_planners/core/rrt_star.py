@@ -1,0 +1,461 @@
+"""RRT* and Informed RRT*.
+
+Papers:
+* S. Karaman, E. Frazzoli, "Sampling-based algorithms for optimal motion planning",
+  IJRR 30(7), 2011, arXiv:1105.1186 (RRT*, the shrinking r-disc neighbourhood).
+* J. D. Gammell, S. S. Srinivasa, T. D. Barfoot, "Informed RRT*", IROS 2014, arXiv:1404.2334
+  (direct sampling of the ellipsoidal informed set once a solution exists; see ``informed.py``).
+
+One iteration of :class:`RRTStar` runs the named steps of the lab manual / OMPL:
+
+1. ``sample``           q_rand: uniform, goal-biased (manual eq. (2)) or informed (eqs. (3)–(5))
+2. ``nearest``          q_nearest = argmin_v ‖v − q_rand‖
+3. ``steer``            q_new = q_nearest moved toward q_rand by at most η (``expand_dist``)
+4. ``choose_parent``    among the vertices within r(n) of q_new, the one giving the lowest
+                        cost-to-come cost(v) + ‖v − q_new‖ over a collision-free edge; candidates
+                        are sorted by that cost and checked lazily, results cached
+5. ``add``              q_new joins the tree under that parent
+6. ``rewire``           every neighbour v with cost(q_new) + ‖q_new − v‖ < cost(v) and a free edge
+                        gets q_new as its parent; the cost change is pushed down v's subtree
+7. ``try_connect_goal`` a free straight edge q_new → goal within ``goal_connect_dist`` (the lab's
+                        rule uses η) makes q_new a goal parent
+8. ``prune``            (informed) vertices that cannot be on a better path, cost(v) + ‖v − goal‖
+                        > c_best, are removed with their subtrees
+
+The best cost is recomputed from all goal parents every iteration, so improvements that a rewire
+makes to an existing goal path shrink c_best at once (PythonRobotics only looked at new vertices).
+
+:class:`InformedRRTStar` is a preset of :class:`RRTStar` (informed sampling + pruning switched on),
+in the way OMPL's ``InformedRRTstar`` only configures ``RRTstar``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from typing import Dict, Optional
+
+import numpy as np
+
+from .informed import InformedSampler
+from .problem import PlanningProblem, Primitives, unit_ball_volume
+from .result import PlanResult, Status
+from .sampling import GoalBiasedSampler, UniformSampler
+from .termination import SearchProgress, Termination, as_termination
+from .tree import Tree
+
+__all__ = [
+    "rrt_star_gamma",
+    "rrt_star_radius",
+    "rrt_star_k",
+    "RRTStarSettings",
+    "RRTStar",
+    "InformedRRTStar",
+]
+
+
+def rrt_star_gamma(d: int, measure: float, rewire_factor: float = 1.1) -> float:
+    """γ of the r-disc rule from the space's measure (OMPL ``RRTstar::calculateRewiringLowerBounds``).
+
+    γ = rewire_factor · (2 (1 + 1/d) · μ(X) / ζ_d)^(1/d), with ζ_d the unit d-ball volume.
+    Karaman & Frazzoli 2011 (arXiv:1105.1186) require γ > (2 (1 + 1/d))^(1/d) (μ(X_free)/ζ_d)^(1/d)
+    for RRT*; OMPL uses μ(X) (an upper bound of μ(X_free)) and ``rewire_factor`` 1.1 as margin.
+    (Solovey et al., ICRA 2020, show the tree proof needs a larger constant: keep rewire_factor ≥ 1.)
+    """
+    return rewire_factor * (2.0 * (1.0 + 1.0 / d) * measure / unit_ball_volume(d)) ** (1.0 / d)
+
+
+def rrt_star_radius(n: int, d: int, *, max_radius: float = math.inf,
+                    connect_circle_dist: Optional[float] = None, measure: Optional[float] = None,
+                    rewire_factor: float = 1.1) -> float:
+    """Neighbour radius r(n) of RRT* for a tree of n vertices in d dimensions.
+
+    Both forms are r(n) = min(γ · (ln n / n)^(1/d), η), with n = |V| + 1 (the vertex about to be
+    added counts, as in PythonRobotics and OMPL) and η = ``max_radius`` (the steer range):
+
+    * the lab's form (``connect_circle_dist`` given): γ = connect_circle_dist, the lab's
+      ``rrts_connect_circle_dist`` (default 20); the lab returns η while n ≤ 1
+      (PythonRobotics ``RRTStar.find_near_nodes``, with the exponent 1/d instead of its ½);
+    * the measure form (``measure`` given): γ = :func:`rrt_star_gamma` (d, μ, rewire_factor),
+      Karaman & Frazzoli 2011 / OMPL.
+    """
+    if (connect_circle_dist is None) == (measure is None):
+        raise ValueError("give exactly one of connect_circle_dist (lab form) or measure (gamma form)")
+    if n <= 1:
+        return float(max_radius)
+    gamma = (float(connect_circle_dist) if connect_circle_dist is not None
+             else rrt_star_gamma(d, float(measure), rewire_factor))
+    return float(min(gamma * (math.log(n) / n) ** (1.0 / d), max_radius))
+
+
+def rrt_star_k(n: int, d: int, rewire_factor: float = 1.1) -> int:
+    """k-nearest variant: k(n) = ⌈k_rrt · ln n⌉, k_rrt = rewire_factor · 2^(d+1) · e · (1 + 1/d) (OMPL)."""
+    k_rrt = rewire_factor * 2.0 ** (d + 1) * math.e * (1.0 + 1.0 / d)
+    return int(math.ceil(k_rrt * math.log(max(n, 2))))
+
+
+@dataclass(frozen=True)
+class RRTStarSettings:
+    """RRT* options; defaults are the lab's (lab5_facts.md §4.1) where the lab has one."""
+
+    #: η, the longest tree edge a steer produces (lab ``rrts_expand_dist``, OMPL ``range``), rad
+    expand_dist: float = 0.3
+    #: "lab" (γ = connect_circle_dist), "gamma" (γ from the measure) or "k_nearest"
+    radius_rule: str = "lab"
+    #: γ of the lab's radius rule (lab ``rrts_connect_circle_dist``)
+    connect_circle_dist: float = 20.0
+    #: safety factor of the γ / k rules (OMPL ``rewire_factor``)
+    rewire_factor: float = 1.1
+    #: use min(μ(X), λ(informed set)) as measure in the γ rule once a solution exists (OMPL)
+    pruned_measure: bool = False
+    #: goal-biased sampling, manual eq. (2) (lab ``use_goal_biased_sampling``)
+    use_goal_biased_sampling: bool = False
+    #: ε of eq. (2) (lab ``rrts_goal_sample_rate``)
+    goal_sample_rate: float = 0.3
+    #: σ of eq. (2) in rad (lab ``goal_noise_sigma``)
+    goal_noise_sigma: float = 0.05
+    #: keep improving after the first solution (lab ``rrts_search_until_max_iter``)
+    search_until_max_iter: bool = True
+    #: how far from the goal a vertex may connect to it straight (None → expand_dist, the lab)
+    goal_connect_dist: Optional[float] = None
+    #: try the straight start → goal edge before growing the tree (free line = optimal path)
+    connect_start_to_goal: bool = True
+    #: direct ellipsoid sampling once a solution exists (Informed RRT*)
+    informed_sampling: bool = False
+    #: remove vertices that cannot improve the solution (Informed RRT*)
+    prune: bool = False
+    #: stop as soon as the best cost equals the lower bound d(start, goal): nothing can beat it
+    stop_at_lower_bound: bool = True
+
+    def __post_init__(self):
+        if not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
+            raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
+        if self.radius_rule not in ("lab", "gamma", "k_nearest"):
+            raise ValueError(f"radius_rule must be 'lab', 'gamma' or 'k_nearest', got {self.radius_rule!r}")
+        if not self.connect_circle_dist > 0:
+            raise ValueError("connect_circle_dist must be > 0")
+        if not self.rewire_factor >= 1.0:
+            raise ValueError("rewire_factor must be >= 1")
+        if not 0.0 <= self.goal_sample_rate <= 1.0:
+            raise ValueError(f"goal_sample_rate must lie in [0, 1], got {self.goal_sample_rate}")
+        if not self.goal_noise_sigma >= 0.0:
+            raise ValueError("goal_noise_sigma must be >= 0")
+        if self.goal_connect_dist is not None and not self.goal_connect_dist > 0:
+            raise ValueError("goal_connect_dist must be > 0")
+
+    def replace(self, **changes) -> "RRTStarSettings":
+        return dataclasses.replace(self, **changes)
+
+
+class RRTStar:
+    """RRT* over a :class:`PlanningProblem` with :class:`Primitives`; see the module docstring.
+
+    ``solve(termination)`` may be called again to continue the same search; :meth:`clear` restarts.
+    """
+
+    name = "RRTstar"
+
+    def __init__(self, problem: PlanningProblem, primitives: Primitives,
+                 settings: Optional[RRTStarSettings] = None, rng=None, **overrides):
+        if problem.dimension != primitives.dimension:
+            raise ValueError("problem and primitives have different dimensions")
+        self.problem = problem
+        self.primitives = primitives
+        self.settings = (settings or RRTStarSettings()).replace(**overrides)
+        self.rng = np.random.default_rng(rng)
+        if self.settings.informed_sampling and not primitives.space.is_euclidean:
+            raise ValueError("informed sampling needs a Euclidean space")
+        self.clear()
+
+    # -- state ---------------------------------------------------------------------------------
+    def clear(self) -> None:
+        s = self.settings
+        space = self.primitives.space
+        self.tree = Tree(space, self.problem.start)
+        self.goal = self.problem.goal
+        self.c_min = space.distance(self.problem.start, self.goal)
+        self.goal_connect_dist = s.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
+        # goal parents: vertex -> cost of its final edge to the goal (0 if it lies in the goal ball)
+        self.goal_links: Dict[int, float] = {}
+        self.best_cost = math.inf
+        self.best_vertex = -1
+        self.rewires = 0
+        self.total_iterations = 0
+        self.uniform = UniformSampler(space)
+        self.goal_biased = (GoalBiasedSampler(space, self.goal, s.goal_sample_rate, s.goal_noise_sigma)
+                            if s.use_goal_biased_sampling else None)
+        self.informed = (InformedSampler(space, self.problem.start, self.goal)
+                         if s.informed_sampling else None)
+        self._start_checked = False
+
+    # -- the named steps -----------------------------------------------------------------------
+    def sample(self) -> Optional[np.ndarray]:
+        """Step 1: q_rand (informed once a solution exists, else goal-biased or uniform)."""
+        if self.informed is not None and self.informed.active:
+            return self.informed.sample(self.rng)  # None after bounded failed attempts
+        if self.goal_biased is not None:
+            return self.goal_biased.sample(self.rng)
+        return self.uniform.sample(self.rng)
+
+    def nearest(self, q_rand: np.ndarray) -> int:
+        """Step 2: index of the tree vertex nearest to q_rand."""
+        return self.tree.nn.nearest(q_rand)
+
+    def steer(self, i_nearest: int, q_rand: np.ndarray) -> np.ndarray:
+        """Step 3: q_new at most η from q_nearest on the way to q_rand."""
+        return self.primitives.steer(self.tree.state(i_nearest), q_rand, self.settings.expand_dist)
+
+    def near_radius(self) -> float:
+        """r(n) for the current tree, n = |V| + 1 (see :func:`rrt_star_radius`)."""
+        s = self.settings
+        n = len(self.tree) + 1
+        d = self.primitives.dimension
+        if s.radius_rule == "lab":
+            return rrt_star_radius(n, d, max_radius=s.expand_dist, connect_circle_dist=s.connect_circle_dist)
+        measure = self.primitives.space.measure
+        if s.pruned_measure and self.informed is not None:
+            measure = self.informed.measure()
+        return rrt_star_radius(n, d, max_radius=s.expand_dist, measure=measure, rewire_factor=s.rewire_factor)
+
+    def near(self, q_new: np.ndarray, i_nearest: int):
+        """Neighbour set of q_new (indices, distances); always contains q_nearest."""
+        distances = self.tree.nn.distances(q_new)
+        if self.settings.radius_rule == "k_nearest":
+            k = rrt_star_k(len(self.tree) + 1, self.primitives.dimension, self.settings.rewire_factor)
+            near, near_d = self.tree.nn.k_nearest(q_new, k, distances)
+            keep = near_d <= self.settings.expand_dist  # OMPL: never connect beyond the range
+            near, near_d = near[keep], near_d[keep]
+        else:
+            near, near_d = self.tree.nn.within(q_new, self.near_radius(), distances)
+        if i_nearest not in near:
+            near = np.append(near, i_nearest)
+            near_d = np.append(near_d, distances[i_nearest])
+        return near, near_d
+
+    def choose_parent(self, q_new: np.ndarray, near: np.ndarray, near_d: np.ndarray):
+        """Step 4: lowest-cost parent over a free edge, checking candidates in cost order.
+
+        Returns (parent or -1, cost-to-come, validity cache {vertex: edge free}).
+        The best candidate is checked alone (usually free); if not, the others go in one batch.
+        """
+        costs = self.tree.cost[near] + near_d
+        order = np.argsort(costs, kind="stable")
+        cache: Dict[int, bool] = {}
+        states = self.tree.states
+        first = int(near[order[0]])
+        cache[first] = self.primitives.is_motion_valid(states[first], q_new)
+        if cache[first]:
+            return first, float(costs[order[0]]), cache
+        rest = near[order[1:]]
+        if len(rest) == 0:
+            return -1, math.inf, cache
+        free = self.primitives.motions_valid(states[rest], q_new)
+        for v, ok in zip(rest.tolist(), free.tolist()):
+            cache[v] = ok
+        for position in order[1:]:
+            v = int(near[position])
+            if cache[v]:
+                return v, float(costs[position]), cache
+        return -1, math.inf, cache
+
+    def add(self, q_new: np.ndarray, parent: int, cost: float) -> int:
+        """Step 5: insert q_new under its parent."""
+        return self.tree.add(q_new, parent, cost)
+
+    def rewire(self, i_new: int, near: np.ndarray, near_d: np.ndarray, cache: Dict[int, bool]) -> int:
+        """Step 6: make q_new the parent of every neighbour it reaches more cheaply (free edge).
+
+        Edge validity found in choose_parent is reused (edges are symmetric); the remaining
+        candidates are checked in one batch. Returns the number of rewires.
+        """
+        tree = self.tree
+        c_new = tree.cost[i_new]
+        parent = tree.parent[i_new]
+        improving = (c_new + near_d < tree.cost[near] - 1e-12) & (near != parent)
+        if not improving.any():
+            return 0
+        candidates, candidate_d = near[improving], near_d[improving]
+        unknown = [v for v in candidates.tolist() if v not in cache]
+        if unknown:
+            free = self.primitives.motions_valid(tree.states[unknown], tree.state(i_new))
+            cache.update(zip(unknown, free.tolist()))
+        count = 0
+        for v, d in zip(candidates.tolist(), candidate_d.tolist()):
+            # costs may have dropped since the test above (an earlier rewire moved v's ancestor)
+            if cache[v] and c_new + d < tree.cost[v] - 1e-12:
+                tree.set_parent(v, i_new, c_new + d)
+                count += 1
+        self.rewires += count
+        return count
+
+    def try_connect_goal(self, i: int) -> bool:
+        """Step 7: record vertex i as a goal parent if a straight free edge reaches the goal."""
+        q = self.tree.state(i)
+        d = self.primitives.distance(q, self.goal)
+        if d <= max(self.problem.goal_tolerance, 1e-12):
+            self.goal_links[i] = 0.0  # the vertex itself is in the goal region
+            return True
+        if d > self.goal_connect_dist or self.tree.cost[i] + d >= self.best_cost:
+            return False  # out of range, or cannot improve the solution
+        if self.primitives.is_motion_valid(q, self.goal):
+            self.goal_links[i] = d
+            return True
+        return False
+
+    def update_best(self) -> bool:
+        """Best solution over all goal parents with their *current* costs; True if it improved."""
+        if not self.goal_links:
+            return False
+        vertices = np.fromiter(self.goal_links.keys(), int, len(self.goal_links))
+        extra = np.fromiter(self.goal_links.values(), float, len(self.goal_links))
+        totals = self.tree.cost[vertices] + extra
+        j = int(np.argmin(totals))
+        best = float(totals[j])
+        self.best_vertex = int(vertices[j])
+        if best < self.best_cost - 1e-12:
+            self.best_cost = best
+            if self.informed is not None:
+                self.informed.update(best)
+            return True
+        return False
+
+    def prune(self) -> int:
+        """Step 8: remove vertices with cost(v) + ‖v − goal‖ > c_best, and their subtrees.
+
+        By the triangle inequality every descendant of such a vertex also fails the test, so the
+        removed set is closed under descendants; the subtrees are added anyway against rounding.
+        """
+        tree = self.tree
+        if not math.isfinite(self.best_cost):
+            return 0
+        alive = tree.nn.alive
+        f = tree.cost + self.primitives.distances(tree.states, self.goal)
+        doomed = np.flatnonzero(alive & (f > self.best_cost * (1.0 + 1e-9)))
+        doomed = doomed[doomed != 0]  # never the root
+        if len(doomed) == 0:
+            return 0
+        closed = set()
+        for v in doomed.tolist():
+            if v not in closed:
+                closed.update(tree.subtree(v))
+        closed.discard(self.best_vertex)
+        tree.remove(sorted(closed))
+        for v in closed:
+            self.goal_links.pop(v, None)
+        return len(closed)
+
+    def iterate(self) -> None:
+        """One pass of steps 1–8."""
+        q_rand = self.sample()
+        if q_rand is None:
+            return
+        i_nearest = self.nearest(q_rand)
+        q_new = self.steer(i_nearest, q_rand)
+        near, near_d = self.near(q_new, i_nearest)
+        parent, cost, cache = self.choose_parent(q_new, near, near_d)
+        if parent < 0:
+            return  # no free edge from any neighbour: the iteration still counted
+        i_new = self.add(q_new, parent, cost)
+        self.rewire(i_new, near, near_d, cache)
+        self.try_connect_goal(i_new)
+
+    # -- driver --------------------------------------------------------------------------------
+    def best_path(self) -> Optional[np.ndarray]:
+        if self.best_vertex < 0:
+            return None
+        path = self.tree.path_to(self.best_vertex)
+        if self.goal_links.get(self.best_vertex, 0.0) > 0.0:
+            path = np.vstack([path, self.goal])
+        return path
+
+    def solve(self, termination: Termination) -> PlanResult:
+        """Grow the tree until ``termination`` says stop (or the first solution, if configured)."""
+        termination = as_termination(termination)
+        start_time = time.perf_counter()
+        progress = SearchProgress(start_time=start_time, best_cost=self.best_cost,
+                                  solved=math.isfinite(self.best_cost))
+        termination.start(progress)
+        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
+        rewires0 = self.rewires
+        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
+
+        if not self._start_checked:
+            if not self.primitives.is_valid(self.problem.start):
+                return self._finish(result, Status.INVALID_START, start_time, checks0, rewires0, progress,
+                                    "start configuration is invalid (in collision or out of bounds)")
+            if not self.primitives.is_valid(self.goal):
+                return self._finish(result, Status.INVALID_GOAL, start_time, checks0, rewires0, progress,
+                                    "goal configuration is invalid (in collision or out of bounds)")
+            self._start_checked = True
+            if self.c_min <= self.problem.goal_tolerance:
+                self.goal_links[0] = 0.0
+            elif self.settings.connect_start_to_goal and self.primitives.is_motion_valid(
+                    self.problem.start, self.goal):
+                self.goal_links[0] = self.c_min  # a free straight line is the optimal path
+            else:
+                self.try_connect_goal(0)
+            self._record(result, progress, start_time)
+
+        s = self.settings
+        while True:
+            if progress.solved:
+                if not s.search_until_max_iter:
+                    break
+                if s.stop_at_lower_bound and self.best_cost <= self.c_min * (1.0 + 1e-9) + 1e-12:
+                    result.message = "the best path reached the straight-line lower bound"
+                    break
+            if termination():
+                break
+            progress.iterations += 1  # before anything that can skip the rest of the pass
+            self.iterate()
+            self._record(result, progress, start_time)
+        self.total_iterations += progress.iterations
+        status = Status.EXACT_SOLUTION if progress.solved else Status.TIMEOUT
+        return self._finish(result, status, start_time, checks0, rewires0, progress, result.message)
+
+    def _record(self, result: PlanResult, progress: SearchProgress, start_time: float) -> None:
+        if self.update_best():
+            now = time.perf_counter() - start_time
+            if not progress.solved:
+                progress.solved = True
+                result.time_first_solution = now
+                result.iterations_first_solution = progress.iterations
+                result.cost_first_solution = self.best_cost
+            progress.best_cost = self.best_cost
+            result.progress.append((now, progress.iterations, self.best_cost))
+            if self.settings.prune:
+                self.prune()
+
+    def _finish(self, result, status, start_time, checks0, rewires0, progress, message) -> PlanResult:
+        result.status = status
+        result.time = time.perf_counter() - start_time
+        result.iterations = progress.iterations
+        result.graph_states = len(self.tree)
+        result.graph_motions = self.tree.num_edges
+        result.state_checks = self.primitives.state_checks - checks0[0]
+        result.motion_checks = self.primitives.motion_checks - checks0[1]
+        result.rewires = self.rewires - rewires0
+        if status is Status.EXACT_SOLUTION:
+            result.path = self.best_path()
+            result.cost = self.best_cost
+            result.progress.append((result.time, progress.iterations, self.best_cost))
+        result.message = message or ("solved" if status is Status.EXACT_SOLUTION
+                                     else f"no solution before the termination condition ({status.value})")
+        return result
+
+
+class InformedRRTStar(RRTStar):
+    """Informed RRT* = :class:`RRTStar` with informed sampling, pruning and anytime search on.
+
+    Only the constructor differs (OMPL's ``InformedRRTstar`` is the same kind of preset): any
+    setting can still be overridden, e.g. ``InformedRRTStar(problem, primitives, prune=False)``.
+    """
+
+    name = "InformedRRTstar"
+
+    def __init__(self, problem: PlanningProblem, primitives: Primitives,
+                 settings: Optional[RRTStarSettings] = None, rng=None, **overrides):
+        preset = (settings or RRTStarSettings()).replace(
+            informed_sampling=True, prune=True, search_until_max_iter=True)
+        super().__init__(problem, primitives, preset, rng, **overrides)

@@ -1,0 +1,52 @@
+"""State samplers shared by the tree planners.
+
+* :class:`UniformSampler`: q ~ U(lower, upper) per coordinate.
+* :class:`GoalBiasedSampler`: the lab manual's equation (2),
+
+      q_rand = q_goal + N(0, σ² I), clipped to the limits,   with probability ε
+      q_rand ~ U(lower, upper),                             with probability 1 − ε
+
+  with ε = ``rrts_goal_sample_rate`` and σ = ``goal_noise_sigma``. σ = 0 gives OMPL's plain
+  goal bias (the goal itself). Wrapped angles are wrapped instead of clipped.
+
+Every sampler draws only from the ``numpy.random.Generator`` it is handed.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .problem import Space
+
+__all__ = ["UniformSampler", "GoalBiasedSampler"]
+
+
+class UniformSampler:
+    """Uniform samples of the space's bounding box."""
+
+    def __init__(self, space: Space):
+        self.space = space
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return self.space.sample(rng)
+
+
+class GoalBiasedSampler:
+    """Manual eq. (2): the goal plus Gaussian noise with probability ε, else uniform."""
+
+    def __init__(self, space: Space, goal, rate: float, sigma: float):
+        if not 0.0 <= rate <= 1.0:
+            raise ValueError(f"goal sample rate must lie in [0, 1], got {rate}")
+        if not sigma >= 0.0:
+            raise ValueError(f"goal noise sigma must be >= 0, got {sigma}")
+        self.space = space
+        self.goal = np.asarray(goal, float)
+        self.rate = float(rate)
+        self.sigma = float(sigma)
+        self.goal_samples = 0
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        if rng.random() < self.rate:
+            self.goal_samples += 1
+            noisy = self.goal + rng.normal(0.0, self.sigma, self.goal.shape) if self.sigma > 0 else self.goal
+            return self.space.enforce_bounds(noisy)
+        return self.space.sample(rng)

@@ -1,0 +1,599 @@
+"""The node shared by the two planners: inputs, planning attempts, log lines and outputs.
+
+``sampling_based_planner`` (RRT*, node ``sampling_based_planner``) and ``informed_rrts_planner``
+(Informed RRT*, node ``informed_rrt_star``) are both a :class:`PlannerNode` with a different
+:class:`PlannerVariant`; the informed one also overrides the hooks that print its refinement lines and
+the closing comparison block. The planning itself is the core's ``RRTStar`` (no rclpy there).
+
+Data flow, one way::
+
+    /joint_states (JointState) ──► start q, matched by joint name ─┐
+    /obstacle_markers (MarkerArray, latched) ──► Scene ────────────┤
+    parameters ──► PlannerParams (frozen) ─────────────────────────┴─► plan session
+        attempt 1..max_planning_attempts: RRTStar.solve(iterations | wall-clock time)
+    ──► <ns>/jsp_path (JointTrajectory), <ns>/ee_path (nav_msgs/Path),
+        planned_jsp_path_markers, ee_path_marker (MarkerArray)   all latched (transient_local)
+
+Planning starts as soon as both inputs have arrived; while one is missing the node says which,
+every ``input_timeout`` seconds, and keeps waiting. A change of a planning parameter at run time
+(``goal_config``, ``rrts_*``, ...) starts a new plan from the current joint state. Each attempt runs
+inside one timer callback, so parameter services are answered between attempts.
+
+Log lines reproduce the lab's (lab5_facts.md §4.5/§4.6), e.g. ``Found a path on attempt 1!``,
+``Waypoint: [0. 0. 0.]``, ``Num waypoints: 20``, ``Path cost: 3.827``,
+``Goal configuration [1.38 1.91 0.51] is in collision!``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rclpy.task import Future
+from nav_msgs.msg import Path
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from robot_3r_description.model import load_robot
+from robot_3r_planners import conversions, params as planner_params, path_markers
+from robot_3r_planners.collision import ArmCollisionChecker
+from robot_3r_planners.core.problem import PlanningProblem, euclidean_space, make_primitives
+from robot_3r_planners.core.result import PlanResult
+from robot_3r_planners.core.rrt_star import InformedRRTStar, RRTStar, RRTStarSettings
+from robot_3r_planners.core.termination import any_of, iteration_limit, time_limit
+from robot_3r_planners.params import ParameterError, PlannerParams, format_vector
+
+__all__ = [
+    "LATCHED_QOS",
+    "PlannerVariant",
+    "SAMPLING_VARIANT",
+    "INFORMED_VARIANT",
+    "PlannerNode",
+    "explain_no_path",
+    "rrt_star_settings",
+    "make_rrt_star",
+    "run_planner_node",
+    "EXIT_OK",
+    "EXIT_PLANNING_FAILED",
+    "EXIT_USAGE",
+]
+
+EXIT_OK = 0
+EXIT_PLANNING_FAILED = 1
+EXIT_USAGE = 2
+
+#: Latched topics: a late subscriber (RViz, a recorder, the trajectory node) still gets the last one.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: Step (rad) at which the joint-space path is sampled for the end-effector curve.
+EE_PATH_STEP = 0.02
+#: Period (s) of the planning timer and of the marker re-publication (the lab re-published at 1 Hz,
+#: which RViz displays with the default volatile durability need).
+TICK_PERIOD = 0.05
+MARKER_PERIOD = 1.0
+
+
+@dataclass(frozen=True)
+class PlannerVariant:
+    """What differs between the two planner nodes besides their hooks."""
+
+    params_variant: str
+    node_name: str
+    topic_ns: str
+    label: str
+    ee_color: tuple
+
+
+SAMPLING_VARIANT = PlannerVariant(planner_params.SAMPLING, "sampling_based_planner",
+                                  "smpb_planner", "RRT*", path_markers.RRT_STAR_EE_COLOR)
+INFORMED_VARIANT = PlannerVariant(planner_params.INFORMED, "informed_rrt_star",
+                                  "inf_smpb_planner", "Informed RRT*",
+                                  path_markers.INFORMED_EE_COLOR)
+
+
+def explain_no_path(params: PlannerParams, c_min: float, result: PlanResult) -> str:
+    """Why an attempt ended without a path, in terms of the parameters (one line)."""
+    eta = params.rrts_expand_dist
+    resolution = params.rrts_path_resolution
+    if eta < resolution:
+        needed = int(math.ceil(c_min / eta))
+        return (f"rrts_expand_dist {eta:.3f} rad is below rrts_path_resolution {resolution:.3f} "
+                f"rad: the tree grows at most {eta:.3f} rad per iteration and only a node within "
+                f"{eta:.3f} rad of the goal may connect to it, so the goal {c_min:.3f} rad away "
+                f"needs at least {needed} iterations that all extend straight toward it "
+                f"({result.iterations} iterations ran, {result.graph_states} tree nodes). Use "
+                f"rrts_expand_dist >= rrts_path_resolution (recommended 0.1 - 0.5 rad).")
+    if params.planning_time > 0 and result.iterations < params.rrts_max_iter:
+        return (f"planning_time {params.planning_time:g} s ran out after {result.iterations} "
+                f"iterations ({result.graph_states} tree nodes) before a node connected to the "
+                f"goal.")
+    if params.use_goal_biased_sampling and params.rrts_goal_sample_rate >= 1.0:
+        return (f"with rrts_goal_sample_rate 1.0 every sample lies near the goal, so the tree "
+                f"only grows straight toward it and cannot go around the obstacles in the way "
+                f"({result.iterations} iterations, {result.graph_states} tree nodes).")
+    return (f"no tree node connected to the goal within rrts_max_iter = {params.rrts_max_iter} "
+            f"iterations ({result.graph_states} tree nodes); try more iterations, goal-biased "
+            f"sampling or another random_seed.")
+
+
+def rrt_star_settings(params: PlannerParams) -> RRTStarSettings:
+    """The core's RRT* settings for a node's parameters (the lab's names → the core's)."""
+    return RRTStarSettings(
+        expand_dist=params.rrts_expand_dist,
+        radius_rule="lab",  # r = min(rrts_connect_circle_dist * (ln n / n)^(1/d), expand_dist)
+        connect_circle_dist=float(params.rrts_connect_circle_dist),
+        use_goal_biased_sampling=params.use_goal_biased_sampling,
+        goal_sample_rate=params.rrts_goal_sample_rate,
+        goal_noise_sigma=params.goal_noise_sigma,
+        search_until_max_iter=params.rrts_search_until_max_iter,
+        # The lab's planner grows the tree even when the straight start-goal line is free; so do
+        # we, or the manual's experiments (epsilon, expand distance) would all give 2 waypoints.
+        connect_start_to_goal=False,
+    )
+
+
+def make_rrt_star(start, goal, lower, upper, primitives, params: PlannerParams,
+                  rng: np.random.Generator, informed: bool = False) -> RRTStar:
+    """RRT* for one start/goal query, or with ``informed`` the core's Informed RRT* preset
+    (RRT* + direct ellipsoid sampling + pruning)."""
+    problem = PlanningProblem(start=start, goal=goal, lower=lower, upper=upper)
+    settings = rrt_star_settings(params)
+    if informed:
+        return InformedRRTStar(problem, primitives, settings, rng=rng,
+                               search_until_max_iter=params.rrts_search_until_max_iter)
+    return RRTStar(problem, primitives, settings, rng=rng)
+
+
+@dataclass
+class PlanSession:
+    """One planning request: the inputs frozen at its start, and what the attempts produced."""
+
+    params: PlannerParams
+    start: np.ndarray
+    goal: np.ndarray
+    primitives: object
+    rng: np.random.Generator
+    planner: Optional[RRTStar] = None
+    attempt: int = 0
+    best: Optional[PlanResult] = None
+    first: Optional[PlanResult] = None
+    first_path: Optional[np.ndarray] = None
+    results: list = field(default_factory=list)
+
+    @property
+    def c_min(self) -> float:
+        return float(np.linalg.norm(self.goal - self.start))
+
+    @property
+    def max_attempts(self) -> int:
+        return self.params.max_planning_attempts
+
+
+class PlannerNode(Node):
+    """Sampling-based joint-space planner node (RRT*); see the module docstring."""
+
+    def __init__(self, variant: PlannerVariant = SAMPLING_VARIANT, **node_kwargs):
+        super().__init__(variant.node_name, **node_kwargs)
+        self.variant = variant
+        self.get_logger().info(f"Initializing {variant.node_name} node...")
+        self.robot = load_robot()
+        self.params = planner_params.declare_planner_parameters(
+            self, variant.params_variant, self.robot.lower, self.robot.upper,
+            self.robot.named_states)
+        self.add_pre_set_parameters_callback(
+            planner_params.make_pre_set_callback(variant.params_variant))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
+
+        #: resolves with the exit code when the node decides to stop (planning failure)
+        self.finished = Future()
+        self._start_q: Optional[np.ndarray] = None
+        self._scene = None
+        self._scene_size = -1
+        self._joint_state_problem = ""
+        self._waiting_since = self.get_clock().now()
+        self._replan_requested = True
+        self._session: Optional[PlanSession] = None
+        self._published_path: Optional[np.ndarray] = None
+        self._marker_arrays: dict = {}
+
+        ns = variant.topic_ns
+        self.path_pub = self.create_publisher(JointTrajectory, f"{ns}/jsp_path", LATCHED_QOS)
+        self.ee_path_pub = self.create_publisher(Path, f"{ns}/ee_path", LATCHED_QOS)
+        self.waypoint_marker_pub = self.create_publisher(
+            MarkerArray, "planned_jsp_path_markers", LATCHED_QOS)
+        self.ee_marker_pub = self.create_publisher(MarkerArray, "ee_path_marker", LATCHED_QOS)
+
+        self.joint_state_sub = self.create_subscription(
+            JointState, "joint_states", self._on_joint_state, 10)
+        self.scene_sub = self.create_subscription(
+            MarkerArray, "obstacle_markers", self._on_obstacle_markers, LATCHED_QOS,
+            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=self._on_incompatible_qos))
+
+        self.create_timer(TICK_PERIOD, self._tick)
+        self.create_timer(MARKER_PERIOD, self._republish_markers)
+        if self.params.verbose:
+            self.get_logger().info(f"Random seed set to: {self.params.random_seed}")
+
+    # ------------------------------------------------------------------------------ inputs
+    def _on_joint_state(self, msg: JointState) -> None:
+        try:
+            self._start_q = conversions.joint_state_to_q(msg, self.robot.joint_names)
+            self._joint_state_problem = ""
+        except conversions.MissingJointsError as exc:
+            if str(exc) != self._joint_state_problem:
+                self._joint_state_problem = str(exc)
+                self.get_logger().warning(f"Ignoring a joint state: {exc}")
+
+    def _on_obstacle_markers(self, msg: MarkerArray) -> None:
+        from robot_3r_planners import markers
+        try:
+            scene = markers.scene_from_marker_array(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f"Ignoring /obstacle_markers: {exc}")
+            return
+        self._scene = scene
+        if len(scene) != self._scene_size:
+            self._scene_size = len(scene)
+            if self.params.verbose:
+                self.get_logger().info(f"Received {len(scene)} obstacles.")
+
+    def _on_incompatible_qos(self, info) -> None:
+        self.get_logger().warning(
+            "An /obstacle_markers publisher offers incompatible QoS: the planner subscribes with "
+            "transient_local (latched) durability, so the publisher must offer transient_local "
+            "too.")
+
+    def _missing_inputs(self) -> list[str]:
+        missing = []
+        if self._start_q is None:
+            hint = f" ({self._joint_state_problem})" if self._joint_state_problem else \
+                " (start robot_3r_sim or robot_3r_bringup)"
+            missing.append(f"{self.joint_state_sub.topic_name}: no joint state yet{hint}")
+        if self._scene is None:
+            missing.append(f"{self.scene_sub.topic_name}: no obstacle scene yet (start "
+                           "simple_obstacle_publisher or robot_3r_bringup)")
+        return missing
+
+    # ------------------------------------------------------------------------------ parameters
+    def _on_set_parameters(self, parameters: list[Parameter]):
+        return planner_params.validate_parameter_change(
+            parameters, self.variant.params_variant, self.robot.lower, self.robot.upper)
+
+    def _after_set_parameters(self, parameters: list[Parameter]) -> None:
+        names = {p.name for p in parameters}
+        self.params = planner_params.read_planner_params(self, self.variant.params_variant)
+        changed = sorted(names & planner_params.PLANNING_PARAMETERS)
+        if changed:
+            shown = ", ".join(
+                f"{p.name}={format_vector(p.value, 4) if p.name == 'goal_config' else p.value}"
+                for p in parameters if p.name in changed)
+            self.get_logger().info(f"Parameters changed ({shown}): planning again.")
+            self._session = None
+            self._replan_requested = True
+            self._waiting_since = self.get_clock().now()
+        elif names & planner_params.DISPLAY_PARAMETERS and self._published_path is not None:
+            self.publish_path(self._published_path)
+
+    def _set_status(self, proximity_alert: bool, start_goal_collision: str) -> None:
+        self.set_parameters([Parameter("proximity_alert", value=bool(proximity_alert)),
+                             Parameter("start_goal_collision", value=start_goal_collision)])
+
+    # ------------------------------------------------------------------------------ planning
+    def _tick(self) -> None:
+        if self.finished.done():
+            return
+        if self._session is not None:
+            self._run_attempt(self._session)
+            return
+        if not self._replan_requested:
+            return
+        missing = self._missing_inputs()
+        if missing:
+            waited = (self.get_clock().now() - self._waiting_since).nanoseconds * 1e-9
+            if waited >= self.params.input_timeout:
+                for item in missing:
+                    self.get_logger().warning(
+                        f"Still waiting after {self.params.input_timeout:g} s for {item}; "
+                        "planning starts once it arrives.")
+                self._waiting_since = self.get_clock().now()
+            return
+        self._replan_requested = False
+        self._begin_session()
+
+    def build_primitives(self, params: PlannerParams):
+        """Validity callbacks of the arm in the current scene (or none with check_collision off)."""
+        space = euclidean_space(self.robot.lower, self.robot.upper)
+        if not params.check_collision:
+            primitives = make_primitives(space, resolution=params.rrts_path_resolution)
+            primitives.checker = None
+            return primitives
+        checker = ArmCollisionChecker(self._scene, self.robot, clearance=params.clearance,
+                                      self_collision=True)
+        primitives = make_primitives(space, valid_batch=checker.valid,
+                                     resolution=params.rrts_path_resolution)
+        primitives.checker = checker
+        return primitives
+
+    def _collision_reason(self, q: np.ndarray, primitives) -> str:
+        checker = getattr(primitives, "checker", None)
+        if checker is None or not hasattr(checker, "why_invalid"):
+            return ""
+        try:
+            return str(checker.why_invalid(q))
+        except Exception:  # an explanation must never break planning  # noqa: BLE001
+            return ""
+
+    def _begin_session(self) -> None:
+        params = self.params = planner_params.read_planner_params(self, self.variant.params_variant)
+        log = self.get_logger()
+        start = np.array(self._start_q, dtype=float)
+        goal = params.goal
+        if params.verbose:
+            log.info(f"Planning to goal configuration: {format_vector(goal, 3)} using "
+                     f"{params.planning_algorithm} algorithm.")
+            log.info(f"Start configuration (from {self.joint_state_sub.topic_name}): "
+                     f"{format_vector(start, 3)}; {len(self._scene)} obstacles.")
+        self._warn_about_settings(params)
+        primitives = self.build_primitives(params)
+        session = PlanSession(params=params, start=start, goal=goal, primitives=primitives,
+                              rng=np.random.default_rng(params.random_seed))
+        for which, q in (("Start", start), ("Goal", goal)):
+            if not primitives.is_valid(q):
+                log.warning(f"{which} configuration {format_vector(q, 3)} is in collision!")
+                reason = self._collision_reason(q, primitives)
+                if reason:
+                    log.warning(f"  {reason}")
+                log.error(f"Could not find a path. {which} configuration in collision.")
+                self._set_status("too close" in reason or "clearance" in reason, which.lower())
+                self._planning_failed(session, permanent=True)
+                return
+        self._set_status(False, "")
+        self._session = session
+
+    def _warn_about_settings(self, params: PlannerParams) -> None:
+        log = self.get_logger()
+        if not params.check_collision:
+            log.warning("check_collision set to False: planning without collision checks, so "
+                        "the path may pass through obstacles.")
+        if params.use_goal_biased_sampling and params.rrts_goal_sample_rate >= 1.0:
+            log.warning("rrts_goal_sample_rate is 1.0: every sample is drawn near the goal and "
+                        "none explores the rest of the joint space (epsilon = 1 is not "
+                        "recommended; the path is found only if the way to the goal is clear).")
+        if params.rrts_expand_dist < params.rrts_path_resolution:
+            log.warning(f"rrts_expand_dist {params.rrts_expand_dist:g} rad is below "
+                        f"rrts_path_resolution {params.rrts_path_resolution:g} rad: the tree "
+                        "grows in tiny steps and a path is unlikely to be found.")
+
+    def make_planner(self, session: PlanSession) -> RRTStar:
+        """The planner of the next attempt (here: a fresh RRT* tree for every attempt)."""
+        return make_rrt_star(session.start, session.goal, self.robot.lower, self.robot.upper,
+                             session.primitives, session.params, session.rng, informed=False)
+
+    def _termination(self, params: PlannerParams):
+        conditions = [iteration_limit(params.rrts_max_iter)]
+        if params.planning_time > 0:
+            conditions.append(time_limit(params.planning_time))
+        return any_of(*conditions)
+
+    def _run_attempt(self, session: PlanSession) -> None:
+        params = session.params
+        log = self.get_logger()
+        session.attempt += 1
+        log.info(f"Planning attempt {session.attempt}/{session.max_attempts}")
+        planner = session.planner = self.make_planner(session)
+        result = planner.solve(self._termination(params))
+        session.results.append(result)
+        if params.verbose:
+            log.info(f"Iteration {result.iterations}, number of nodes in tree: "
+                     f"{result.graph_states}")
+        if params.rrts_search_until_max_iter and result.iterations >= params.rrts_max_iter:
+            log.info(f"Reached max iteration of {params.rrts_max_iter}")
+        if params.print_metrics:
+            log.info(f"Planning metrics: {result.iterations} iterations, {result.graph_states} "
+                     f"tree nodes, {result.rewires} rewires, {result.state_checks} "
+                     f"configurations collision-checked, {result.time:.3f} s")
+        if result.solved:
+            improved = session.best is None or result.cost < session.best.cost - 1e-12
+            if session.first is None:
+                session.first = result
+                session.first_path = np.array(result.path)
+            if improved:
+                session.best = result
+            self.on_attempt_solved(session, result, improved)
+        else:
+            self.on_attempt_failed(session, result)
+        if session is not self._session:  # a hook ended or replaced the session
+            return
+        done = (session.best is not None and params.stop_if_plan_found) or \
+            session.attempt >= session.max_attempts
+        if done:
+            self._session = None
+            if session.best is None:
+                self._planning_failed(session, permanent=False)
+            else:
+                self.on_session_complete(session)
+
+    # -- hooks (the informed node overrides these) ------------------------------------------
+    def on_attempt_solved(self, session: PlanSession, result: PlanResult, improved: bool) -> None:
+        """RRT*: print the lab's success block and publish whenever the path got better."""
+        log = self.get_logger()
+        log.info(f"Found a path on attempt {session.attempt}!")
+        for q in result.path:
+            log.info(f"Waypoint: {format_vector(q, 2)}")
+        log.info(f"Num waypoints: {len(result.path)}")
+        log.info(f"Path cost: {result.cost:.3f}")
+        if improved:
+            self.publish_path(result.path)
+
+    def on_attempt_failed(self, session: PlanSession, result: PlanResult) -> None:
+        log = self.get_logger()
+        log.warning(f"Could not find a path (attempt {session.attempt}/{session.max_attempts})")
+        log.warning(f"  {explain_no_path(session.params, session.c_min, result)}")
+
+    def on_session_complete(self, session: PlanSession) -> None:
+        """Called once a session has its final path (already published by the RRT* hook)."""
+        if session.max_attempts > 1 and not session.params.stop_if_plan_found:
+            best = session.best
+            self.get_logger().info(
+                f"Best path of {session.attempt} attempts: {best.num_waypoints} waypoints, "
+                f"cost {best.cost:.3f}")
+
+    # ------------------------------------------------------------------------------ failure
+    def _planning_failed(self, session: PlanSession, permanent: bool) -> None:
+        log = self.get_logger()
+        self._session = None
+        if session.max_attempts == 1:
+            log.error("Planning failed on single attempt. Stopping further planning.")
+        elif permanent:
+            log.error("Planning failed: the start or goal configuration is in collision, so no "
+                      "attempt can succeed. Stopping further planning.")
+        else:
+            log.error(f"Planning failed after {session.max_attempts} attempts. Stopping further "
+                      "planning.")
+        if session.params.stop_on_failure:
+            self.on_stop_for_failure()
+            log.error("Stopping node due to planning failure.")
+            self.finished.set_result(EXIT_PLANNING_FAILED)
+        else:
+            log.info("stop_on_failure is false: the node keeps running; change a parameter "
+                     "(e.g. goal_config) to plan again.")
+
+    def on_stop_for_failure(self) -> None:
+        """Hook: extra lines before the node stops after a failure."""
+
+    # ------------------------------------------------------------------------------ outputs
+    def publish_path(self, path: np.ndarray) -> None:
+        """Publish the path as JointTrajectory and nav_msgs/Path, and (re)draw its markers."""
+        path = np.asarray(path, dtype=float)
+        params = self.params
+        self._published_path = path
+        stamp = self.get_clock().now().to_msg()
+        self.path_pub.publish(conversions.path_to_joint_trajectory(
+            path, self.robot.joint_names, self.robot.velocity_limit, params.velocity_scaling))
+        dense = conversions.densify_path(path, EE_PATH_STEP)
+        tool = self.robot.fk(dense)[self.robot.tool_link]
+        self.ee_path_pub.publish(conversions.ee_path_msg(tool, "base_link", stamp))
+
+        if params.show_jsp_waypoints:
+            self._marker_arrays["waypoints"] = path_markers.planned_jsp_path_markers(
+                self.robot, path, "base_link", stamp)
+        elif "waypoints" in self._marker_arrays:  # switched off: clear what was drawn
+            self._marker_arrays["waypoints"] = MarkerArray(
+                markers=[path_markers.clear_markers()])
+        if params.show_ee_path:
+            self._marker_arrays["ee"] = path_markers.ee_path_marker(
+                tool[:, :3, 3], self.variant.ee_color, "base_link", stamp)
+        elif "ee" in self._marker_arrays:
+            self._marker_arrays["ee"] = MarkerArray(markers=[path_markers.clear_markers()])
+        self._republish_markers()
+        if params.verbose:
+            count = sum(len(a.markers) for a in self._marker_arrays.values())
+            self.get_logger().info(
+                f"Published MarkerArray with {count} markers for {len(path)} waypoints.")
+
+    def _republish_markers(self) -> None:
+        if "waypoints" in self._marker_arrays:
+            self.waypoint_marker_pub.publish(self._marker_arrays["waypoints"])
+        if "ee" in self._marker_arrays:
+            self.ee_marker_pub.publish(self._marker_arrays["ee"])
+
+
+# ---------------------------------------------------------------------------------- main
+def _usage(executable: str, variant: PlannerVariant, description: str) -> str:
+    lines = [
+        f"usage: {executable} [-h] [--ros-args -p NAME:=VALUE ...]",
+        "",
+        description,
+        "",
+        f"ROS node name: {variant.node_name}. Publishes {variant.topic_ns}/jsp_path "
+        f"(trajectory_msgs/JointTrajectory), {variant.topic_ns}/ee_path (nav_msgs/Path), "
+        "planned_jsp_path_markers and ee_path_marker (visualization_msgs/MarkerArray), all "
+        "latched; subscribes /joint_states and /obstacle_markers.",
+        "",
+        "parameters (name, default):",
+    ]
+    for spec in planner_params.param_specs(variant.params_variant):
+        default = spec.default
+        if isinstance(default, bool):
+            default = str(default).lower()
+        first_line = spec.description.split("\n")[0]
+        lines.append(f"  {spec.name} (default {default})")
+        lines.append(f"      {first_line}")
+    lines += [
+        "",
+        "example:",
+        f"  {executable} --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\" "
+        "-p check_collision:=True",
+        f"  (ROS 2 install: ros2 run robot_3r_planners {executable} --ros-args ...)",
+        "",
+        "exit codes: 0 stopped by Ctrl+C, 1 planning failed with stop_on_failure, 2 bad parameter "
+        "or --ros-args.",
+    ]
+    return "\n".join(lines)
+
+
+def _wants_help(argv: Sequence[str]) -> bool:
+    own = list(argv[1:])
+    if "--ros-args" in own:
+        own = own[:own.index("--ros-args")]
+    return any(a in ("-h", "--help") for a in own)
+
+
+def _rcl_error_line(exc: Exception) -> str:
+    text = str(exc).replace("\n", " ")
+    if "Couldn't parse parameter override rule" in text:
+        text = text[text.index("Couldn't parse"):]
+        text = text.split(", at ")[0]
+        if "same type" in text:
+            text += " (write every number of a list the same way, e.g. [1.5, 2.0, 1.0])"
+    return text
+
+
+def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVariant,
+                     executable: str, description: str, args: Sequence[str] | None = None) -> int:
+    """main() of a planner node: init, spin until finished or Ctrl+C, shut down; the exit code."""
+    argv = list(sys.argv if args is None else args)
+    if _wants_help(argv):
+        print(_usage(executable, variant, description))
+        return EXIT_OK
+    own = [a for a in argv[1:argv.index("--ros-args")]] if "--ros-args" in argv else argv[1:]
+    if own:
+        print(f"{executable}: error: unrecognized arguments: {' '.join(own)} (parameters go "
+              f"after --ros-args, e.g. --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\")",
+              file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # rclpy's RCLError for malformed --ros-args  # noqa: BLE001
+        print(f"{executable}: error: invalid --ros-args: {_rcl_error_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    node = None
+    code = EXIT_OK
+    try:
+        node = node_factory()
+        rclpy.spin_until_future_complete(node, node.finished)
+        if node.finished.done():
+            code = int(node.finished.result())
+    except ParameterError as exc:
+        rclpy.logging.get_logger(variant.node_name).error(f"Invalid parameter: {exc}")
+        code = EXIT_USAGE
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = EXIT_OK
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

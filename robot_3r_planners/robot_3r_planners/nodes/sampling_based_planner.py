@@ -1,0 +1,38 @@
+"""sampling_based_planner: the lab's RRT* joint-space planner node for the 3R arm.
+
+Run (pip route, as the manual's ``ros2 run robot_3r_planners sampling_based_planner ...``)::
+
+    sampling_based_planner --ros-args -p goal_config:="[1.51, 0.61, 1.41]" -p check_collision:=True
+
+It plans from the current /joint_states to ``goal_config`` around the obstacles of
+/obstacle_markers with RRT* (Karaman & Frazzoli 2011), prints the lab's lines (``Found a path on
+attempt 1!``, one ``Waypoint: [..]`` per waypoint, ``Num waypoints: N``, ``Path cost: X.XXX``) and
+publishes the path on ``smpb_planner/jsp_path`` with markers on ``planned_jsp_path_markers`` and
+``ee_path_marker`` (green). All behaviour lives in :mod:`robot_3r_planners.nodes.planner_node`.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from robot_3r_planners.nodes.planner_node import (SAMPLING_VARIANT, PlannerNode,
+                                                  run_planner_node)
+
+DESCRIPTION = ("RRT* joint-space path planner for the 3R arm (lab 5, section 3): plans from the "
+               "current joint state to goal_config around the obstacles on /obstacle_markers.")
+
+
+class SamplingBasedPlanner(PlannerNode):
+    """The RRT* planner node (node name ``sampling_based_planner``)."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__(SAMPLING_VARIANT, **node_kwargs)
+
+
+def main(args=None) -> int:
+    return run_planner_node(SamplingBasedPlanner, SAMPLING_VARIANT, "sampling_based_planner",
+                            DESCRIPTION, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""Shared command-line front for our ROS executables: ``--help`` and flags next to ``--ros-args``.
+
+rclpy only understands ``--ros-args ...``; everything else on the command line is ours. The
+parser below reads our part (argparse: ``--help``, plain flags, exit code 2 on misuse) and hands
+the ROS part to ``rclpy.init``. A parameter table doubles as the ``--help`` text, so the help
+always lists what the node really declares.
+"""
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+
+@dataclass(frozen=True)
+class ParamDoc:
+    """One ROS parameter as documented in --help (and declared by the node)."""
+
+    name: str
+    default: Any
+    description: str
+
+
+def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """(our arguments, ROS arguments) from a full argv without the program name.
+
+    ROS arguments are everything between ``--ros-args`` and ``--`` (or the end); several
+    ``--ros-args`` blocks are allowed.
+    """
+    ours: list[str] = []
+    ros: list[str] = []
+    inside = False
+    for arg in argv:
+        if arg == "--ros-args":
+            inside = True
+            ros.append(arg)
+        elif inside and arg == "--":
+            inside = False
+            ros.append(arg)
+        elif inside:
+            ros.append(arg)
+        else:
+            ours.append(arg)
+    return ours, ros
+
+
+def parameter_epilog(params: Sequence[ParamDoc], example: str) -> str:
+    width = max(len(p.name) for p in params) if params else 0
+    lines = ["ROS parameters (set with --ros-args -p name:=value):"]
+    for p in params:
+        lines.append(f"  {p.name.ljust(width)}  {p.description} (default: {p.default!r})")
+    lines += ["", "example:", f"  {example}"]
+    return "\n".join(lines)
+
+
+def make_parser(prog: str, description: str, params: Sequence[ParamDoc], example: str
+                ) -> argparse.ArgumentParser:
+    return argparse.ArgumentParser(
+        prog=prog, description=description, epilog=parameter_epilog(params, example),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def parse_bool(text: str) -> bool:
+    """'true'/'false' (also 1/0, yes/no, on/off), case-insensitive, for argparse ``type=``."""
+    value = str(text).strip().lower()
+    if value in ("true", "1", "yes", "on"):
+        return True
+    if value in ("false", "0", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")

@@ -1,0 +1,381 @@
+"""robot_3r_render: turn a recorded MCAP of a robot_3r run into a picture and an animation.
+
+Reads the topics our nodes publish (any that are present):
+
+===========================  ===================================  ==================================
+topic                        type                                 drawn as
+===========================  ===================================  ==================================
+/joint_states                sensor_msgs/JointState               arm at start and end, executed
+                                                                  end-effector path, the animation
+/obstacle_markers            visualization_msgs/MarkerArray       obstacle boxes
+<planner>/jsp_path           trajectory_msgs/JointTrajectory      planned end-effector path (FK along
+                                                                  the straight joint-space edges)
+/via_point_markers           visualization_msgs/MarkerArray       via points (magenta)
+===========================  ===================================  ==================================
+
+and writes ``<stem>.png`` (3-D view: obstacles, arm at start and goal, planned and executed
+end-effector paths) and ``<stem>.gif`` (the arm moving among the obstacles; also ``<stem>.mp4``
+when imageio-ffmpeg is installed) into the output folder. The animation covers the time the arm
+moves (plus a short margin) with at most ``--max-frames`` frames; longer motions are shown faster
+than real time.
+
+Example::
+
+    robot_3r_record -o run.mcap            # in one terminal, while the arm moves
+    robot_3r_render run.mcap -o out/ --fps 10 --max-frames 60
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Recording", "RecordingError", "load_recording", "render_png", "render_animation", "main"]
+
+#: Joint speed (rad/s) above which the arm counts as moving (trims idle time from the animation).
+MOVING_SPEED = 1e-3
+#: Seconds shown before the motion starts and after it ends.
+ANIMATION_MARGIN = 0.5
+
+LINK_COLORS = {  # URDF materials (lab5_facts §1)
+    "base_link": (0.2, 0.2, 0.2), "link0": (0.0, 0.0, 0.0),
+    "link1": (0.8, 0.0, 0.0), "link2": (0.0, 0.8, 0.0), "link3": (0.0, 0.0, 0.8),
+}
+PLANNED_COLOR = "#d01fd0"
+EXECUTED_COLOR = "#1f5fd0"
+# Vertex order of a box's six faces, corners indexed by the bits (x, y, z) of 0..7.
+_FACES = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
+_CORNER_SIGNS = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)], dtype=float) * 2 - 1
+
+
+class RecordingError(ValueError):
+    """The file is missing, not an MCAP, or holds nothing we can draw (one-line message)."""
+
+
+@dataclass
+class Recording:
+    """What a recording holds, as plain arrays (times in seconds from the first message)."""
+
+    path: pathlib.Path
+    joint_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    joint_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    obstacles: list = field(default_factory=list)          # robot_3r_description.scene.Box
+    planned_path: np.ndarray | None = None                 # (K, 3) joint-space waypoints
+    planned_topic: str | None = None
+    via_ee_points: np.ndarray | None = None                # (M, 3) magenta spheres
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.joint_positions[0]
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.joint_positions[-1]
+
+    def moving_interval(self) -> tuple[float, float]:
+        """First and last time the arm moves, widened by ANIMATION_MARGIN (whole span if still)."""
+        t, q = self.joint_times, self.joint_positions
+        if t.size < 2:
+            return float(t[0]), float(t[0])
+        speed = np.max(np.abs(np.diff(q, axis=0)), axis=1) / np.maximum(np.diff(t), 1e-9)
+        moving = np.nonzero(speed > MOVING_SPEED)[0]
+        if moving.size == 0:
+            return float(t[0]), float(t[-1])
+        return (max(float(t[0]), float(t[moving[0]]) - ANIMATION_MARGIN),
+                min(float(t[-1]), float(t[moving[-1] + 1]) + ANIMATION_MARGIN))
+
+    def positions_at(self, times) -> np.ndarray:
+        """Joint positions at ``times`` by linear interpolation of the recorded states."""
+        times = np.asarray(times, dtype=float)
+        return np.stack([np.interp(times, self.joint_times, self.joint_positions[:, j])
+                         for j in range(self.joint_positions.shape[1])], axis=-1)
+
+
+def load_recording(path, joint_names=None) -> Recording:
+    """Read the topics listed in the module docstring from an MCAP file."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+    from visualization_msgs.msg import MarkerArray
+
+    from robot_3r_description.model import JOINT_NAMES
+    from robot_3r_planners.markers import scene_from_marker_array
+
+    names = list(joint_names or JOINT_NAMES)
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise RecordingError(f"no such file: {path}")
+    recording = Recording(path)
+    stamps, rows = [], []
+    obstacle_msg = path_msg = via_msg = None
+    try:
+        with open(path, "rb") as stream:
+            for schema, channel, message in make_reader(stream).iter_messages(log_time_order=True):
+                kind = schema.name if schema is not None else ""
+                if kind == "sensor_msgs/msg/JointState" and channel.topic.endswith("joint_states"):
+                    msg = deserialize_message(message.data, JointState)
+                    positions = dict(zip(msg.name, msg.position))
+                    if all(n in positions for n in names):
+                        stamps.append(message.log_time * 1e-9)
+                        rows.append([positions[n] for n in names])
+                elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("obstacle_markers"):
+                    obstacle_msg = message.data
+                elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("via_point_markers"):
+                    via_msg = message.data
+                elif kind == "trajectory_msgs/msg/JointTrajectory" and channel.topic.endswith("jsp_path"):
+                    path_msg = message.data
+                    recording.planned_topic = channel.topic
+    except (McapError, OSError, ValueError, EOFError) as exc:
+        raise RecordingError(f"{path} is not a readable MCAP file ({type(exc).__name__}: {exc})".split("\n")[0]) \
+            from None
+    if not rows:
+        raise RecordingError(f"{path} holds no /joint_states messages with {names}")
+    order = np.argsort(stamps, kind="stable")
+    recording.joint_times = np.asarray(stamps)[order] - stamps[int(order[0])]
+    recording.joint_positions = np.asarray(rows, dtype=float)[order]
+    if obstacle_msg is not None:
+        recording.obstacles = list(scene_from_marker_array(deserialize_message(obstacle_msg, MarkerArray)).boxes)
+    if path_msg is not None:
+        trajectory = deserialize_message(path_msg, JointTrajectory)
+        index = [list(trajectory.joint_names).index(n) for n in names if n in trajectory.joint_names]
+        if len(index) == len(names) and trajectory.points:
+            recording.planned_path = np.array([[p.positions[i] for i in index] for p in trajectory.points])
+    if via_msg is not None:
+        markers = deserialize_message(via_msg, MarkerArray).markers
+        spheres = [m for m in markers if m.type == m.SPHERE]
+        if spheres:
+            recording.via_ee_points = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
+                                                for m in spheres])
+    return recording
+
+
+# -------------------------------------------------------------------------------- drawing
+def _box_faces(pose: np.ndarray, size) -> list[np.ndarray]:
+    """The six faces (4×3 vertex arrays) of a box of ``size`` at the 4×4 ``pose``."""
+    corners = _CORNER_SIGNS * (np.asarray(size, dtype=float) / 2.0)
+    world = corners @ pose[:3, :3].T + pose[:3, 3]
+    return [world[list(face)] for face in _FACES]
+
+
+def _obstacle_faces(box) -> list[np.ndarray]:
+    pose = np.eye(4)
+    pose[:3, 3] = box.center
+    return _box_faces(pose, box.size)
+
+
+def _arm_faces(robot, q) -> tuple[list[np.ndarray], list]:
+    """Faces and face colours of every link box of the arm at configuration ``q``."""
+    poses = robot.link_box_poses(np.asarray(q, dtype=float))[0]
+    faces, colors = [], []
+    for box, pose in zip(robot.link_boxes, poses):
+        box_faces = _box_faces(pose, box.size)
+        faces += box_faces
+        colors += [LINK_COLORS.get(box.link, (0.5, 0.5, 0.5))] * len(box_faces)
+    return faces, colors
+
+
+def _planned_ee_path(robot, waypoints: np.ndarray, step: float = 0.02) -> np.ndarray:
+    """End-effector positions along the straight joint-space edges between planned waypoints."""
+    from robot_3r_planners.conversions import densify_path
+    return robot.tool_positions(densify_path(waypoints, step))
+
+
+def _setup_axes(fig, recording: Recording, title: str):
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    ax = fig.add_subplot(111, projection="3d")
+    ax.set_xlim(-1.0, 1.0)
+    ax.set_ylim(-1.0, 1.0)
+    ax.set_zlim(0.0, 2.2)
+    ax.set_box_aspect((2.0, 2.0, 2.2))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.view_init(elev=24, azim=-60)
+    ax.set_title(title, fontsize=10)
+    for box in recording.obstacles:
+        color = tuple(box.color[:3]) if box.color is not None else (1.0, 0.64, 0.0)
+        ax.add_collection3d(Poly3DCollection(_obstacle_faces(box), facecolors=color, edgecolors="#7a4a00",
+                                             linewidths=0.3, alpha=0.85))
+    return ax
+
+
+def render_png(recording: Recording, robot, out_path, title: str | None = None) -> pathlib.Path:
+    """3-D picture: obstacles, the arm at start (faint) and at the end, planned and executed EE paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    fig = plt.figure(figsize=(7.0, 6.0), dpi=100)
+    ax = _setup_axes(fig, recording, title or f"robot_3r: {recording.path.name}")
+    goal = recording.planned_path[-1] if recording.planned_path is not None else recording.end
+    for q, alpha in ((recording.start, 0.25), (goal, 0.9)):
+        faces, colors = _arm_faces(robot, q)
+        ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors="k", linewidths=0.2, alpha=alpha))
+    if recording.planned_path is not None:
+        planned = _planned_ee_path(robot, recording.planned_path)
+        ax.plot(*planned.T, color=PLANNED_COLOR, linestyle="--", linewidth=1.6, label="planned EE path")
+        waypoints = robot.tool_positions(recording.planned_path)
+        ax.scatter(*waypoints.T, color=PLANNED_COLOR, s=10, depthshade=False)
+    executed = robot.tool_positions(recording.joint_positions)
+    ax.plot(*executed.T, color=EXECUTED_COLOR, linewidth=1.4, label="executed EE path")
+    if recording.via_ee_points is not None:
+        ax.scatter(*recording.via_ee_points.T, color="magenta", s=14, depthshade=False, label="via points")
+    ax.scatter(*executed[0], color="k", marker="o", s=20, depthshade=False, label="start")
+    ax.scatter(*robot.tool_positions(goal)[0], color="k", marker="*", s=60, depthshade=False, label="goal")
+    ax.legend(loc="upper left", fontsize=8)
+    out_path = pathlib.Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_path)
+    plt.close(fig)
+    return out_path
+
+
+def ffmpeg_available() -> str | None:
+    """Path of imageio-ffmpeg's bundled ffmpeg, or None when the package is not installed."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:
+        return None
+
+
+def render_animation(recording: Recording, robot, out_dir, stem: str = "run", fps: float = 10.0,
+                     max_frames: int = 60, mp4: bool | None = None) -> list[pathlib.Path]:
+    """GIF (and MP4 when ``mp4`` is True, or None and imageio-ffmpeg is installed) of the motion."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    start, end = recording.moving_interval()
+    real_time_frames = int(np.floor((end - start) * fps)) + 1
+    count = max(2, min(int(max_frames), real_time_frames))
+    times = np.linspace(start, end, count)
+    configurations = recording.positions_at(times)
+    ee_trail = robot.tool_positions(configurations)
+    speedup = (end - start) / max((count - 1) / fps, 1e-9)
+
+    fig = plt.figure(figsize=(5.6, 4.8), dpi=80)
+    ax = _setup_axes(fig, recording, "")
+    if recording.planned_path is not None:
+        ax.plot(*_planned_ee_path(robot, recording.planned_path).T, color=PLANNED_COLOR, linestyle="--",
+                linewidth=1.2)
+    faces, colors = _arm_faces(robot, configurations[0])
+    arm = Poly3DCollection(faces, facecolors=colors, edgecolors="k", linewidths=0.2, alpha=0.95)
+    ax.add_collection3d(arm)
+    (trail,) = ax.plot([], [], [], color=EXECUTED_COLOR, linewidth=1.4)
+
+    def draw(frame: int):
+        arm.set_verts(_arm_faces(robot, configurations[frame])[0])
+        trail.set_data_3d(*ee_trail[: frame + 1].T)
+        label = f"t = {times[frame] - start:5.2f} s"
+        if speedup > 1.01:
+            label += f"  (×{speedup:.1f})"
+        ax.set_title(label, fontsize=10)
+        return arm, trail
+
+    movie = animation.FuncAnimation(fig, draw, frames=count, blit=False)
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    gif = out_dir / f"{stem}.gif"
+    movie.save(gif, writer=animation.PillowWriter(fps=fps))
+    written.append(gif)
+    ffmpeg = ffmpeg_available()
+    if mp4 is None:
+        mp4 = ffmpeg is not None
+    if mp4:
+        if ffmpeg is None:
+            plt.close(fig)
+            raise RecordingError("MP4 output needs imageio-ffmpeg (pip install imageio-ffmpeg)")
+        matplotlib.rcParams["animation.ffmpeg_path"] = ffmpeg
+        video = out_dir / f"{stem}.mp4"
+        movie.save(video, writer=animation.FFMpegWriter(fps=fps, codec="libx264",
+                                                         extra_args=["-pix_fmt", "yuv420p"]))
+        written.append(video)
+    plt.close(fig)
+    return written
+
+
+# -------------------------------------------------------------------------------- CLI
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def _frame_count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 2 <= value <= 2000:
+        raise argparse.ArgumentTypeError(f"must be between 2 and 2000, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="robot_3r_render",
+        description="Draw a recorded robot_3r run (MCAP): a 3-D PNG of obstacles, arm at start and goal, "
+                    "planned and executed end-effector paths, and a GIF (plus MP4 with imageio-ffmpeg) of "
+                    "the arm moving.",
+        epilog="example: robot_3r_render out/demo.mcap -o out/ --fps 10 --max-frames 60",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("mcap", help="recorded MCAP file (e.g. from robot_3r_record or scripts/demo)")
+    parser.add_argument("-o", "--output-dir", default=None,
+                        help="folder for the pictures (default: the MCAP file's folder)")
+    parser.add_argument("--stem", default=None, help="file name stem of the outputs (default: the MCAP's)")
+    parser.add_argument("--fps", type=_positive_float, default=10.0, help="animation frames per second")
+    parser.add_argument("--max-frames", type=_frame_count, default=60,
+                        help="most frames in the animation (longer motions play faster than real time)")
+    parser.add_argument("--no-animation", action="store_true", help="write only the PNG")
+    parser.add_argument("--mp4", choices=("auto", "yes", "no"), default="auto",
+                        help="also write an MP4: auto = when imageio-ffmpeg is installed")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    source = pathlib.Path(args.mcap)
+    if not source.is_file():
+        parser.error(f"no such file: {source}")
+    out_dir = pathlib.Path(args.output_dir) if args.output_dir else source.parent
+    stem = args.stem or source.stem
+    try:
+        from robot_3r_description.model import load_robot
+        robot = load_robot()
+        recording = load_recording(source)
+        written = [render_png(recording, robot, out_dir / f"{stem}.png")]
+        if not args.no_animation:
+            written += render_animation(recording, robot, out_dir, stem, fps=args.fps, max_frames=args.max_frames,
+                                        mp4={"auto": None, "yes": True, "no": False}[args.mp4])
+    except RecordingError as exc:
+        print(f"robot_3r_render: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    for path in written:
+        print(f"wrote {os.path.relpath(path)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

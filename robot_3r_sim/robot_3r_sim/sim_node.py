@@ -1,0 +1,371 @@
+"""robot_3r_sim: a kinematic 3R arm that serves FollowJointTrajectory like the lab's JTC.
+
+It replaces Gazebo + ros2_control (joint_state_broadcaster + threedofbot_joint_trajectory_controller)
+with one node:
+
+- ``/joint_states`` (sensor_msgs/JointState, position and velocity) at ``publish_rate`` Hz;
+- the action ``/threedofbot_joint_trajectory_controller/follow_joint_trajectory`` with
+  joint_trajectory_controller's acceptance checks, interpolation, tolerances, results,
+  preemption and cancel (see :mod:`robot_3r_sim.execution` for the rules and their source);
+- the controller's fire-and-forget topic ``<controller>/joint_trajectory``.
+
+"Kinematic" means the arm is exactly where the trajectory says: actual = desired at every
+update. The update runs on a timer on the node's clock (``use_sim_time`` works); its period is
+the publish period, so every published JointState stamp is a sample time of the spline.
+
+Threads: a MultiThreadedExecutor with a ReentrantCallbackGroup runs the timers and the action
+callbacks in parallel; all shared state is guarded by one lock, and only one goal is ever active.
+An execute callback does not loop or sleep: it waits on an event that the update timer sets when
+the goal ends.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from control_msgs.action import FollowJointTrajectory
+from robot_3r_description.model import load_robot
+
+from . import conversions as conv
+from . import execution as ex
+from ._cli import ParamDoc, make_parser, split_ros_args
+
+DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
+
+PARAMETERS = (
+    ParamDoc("publish_rate", 100.0, "Hz of /joint_states and of the simulation update [1, 1000]"),
+    ParamDoc("initial_positions", [0.0, 0.0, 0.0],
+             "start configuration joint1..3 in rad (the manual's figures assume zeros)"),
+    ParamDoc("action_name", DEFAULT_ACTION, "FollowJointTrajectory action served"),
+    ParamDoc("action_monitor_rate", 20.0, "Hz of action feedback (read-only, >= 0.1)"),
+    ParamDoc("constraints.goal_time", 0.0,
+             "default goal_time_tolerance in s (0 = wait for the goal tolerance forever)"),
+    ParamDoc("constraints.stopped_velocity_tolerance", 0.01,
+             "default goal velocity tolerance in rad/s"),
+    ParamDoc("constraints.<joint>.trajectory", 0.0,
+             "default path position tolerance of joint1..3 in rad (0 = not checked)"),
+    ParamDoc("constraints.<joint>.goal", 0.0,
+             "default goal position tolerance of joint1..3 in rad (0 = not checked)"),
+    ParamDoc("allow_nonzero_velocity_at_trajectory_end", False,
+             "accept trajectories whose last point still moves"),
+    ParamDoc("enforce_velocity_limits", True,
+             "reject goals that need more than the URDF velocity limit (or jump at the start)"),
+)
+
+
+class SimConfigError(ValueError):
+    """A parameter value the simulator cannot start with (one-line message)."""
+
+
+@dataclass
+class _Goal:
+    """Book-keeping of one accepted goal."""
+
+    handle: object
+    trajectory: ex.Trajectory
+    tolerances: ex.Tolerances
+    executing: bool = False
+    outcome: ex.Outcome | None = None
+    done: threading.Event = field(default_factory=threading.Event)      # outcome decided
+    finished: threading.Event = field(default_factory=threading.Event)  # result handed over
+    feedback: tuple | None = None  # (stamp_ns, t_ns, desired, actual, error)
+
+
+class KinematicArmSim(Node):
+    """The simulator node (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__("robot_3r_sim", **kwargs)
+        self._robot = load_robot()
+        self._joints = tuple(self._robot.joint_names)
+        self._limits = ex.Limits.from_robot(self._robot)
+        self._declare_parameters()
+
+        initial = np.asarray(self.get_parameter("initial_positions").value, float)
+        if initial.shape != (len(self._joints),) or not np.all(np.isfinite(initial)):
+            raise SimConfigError(f"initial_positions must be {len(self._joints)} finite numbers, "
+                                 f"got {initial.tolist()}")
+        bad = self._robot.limit_violations(initial)
+        if bad:
+            raise SimConfigError(f"initial_positions {initial.tolist()}: " + "; ".join(bad))
+
+        self._lock = threading.Lock()
+        self._state = ex.hold(initial)
+        self._pending: ex.Trajectory | None = None  # waiting for take-up by the next update
+        self._plan: ex.SplineTrajectory | None = None
+        self._active: _Goal | None = None
+        self._goals: dict[bytes, _Goal] = {}
+        self._prepared: dict[int, tuple] = {}
+        self._closing = False
+
+        group = ReentrantCallbackGroup()
+        self._group = group
+        rate = self.get_parameter("publish_rate").value
+        monitor_rate = self.get_parameter("action_monitor_rate").value
+        action_name = self.get_parameter("action_name").value
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
+        self._update_timer = self.create_timer(1.0 / rate, self._update, callback_group=group)
+        self._monitor_timer = self.create_timer(1.0 / monitor_rate, self._publish_feedback,
+                                                callback_group=group)
+        self._server = ActionServer(
+            self, FollowJointTrajectory, action_name, execute_callback=self._execute,
+            goal_callback=self._on_goal, handle_accepted_callback=self._on_accepted,
+            cancel_callback=self._on_cancel, callback_group=group)
+        controller = action_name.rsplit("/", 1)[0] if "/" in action_name.strip("/") else ""
+        topic = f"{controller}/joint_trajectory" if controller else "joint_trajectory"
+        self._topic_sub = self.create_subscription(JointTrajectory, topic, self._on_topic, 10,
+                                                   callback_group=group)
+        self.get_logger().info(
+            f"robot_3r_sim ready: /joint_states at {rate:g} Hz, action {action_name}, topic "
+            f"{topic}, start {initial.tolist()}")
+
+    # ------------------------------------------------------------------ parameters
+    def _declare_parameters(self) -> None:
+        docs = {p.name: p.description for p in PARAMETERS}
+
+        def declare(name, default, description=None, **extra):
+            self.declare_parameter(name, default, ParameterDescriptor(
+                name=name, description=description or docs[name], **extra))
+
+        declare("publish_rate", 100.0, floating_point_range=[
+            FloatingPointRange(from_value=1.0, to_value=1000.0)])
+        declare("initial_positions", [0.0, 0.0, 0.0])
+        declare("action_name", DEFAULT_ACTION, read_only=True)
+        declare("action_monitor_rate", 20.0, read_only=True, floating_point_range=[
+            FloatingPointRange(from_value=0.1, to_value=1000.0)])
+        declare("constraints.goal_time", 0.0, floating_point_range=[
+            FloatingPointRange(from_value=0.0, to_value=1e6)])
+        declare("constraints.stopped_velocity_tolerance", 0.01, floating_point_range=[
+            FloatingPointRange(from_value=0.0, to_value=1e6)])
+        for joint in self._joints:
+            declare(f"constraints.{joint}.trajectory", 0.0,
+                    f"default path position tolerance of {joint} in rad (0 = not checked)",
+                    floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])
+            declare(f"constraints.{joint}.goal", 0.0,
+                    f"default goal position tolerance of {joint} in rad (0 = not checked)",
+                    floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])
+        declare("allow_nonzero_velocity_at_trajectory_end", False)
+        declare("enforce_velocity_limits", True)
+
+    def _default_tolerances(self) -> ex.Tolerances:
+        p = self.get_parameter
+        return ex.default_tolerances(
+            len(self._joints),
+            path_position=[p(f"constraints.{j}.trajectory").value for j in self._joints],
+            goal_position=[p(f"constraints.{j}.goal").value for j in self._joints],
+            stopped_velocity_tolerance=p("constraints.stopped_velocity_tolerance").value,
+            goal_time=p("constraints.goal_time").value)
+
+    # ------------------------------------------------------------------ acceptance
+    def _check(self, msg: JointTrajectory) -> ex.Trajectory:
+        """Validate a trajectory and check it against the arm's state now (GoalRejected)."""
+        raw = conv.trajectory_from_msg(msg)
+        now = self.get_clock().now().nanoseconds
+        allow_moving_end = self.get_parameter("allow_nonzero_velocity_at_trajectory_end").value
+        trajectory = ex.validate_trajectory(
+            raw, self._joints, self._limits, now,
+            allow_nonzero_velocity_at_trajectory_end=allow_moving_end)
+        with self._lock:
+            state = self._state
+        start = trajectory.stamp_ns or now
+        plan = ex.SplineTrajectory(trajectory, start, now, state)
+        ex.check_feasibility(plan, self._limits, state, enforce_velocity_limits=self.get_parameter(
+            "enforce_velocity_limits").value)
+        return trajectory
+
+    def _on_goal(self, goal_request) -> GoalResponse:
+        self.get_logger().info("Received new action goal")
+        try:
+            trajectory = self._check(goal_request.trajectory)
+        except ex.GoalRejected as exc:
+            self.get_logger().error(f"Rejected goal: {exc}")
+            return GoalResponse.REJECT
+        tolerances, problem = ex.resolve_tolerances(
+            self._default_tolerances(), self._joints,
+            conv.tolerance_entries(goal_request.path_tolerance),
+            conv.tolerance_entries(goal_request.goal_tolerance),
+            conv.duration_to_ns(goal_request.goal_time_tolerance) * 1e-9)
+        if problem:
+            self.get_logger().warning(problem)
+        self._prepared[id(goal_request)] = (trajectory, tolerances)
+        self.get_logger().info("Accepted new action goal")
+        return GoalResponse.ACCEPT
+
+    def _on_accepted(self, goal_handle) -> None:
+        trajectory, tolerances = self._prepared.pop(id(goal_handle.request))
+        goal = _Goal(goal_handle, trajectory, tolerances)
+        with self._lock:
+            old = self._active
+            self._active = goal
+            self._goals[bytes(goal_handle.goal_id.uuid)] = goal
+            if old is not None and old.outcome is None:
+                self._finish(old, ex.PREEMPTED)
+                self._plan = None  # hold where we are until the new goal is taken up
+                self._state = ex.hold(self._state.positions)
+        if old is not None:
+            self.get_logger().warning(ex.PREEMPTED_STRING)
+            old.finished.wait(2.0)  # JTC delivers the preempted result before starting the new goal
+        goal_handle.execute()
+
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        self.get_logger().info("Got request to cancel goal")
+        return CancelResponse.ACCEPT
+
+    def _on_topic(self, msg: JointTrajectory) -> None:
+        """JTC's topic interface: validated alike, replaces the trajectory, no result."""
+        try:
+            trajectory = self._check(msg)
+        except ex.GoalRejected as exc:
+            self.get_logger().error(f"Dropped trajectory from topic: {exc}")
+            return
+        with self._lock:
+            self._pending = trajectory
+
+    # ------------------------------------------------------------------ execution
+    def _finish(self, goal: _Goal, outcome: ex.Outcome) -> None:
+        """Decide a goal's outcome (lock held); its execute callback hands the result over."""
+        goal.outcome = outcome
+        if self._active is goal:
+            self._active = None
+        goal.done.set()
+
+    def _execute(self, goal_handle):
+        key = bytes(goal_handle.goal_id.uuid)
+        with self._lock:
+            goal = self._goals[key]
+            if goal.outcome is None:
+                goal.executing = True
+                self._pending = goal.trajectory
+        while not goal.done.wait(0.5):
+            if self._closing:
+                with self._lock:
+                    self._finish(goal, ex.Outcome("aborted", ex.INVALID_GOAL,
+                                                  "Simulator shutting down."))
+        outcome = goal.outcome
+        result = FollowJointTrajectory.Result()
+        result.error_code = outcome.error_code
+        result.error_string = outcome.error_string
+        if outcome.status == "succeeded":
+            goal_handle.succeed()
+            self.get_logger().info(ex.SUCCESS_STRING)
+        elif outcome.status == "canceled":
+            goal_handle.canceled()
+            self.get_logger().info("Canceled goal: holding position")
+        else:
+            goal_handle.abort()
+            if outcome.error_code != ex.INVALID_GOAL:
+                self.get_logger().error(f"{outcome.error_string}: {outcome.detail}")
+        with self._lock:
+            self._goals.pop(key, None)
+        goal.finished.set()
+        return result
+
+    def _update(self) -> None:
+        """One simulation cycle: take up, sample, monitor the goal, publish /joint_states."""
+        now = self.get_clock().now().nanoseconds
+        with self._lock:
+            goal = self._active
+            if goal is not None and goal.executing and goal.handle.is_cancel_requested:
+                self._plan = self._pending = None
+                self._state = ex.hold(self._state.positions)
+                self._finish(goal, ex.CANCELED)
+                goal = None
+            if self._pending is not None:
+                trajectory, self._pending = self._pending, None
+                self._plan = ex.SplineTrajectory(trajectory, trajectory.stamp_ns or now, now,
+                                                 self._state)
+            if self._plan is not None:
+                desired = self._plan.sample_at(now)
+                actual = desired  # kinematic: the arm is where it is told to be
+                if goal is not None and goal.executing:
+                    t = self._plan.relative_time(now)
+                    error = desired - actual
+                    outcome = ex.monitor(t, self._plan.end_time, error, goal.tolerances,
+                                         self._joints)
+                    goal.feedback = (now, now - self._plan.start_ns, desired, actual, error)
+                    if outcome is not None and outcome.status == "aborted":
+                        self._plan = None  # JTC does not write this cycle's command and holds
+                        actual = ex.hold(self._state.positions)
+                    if outcome is not None:
+                        self._finish(goal, outcome)
+                self._state = actual
+            state = self._state
+            msg = conv.joint_state_msg(self._joints, state, now)
+        self._joint_pub.publish(msg)
+
+    def _publish_feedback(self) -> None:
+        with self._lock:
+            goal = self._active
+            if goal is None or goal.feedback is None or goal.outcome is not None:
+                return
+            stamp, t_ns, desired, actual, error = goal.feedback
+        fb = FollowJointTrajectory.Feedback()
+        fb.header.stamp = conv.ns_to_time(stamp)
+        fb.joint_names = list(self._joints)
+        fb.desired = conv.point_msg(desired, t_ns)
+        fb.actual = conv.point_msg(actual, t_ns)
+        fb.error = conv.point_msg(error, t_ns)
+        try:
+            goal.handle.publish_feedback(fb)
+        except Exception:  # the goal ended between the lock and here; nothing to report
+            pass
+
+    def destroy_node(self):
+        self._closing = True
+        with self._lock:
+            for goal in list(self._goals.values()):
+                if goal.outcome is None:
+                    self._finish(goal, ex.Outcome("aborted", ex.INVALID_GOAL,
+                                                  "Simulator shutting down."))
+        self._server.destroy()
+        return super().destroy_node()
+
+
+def build_parser():
+    return make_parser(
+        "robot_3r_sim",
+        "Kinematic simulator of the 3R arm: publishes /joint_states and serves "
+        "FollowJointTrajectory like the lab's joint_trajectory_controller.",
+        PARAMETERS, "robot_3r_sim --ros-args -p initial_positions:=\"[0.0, 0.5, 0.5]\"")
+
+
+def main(args=None):
+    argv = list(sys.argv[1:] if args is None else args)
+    ours, ros = split_ros_args(argv)
+    build_parser().parse_args(ours)
+    rclpy.init(args=["robot_3r_sim"] + ros)
+    node = None
+    code = 0
+    try:
+        node = KinematicArmSim()
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SimConfigError as exc:
+        print(f"robot_3r_sim: error: {exc}", file=sys.stderr)
+        code = 2
+    except rclpy.exceptions.ParameterException as exc:
+        print(f"robot_3r_sim: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

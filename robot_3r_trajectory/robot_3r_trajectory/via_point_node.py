@@ -1,0 +1,403 @@
+"""The via_point_trajectory node: turn via points into one FollowJointTrajectory goal (Exercise 2).
+
+Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the lab's
+``ViaPointTrajectoryGenerator`` completed:
+
+1. Via points come from ``via_points_source``: ``default`` = the lab's 19 via points (an RRT*
+   path of the manual's Section 3), or ``planner`` = the latest trajectory_msgs/JointTrajectory
+   on a planner's ``jsp_path`` topic (``planner_path_topic``, transient_local), as a real stack
+   consumes the planner's output online.
+2. :func:`robot_3r_trajectory.via_points.via_point_trajectory` builds the piecewise cubic (each
+   segment rest to rest over ``trajectory_duration`` s, ``points_per_segment`` samples; or the
+   continuous-velocity spline with ``smooth``; or durations from the URDF limits with
+   ``time_from_limits``).
+3. A 1 s timer named ``send_traj_goal_timer`` calls :meth:`send_trajectory_goal` (Exercise 2b);
+   it waits for /joint_states, the planned path and the action server, sends ONE goal and cancels
+   the timer at once, so no second goal is ever sent (Exercise 2c–d: a timer left running would
+   keep sending, and every new goal preempts the one being executed).
+4. The path is checked against the scene from /obstacle_markers with the exact collision checker:
+   the node logs the minimum obstacle clearance and warns when it is below ``clearance_warning``
+   (the planners' 0.1 m margin). A path that collides is not sent.
+5. ``via_point_markers``: white LINE_STRIP of the end-effector path, magenta sphere at each via
+   point's end-effector position, in ``marker_frame``.
+
+Exit status: 0 when the controller reports "Goal successfully reached!", 1 when the goal is
+rejected, execution is aborted or the via points are unusable, 2 for bad parameters. With
+``keep_running:=true`` the node keeps publishing its markers after a success until Ctrl-C.
+
+Example::
+
+    via_point_trajectory --ros-args -p via_points_source:=planner -p smooth:=true
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import rclpy
+from action_msgs.msg import GoalStatus
+from control_msgs.action import FollowJointTrajectory
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.action import ActionClient
+from rclpy.exceptions import InvalidTopicNameException, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from robot_3r_description.model import JOINT_NAMES, load_robot
+from robot_3r_trajectory.conversions import (
+    joint_trajectory_to_via_points, samples_to_joint_trajectory, via_point_marker_array)
+from robot_3r_trajectory.via_points import lab_via_points, via_point_trajectory
+
+NODE_NAME = "via_point_trajectory_node"
+SOURCES = ("default", "planner")
+PLANNER_TOPICS = ("inf_smpb_planner/jsp_path", "smpb_planner/jsp_path")
+DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
+#: Largest joint difference (rad) between the robot and the first via point treated as "there".
+START_TOLERANCE = 1e-3
+#: Samples per segment for the end-effector line and the clearance check.
+DENSE_POINTS_PER_SEGMENT = 25
+
+EXIT_SUCCESS, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+
+
+class ParameterValueError(ValueError):
+    """A parameter value the node cannot work with (one-line message, exit 2)."""
+
+
+def _describe(description: str, *, floating=None, integer=None, read_only=False) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    if floating is not None:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
+    if integer is not None:
+        descriptor.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
+    return descriptor
+
+
+class ViaPointTrajectoryNode(Node):
+    """Builds the via-point trajectory, sends it once, reports the controller's result."""
+
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        self._declare_parameters()
+        self.robot = load_robot()
+        self.joint_names = list(JOINT_NAMES)
+        self.exit_code: int | None = None   # set when the node is done; main() returns it
+        self.q0: np.ndarray | None = None    # current joint positions from /joint_states
+        self.planned_via_points: np.ndarray | None = None
+        self.scene = None
+        self.plan = None                     # ViaPointTrajectory, built once the via points are known
+        self.markers: MarkerArray | None = None
+        self.goal_sent = False
+        self.result_succeeded = False
+        self.clearance_checked = False
+        self._waiting_logged: set[str] = set()
+
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(JointState, "/joint_states", self.joint_state_callback, 10)
+        self.create_subscription(MarkerArray, self.obstacle_topic, self.obstacle_callback, latched)
+        if self.source == "planner":
+            self.create_subscription(JointTrajectory, self.planner_path_topic, self.planned_path_callback, latched)
+        self.marker_pub = self.create_publisher(MarkerArray, "via_point_markers", latched)
+        self.ee_pose_pub = self.create_publisher(PoseStamped, "via_point/ee_pose", latched)
+        self.action_client = ActionClient(self, FollowJointTrajectory, self.action_topic)
+
+        # Exercise 2b: the 1 s timer that sends the goal; cancelled as soon as the goal is sent.
+        self.send_traj_goal_timer = self.create_timer(1.0, self.send_trajectory_goal)
+        self.marker_timer = self.create_timer(1.0, self.publish_markers)
+        if self.source == "default":
+            self.get_logger().info("Using the lab's 19 default via points")
+        else:
+            self.get_logger().info(f"Using the planned path on {self.resolve_topic_name(self.planner_path_topic)}")
+
+    # ---------------------------------------------------------------- parameters
+    def _declare_parameters(self) -> None:
+        p = self.declare_parameter
+        self.duration = p("trajectory_duration", 2.0, _describe(
+            "Duration of every segment between two via points, in seconds (ignored when "
+            "time_from_limits is true)", floating=(0.01, 600.0))).value
+        self.points_per_segment = p("points_per_segment", 10, _describe(
+            "Points sampled on each segment, both ends included; the first point of every later "
+            "segment is left out because it repeats the previous segment's last one",
+            integer=(2, 1000))).value
+        self.action_topic = p("controller_action_topic", DEFAULT_ACTION, _describe(
+            "FollowJointTrajectory action served by the trajectory controller")).value
+        self.marker_scale = p("marker_scale", 0.05, _describe(
+            "Via-point sphere diameter in metres; the end-effector line is 0.3 times as wide",
+            floating=(0.001, 1.0))).value
+        self.marker_frame = p("marker_frame", "world", _describe(
+            "Frame the via-point markers are stamped in (the robot's world frame)")).value
+        self.source = p("via_points_source", "default", _describe(
+            "Where the via points come from: 'default' = the lab's 19 via points, 'planner' = the "
+            "latest JointTrajectory on planner_path_topic")).value
+        self.planner_path_topic = p("planner_path_topic", PLANNER_TOPICS[0], _describe(
+            "Planned path topic used with via_points_source 'planner': 'inf_smpb_planner/jsp_path' "
+            "(informed_rrts_planner) or 'smpb_planner/jsp_path' (sampling_based_planner)")).value
+        self.smooth = p("smooth", False, _describe(
+            "false: every segment starts and ends at rest (the lab); true: clamped cubic spline with "
+            "continuous velocity and acceleration through the via points")).value
+        self.time_from_limits = p("time_from_limits", False, _describe(
+            "true: give every segment the shortest duration that respects the URDF velocity limit "
+            "and the 0.8 rad/s^2 acceleration limit instead of trajectory_duration")).value
+        self.clearance_warning = p("clearance_warning", 0.1, _describe(
+            "Warn when the trajectory passes closer than this to an obstacle, in metres (the "
+            "planners' min_obs_dist)", floating=(0.0, 1.0))).value
+        self.obstacle_topic = p("obstacle_topic", "/obstacle_markers", _describe(
+            "MarkerArray of CUBE obstacles used for the clearance check")).value
+        self.keep_running = p("keep_running", False, _describe(
+            "false: exit when the goal finishes (0 on success); true: keep publishing the markers "
+            "after a success until Ctrl-C")).value
+        if self.source not in SOURCES:
+            raise ParameterValueError(f"via_points_source must be one of {list(SOURCES)}, got {self.source!r}")
+        if not self.action_topic.strip():
+            raise ParameterValueError("controller_action_topic must not be empty")
+        if not self.marker_frame.strip():
+            raise ParameterValueError("marker_frame must not be empty")
+        if not self.planner_path_topic.strip():
+            raise ParameterValueError("planner_path_topic must not be empty")
+
+    # ---------------------------------------------------------------- inputs
+    def joint_state_callback(self, msg: JointState) -> None:
+        positions = dict(zip(msg.name, msg.position))
+        if not all(name in positions for name in self.joint_names):
+            return
+        first = self.q0 is None
+        self.q0 = np.array([positions[name] for name in self.joint_names], dtype=float)
+        if first:
+            self.get_logger().info(f"Updated q0 with joint states: {np.round(self.q0, 4).tolist()}")
+
+    def planned_path_callback(self, msg: JointTrajectory) -> None:
+        if self.goal_sent:
+            return
+        try:
+            points = joint_trajectory_to_via_points(msg, self.joint_names)
+        except ValueError as exc:
+            self.get_logger().error(f"Ignoring the planned path on {self.planner_path_topic}: {exc}")
+            return
+        self.planned_via_points = points
+        self.plan = None  # rebuild from the newest path
+        self.get_logger().info(f"Received a planned path with {len(points)} waypoints")
+
+    def obstacle_callback(self, msg: MarkerArray) -> None:
+        from robot_3r_planners.markers import scene_from_marker_array
+        try:
+            scene = scene_from_marker_array(msg)
+        except ValueError as exc:
+            self.get_logger().warn(f"Ignoring obstacles on {self.obstacle_topic}: {exc}")
+            return
+        first = self.scene is None
+        self.scene = scene
+        if first:
+            self.get_logger().info(f"Received {len(scene.boxes)} obstacles on {self.obstacle_topic}")
+        if self.plan is not None and not self.clearance_checked:
+            self.check_clearance()
+
+    # ---------------------------------------------------------------- trajectory
+    def _via_points(self) -> np.ndarray | None:
+        points = lab_via_points() if self.source == "default" else self.planned_via_points
+        if points is None:
+            return None
+        if np.max(np.abs(points[0] - self.q0)) > START_TOLERANCE:
+            # A controller takes a first point at t = 0 as is: the arm would jump. Start from where it is.
+            self.get_logger().warn(
+                f"The robot is at {np.round(self.q0, 3).tolist()}, not at the first via point "
+                f"{np.round(points[0], 3).tolist()}; adding a segment from the current state")
+            points = np.vstack([self.q0, points])
+        return points
+
+    def build_trajectory(self) -> bool:
+        """Build the trajectory, markers and clearance report; False (and exit code 1) if unusable."""
+        points = self._via_points()
+        outside = [i for i, q in enumerate(points) if not self.robot.within_limits(q)]
+        if outside:
+            i = outside[0]
+            return self._fail(f"Via point {i} {np.round(points[i], 3).tolist()} is outside the joint limits "
+                              f"[{self.robot.lower.min():.2f}, {self.robot.upper.max():.2f}] rad")
+        limits = (self.robot.velocity_limit, self.robot.acceleration_limit) if self.time_from_limits else (None, None)
+        try:
+            self.plan = via_point_trajectory(points, self.duration, self.points_per_segment,
+                                             smooth="spline" if self.smooth else None,
+                                             velocity_limit=limits[0], acceleration_limit=limits[1])
+        except ValueError as exc:
+            return self._fail(f"Cannot build a trajectory through the via points: {exc}")
+        dense_times = np.concatenate([np.linspace(s.t0, s.tf, DENSE_POINTS_PER_SEGMENT)
+                                      for s in self.plan.trajectory.segments])
+        self.dense_times = dense_times
+        self.dense_q = self.plan.trajectory.position(dense_times)
+        ee_path = self.robot.tool_positions(self.dense_q)
+        via_ee = self.robot.tool_positions(points)
+        self.markers = via_point_marker_array(ee_path, via_ee, self.marker_frame, self.marker_scale)
+        pose = PoseStamped()
+        pose.header.frame_id = self.marker_frame
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(x) for x in via_ee[-1])
+        pose.pose.orientation.w = 1.0
+        self.ee_pose_pub.publish(pose)
+        self.publish_markers()
+        kind = "smooth spline" if self.smooth else "rest-to-rest cubic"
+        self.get_logger().info(
+            f"Built a {kind} trajectory through {len(points)} via points: {self.plan.num_points} points "
+            f"over {self.plan.duration:.2f} s")
+        return True
+
+    def check_clearance(self) -> bool:
+        """Log the smallest obstacle distance along the trajectory; False if it collides."""
+        from robot_3r_planners.collision import ArmCollisionChecker
+        checker = ArmCollisionChecker(self.scene, robot=self.robot, clearance=self.clearance_warning)
+        distances = np.array([checker.clearance(q) for q in self.dense_q])
+        self.clearance_checked = True
+        k = int(np.argmin(distances))
+        closest, at_time = float(distances[k]), float(self.dense_times[k])
+        where = f"at t = {at_time:.2f} s, q = {np.round(self.dense_q[k], 3).tolist()}"
+        if closest <= 0.0:
+            self.get_logger().error(f"The trajectory collides with an obstacle {where}")
+            return False
+        message = f"Minimum obstacle clearance along the trajectory: {closest:.3f} m ({where})"
+        if closest < self.clearance_warning:
+            self.get_logger().warn(f"{message}, closer than the {self.clearance_warning:.3f} m clearance")
+        else:
+            self.get_logger().info(message)
+        return True
+
+    # ---------------------------------------------------------------- sending
+    def _wait(self, key: str, message: str, warn: bool = False) -> None:
+        """Log a waiting message (the lab prints "Waiting for joint states..." on every tick)."""
+        if key == "joint_states" or key not in self._waiting_logged:
+            (self.get_logger().warn if warn else self.get_logger().info)(message)
+            self._waiting_logged.add(key)
+
+    def send_trajectory_goal(self) -> None:
+        """Timer callback (send_traj_goal_timer): send the trajectory once everything is there."""
+        if self.goal_sent:
+            self.get_logger().info("Goal already active; skipping send.")
+            return
+        if self.q0 is None:
+            self._wait("joint_states", "Waiting for joint states...")
+            return
+        if self.source == "planner" and self.planned_via_points is None:
+            self._wait("path", f"Waiting for a planned path on {self.resolve_topic_name(self.planner_path_topic)}...")
+            return
+        if self.plan is None:
+            self.clearance_checked = False
+            if not self.build_trajectory():
+                return
+        if self.scene is not None and not self.clearance_checked and not self.check_clearance():
+            self._fail("Not sending a trajectory that collides with an obstacle")
+            return
+        if not self.action_client.server_is_ready():
+            self._wait("server", "Trajectory controller action server not available", warn=True)
+            return
+        if self.scene is None:
+            self.get_logger().info(f"No obstacles received on {self.obstacle_topic} yet; "
+                                   "checking clearance when they arrive")
+        goal = FollowJointTrajectory.Goal()
+        goal.trajectory = samples_to_joint_trajectory(self.plan.samples, self.joint_names)
+        self.get_logger().info(f"Sending {self.plan.num_points}-point VIA trajectory to controller")
+        future = self.action_client.send_goal_async(goal)
+        future.add_done_callback(self.goal_response_callback)
+        self.goal_sent = True
+        # Exercise 2c: stop the timer right away, so exactly one goal is ever sent.
+        self.send_traj_goal_timer.cancel()
+
+    def goal_response_callback(self, future) -> None:
+        goal_handle = future.result()
+        if not goal_handle.accepted:
+            # A rejected goal carries no result; the controller logs its reason.
+            self._fail("Trajectory goal rejected by controller (its log says why)")
+            return
+        self.get_logger().info("Trajectory goal accepted")
+        goal_handle.get_result_async().add_done_callback(self.get_result_callback)
+
+    def get_result_callback(self, future) -> None:
+        response = future.result()
+        result = response.result
+        if response.status == GoalStatus.STATUS_SUCCEEDED and result.error_code == result.SUCCESSFUL:
+            self.get_logger().info(result.error_string or "Goal successfully reached!")
+            self.result_succeeded = True
+            if not self.keep_running:
+                self.exit_code = EXIT_SUCCESS
+            return
+        status = {GoalStatus.STATUS_ABORTED: "aborted", GoalStatus.STATUS_CANCELED: "canceled"}.get(
+            response.status, f"status {response.status}")
+        self._fail(f"Trajectory execution {status} (error_code {result.error_code}): "
+                   f"{result.error_string or 'no reason given'}")
+
+    def _fail(self, message: str) -> bool:
+        self.get_logger().error(message)
+        self.send_traj_goal_timer.cancel()
+        self.exit_code = EXIT_FAILURE
+        return False
+
+    def publish_markers(self) -> None:
+        if self.markers is None:
+            return
+        stamp = self.get_clock().now().to_msg()
+        for marker in self.markers.markers:
+            marker.header.stamp = stamp
+        self.marker_pub.publish(self.markers)
+
+
+def _wants_help(argv) -> bool:
+    """-h/--help before any --ros-args (after it, arguments belong to ROS)."""
+    for arg in argv[1:]:
+        if arg == "--ros-args":
+            return False
+        if arg in ("-h", "--help"):
+            return True
+    return False
+
+
+def main(args=None) -> int:
+    argv = list(sys.argv if args is None else args)
+    if _wants_help(argv):
+        print(__doc__.strip())
+        print(_parameter_help())
+        return EXIT_SUCCESS
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = ViaPointTrajectoryNode()
+        while rclpy.ok() and node.exit_code is None:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        return EXIT_FAILURE if node.exit_code is None else node.exit_code
+    except (ParameterValueError, ParameterException, InvalidTopicNameException) as exc:
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "expecting type 'DOUBLE'" in message:
+            message += " (write a decimal point, e.g. 2.0)"
+        print(f"via_point_trajectory: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except (KeyboardInterrupt, ExternalShutdownException):
+        # Ctrl-C after a success with keep_running is a normal end; before the result it is not.
+        succeeded = node is not None and node.result_succeeded
+        return EXIT_SUCCESS if succeeded else EXIT_FAILURE
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _parameter_help() -> str:
+    return """
+Parameters (--ros-args -p name:=value):
+  trajectory_duration      seconds per segment (default 2.0)
+  points_per_segment       samples per segment, ends included (default 10)
+  controller_action_topic  FollowJointTrajectory action (default
+                           /threedofbot_joint_trajectory_controller/follow_joint_trajectory)
+  marker_scale             via-point sphere diameter in m (default 0.05)
+  marker_frame             frame of the via_point_markers (default world)
+  via_points_source        default | planner (default default)
+  planner_path_topic       inf_smpb_planner/jsp_path | smpb_planner/jsp_path (default the informed one)
+  smooth                   continuous-velocity spline instead of rest-to-rest segments (default false)
+  time_from_limits         shortest segment durations within the URDF limits (default false)
+  clearance_warning        warn below this obstacle distance in m (default 0.1)
+  obstacle_topic           obstacle MarkerArray (default /obstacle_markers)
+  keep_running             keep running after success instead of exiting 0 (default false)
+"""
+
+
+if __name__ == "__main__":
+    sys.exit(main())
