@@ -32,7 +32,8 @@ def build_parser():
     parser = lab2r.LabArgumentParser(prog="config_space.py", description=__doc__, epilog=EXAMPLES)
     lab2r.add_arm_flags(parser)
     parser.add_argument("--thetas", type=angle_type, nargs=2, default=[np.pi / 6, np.pi / 4],
-                        metavar=("THETA1", "THETA2"), help="configuration to draw and mark, rad (default np.pi/6 np.pi/4)")
+                        metavar=("THETA1", "THETA2"),
+                        help="configuration to draw and mark, rad (default np.pi/6 np.pi/4)")
     parser.add_argument("--M", type=lab2r.int_at_least(2), default=lab2r.M_GRID,
                         help="grid resolution: configurations per joint (default 100)")
     lab2r.add_obstacle_flags(parser, lab2r.RECT_OBS)

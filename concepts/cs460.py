@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from robot_3r_description.expr import angle_type, shield_negative_angles
-from robot_3r_planners.core import Primitives, Space, se2_space, torus_space
+from robot_3r_planners.core import (PlanningProblem, PlanResult, Primitives, Space, Termination, any_of, iteration_limit,
+                                    se2_space, time_limit, torus_space)
 
 HERE = Path(__file__).resolve().parent
 #: Folder with the shipped maps Env1.txt .. Env5.txt and the example configuration files.
@@ -204,33 +205,40 @@ def polygons_overlap(corners_a: np.ndarray, corners_b: np.ndarray) -> bool:
     return True
 
 
-def boxes_overlap(centre_a, angle_a, half_a, centre_b, angle_b, half_b) -> np.ndarray:
-    """Batched SAT for oriented rectangles; all arguments broadcast (centres and halves end in 2).
+def separated(dx, dy, ca, sa, ha1, ha2, cb, sb, hb1, hb2):
+    """SAT core for oriented rectangles A and B (all arguments broadcast): True where separated.
 
-    For rectangles A, B with unit axes (u_a, v_a), (u_b, v_b), half sizes h_a, h_b and centre offset
-    d = c_b - c_a, an axis L separates them iff |d.L| > r_a(L) + r_b(L) with r(L) = h_1|u.L| + h_2|v.L|.
-    The four candidate axes are u_a, v_a, u_b, v_b; with c = cos(angle_b - angle_a), s = sin(...):
-        u_a: |d.u_a| > h_a1 + h_b1|c| + h_b2|s|      v_a: |d.v_a| > h_a2 + h_b1|s| + h_b2|c|
-        u_b: |d.u_b| > h_b1 + h_a1|c| + h_a2|s|      v_b: |d.v_b| > h_b2 + h_a1|s| + h_a2|c|
-    (Ericson 2005, sec. 4.4.1, specialised to 2-D).  Returns True where they overlap (or touch).
+    A has unit axes u_a = (ca, sa), v_a = (-sa, ca) and half sizes (ha1, ha2); B likewise; (dx, dy)
+    is B's centre minus A's.  An axis L separates them iff |d.L| > r_a(L) + r_b(L), where a
+    rectangle's projection radius is r(L) = h1 |u.L| + h2 |v.L|.  The four candidate axes are u_a,
+    v_a, u_b, v_b; with c = |u_a.u_b| = |v_a.v_b| and s = |u_a.v_b| = |v_a.u_b|:
+        u_a: |d.u_a| > ha1 + hb1 c + hb2 s        v_a: |d.v_a| > ha2 + hb1 s + hb2 c
+        u_b: |d.u_b| > hb1 + ha1 c + ha2 s        v_b: |d.v_b| > hb2 + ha1 s + ha2 c
+    (Gottschalk, Lin & Manocha 1996; Ericson, *Real-Time Collision Detection* 2005, sec. 4.4.1,
+    in 2-D).  Touching counts as overlapping (not separated).
     """
-    dx = centre_b[..., 0] - centre_a[..., 0]
-    dy = centre_b[..., 1] - centre_a[..., 1]
-    ca, sa = np.cos(angle_a), np.sin(angle_a)
-    cb, sb = np.cos(angle_b), np.sin(angle_b)
     c = np.abs(ca * cb + sa * sb)
     s = np.abs(sa * cb - ca * sb)
-    ha1, ha2 = half_a[..., 0], half_a[..., 1]
-    hb1, hb2 = half_b[..., 0], half_b[..., 1]
     sep = np.abs(dx * ca + dy * sa) > ha1 + hb1 * c + hb2 * s
-    sep |= np.abs(-dx * sa + dy * ca) > ha2 + hb1 * s + hb2 * c
+    sep |= np.abs(dy * ca - dx * sa) > ha2 + hb1 * s + hb2 * c
     sep |= np.abs(dx * cb + dy * sb) > hb1 + ha1 * c + ha2 * s
-    sep |= np.abs(-dx * sb + dy * cb) > hb2 + ha1 * s + ha2 * c
-    return ~sep
+    sep |= np.abs(dy * cb - dx * sb) > hb2 + ha1 * s + ha2 * c
+    return sep
+
+
+def boxes_overlap(centre_a, angle_a, half_a, centre_b, angle_b, half_b) -> np.ndarray:
+    """Batched SAT for oriented rectangles given by centre (..., 2), angle (...) and half sizes
+    (..., 2); all arguments broadcast.  True where they overlap or touch (see :func:`separated`)."""
+    centre_a, centre_b = np.asarray(centre_a, dtype=float), np.asarray(centre_b, dtype=float)
+    half_a, half_b = np.asarray(half_a, dtype=float), np.asarray(half_b, dtype=float)
+    return ~separated(centre_b[..., 0] - centre_a[..., 0], centre_b[..., 1] - centre_a[..., 1],
+                      np.cos(angle_a), np.sin(angle_a), half_a[..., 0], half_a[..., 1],
+                      np.cos(angle_b), np.sin(angle_b), half_b[..., 0], half_b[..., 1])
 
 
 class ObstacleSet:
-    """Obstacles as arrays (centres (M, 2), angles (M,), half sizes (M, 2)) for the batched SAT."""
+    """Obstacles as arrays for the batched SAT: centres (M, 2), angles (M,), half sizes (M, 2), and
+    the cosines, sines and bounding-circle radii computed once."""
 
     def __init__(self, obstacles):
         self.obstacles = tuple(obstacles)
@@ -239,6 +247,9 @@ class ObstacleSet:
         self.angles = np.array([o.theta for o in self.obstacles], dtype=float).reshape(m)
         self.halves = 0.5 * np.array([[o.width, o.height] for o in self.obstacles], dtype=float).reshape(m, 2)
         self.radii = np.hypot(self.halves[:, 0], self.halves[:, 1])
+        self.x, self.y = self.centres[:, 0].copy(), self.centres[:, 1].copy()
+        self.cos, self.sin = np.cos(self.angles), np.sin(self.angles)
+        self.h1, self.h2 = self.halves[:, 0].copy(), self.halves[:, 1].copy()
 
     def __len__(self):
         return len(self.obstacles)
@@ -303,8 +314,21 @@ class Robot:
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         return np.all(np.isfinite(Q) & (Q >= self.space.lower) & (Q <= self.space.upper), axis=1)
 
-    def footprint(self, Q):
+    @property
+    def point_speed_bound(self) -> float:
+        """L: no point of the robot moves more than L * d(q, q') between configurations q, q' on a
+        straight C-space motion (a Lipschitz constant of the footprint in the metric, m per unit)."""
         raise NotImplementedError
+
+    def footprint_cs(self, Q):
+        """The robot's rectangles at configurations Q (N, d) as arrays (N, K): centre x, centre y,
+        cos and sin of the rectangle's angle (half sizes in ``self.halves`` (K, 2))."""
+        raise NotImplementedError
+
+    def footprint(self, Q):
+        """Centres (N, K, 2), angles (N, K) and half sizes (K, 2) of the robot's rectangles."""
+        cx, cy, c, s = self.footprint_cs(np.atleast_2d(np.asarray(Q, dtype=float)))
+        return np.stack([cx, cy], axis=-1), np.arctan2(s, c), self.halves
 
     def footprint_corners(self, q) -> list[np.ndarray]:
         """Corner arrays (4, 2) of the robot's rectangles at one configuration (for drawing)."""
@@ -326,16 +350,23 @@ class FreeBody(Robot):
     name = "freeBody"
     labels = CONFIG_LABELS["freeBody"]
     default_resolution = 0.05
-    default_step_size = 1.0
+    default_step_size = 2.0
 
     def __init__(self, size=BODY_SIZE):
         self.size = tuple(size)
         self.halves = 0.5 * np.array([self.size], dtype=float)
         self.space = se2_space((0.0, 0.0), (WORLD_SIZE, WORLD_SIZE), heading_weight=ANGLE_WEIGHT)
 
-    def footprint(self, Q):
-        Q = np.atleast_2d(Q)
-        return Q[:, None, :2], Q[:, None, 2], self.halves
+    @property
+    def point_speed_bound(self) -> float:
+        """A body point at radius rho <= rho_max from the centre moves |dp| + rho_max |dtheta|; with
+        |dp|^2 + (w dtheta)^2 <= d^2 the largest value is d sqrt(1 + (rho_max / w)^2) (Cauchy-Schwarz)."""
+        rho = math.hypot(*self.size) / 2.0
+        return math.sqrt(1.0 + (rho / ANGLE_WEIGHT) ** 2)
+
+    def footprint_cs(self, Q):
+        heading = Q[:, 2:3]
+        return Q[:, 0:1], Q[:, 1:2], np.cos(heading), np.sin(heading)
 
 
 class Arm(Robot):
@@ -357,10 +388,24 @@ class Arm(Robot):
         self.link_lengths = tuple(float(v) for v in link_lengths)
         self.halves = 0.5 * np.array([[length, link_width] for length in self.link_lengths])
         self.space = torus_space(2)
+        l1, l2 = self.link_lengths
+        # Absolute link angles (t1, t1 + t2) = q @ _to_absolute; link centres: base + cos/sin of the
+        # absolute angles @ _centre_lever (link 1 centre at l1/2, link 2 centre at l1 + l2/2).
+        self._to_absolute = np.array([[1.0, 1.0], [0.0, 1.0]])
+        self._centre_lever = np.array([[0.5 * l1, l1], [0.0, 0.5 * l2]])
 
     @property
     def reach(self) -> float:
         return sum(self.link_lengths)
+
+    @property
+    def point_speed_bound(self) -> float:
+        """A point of link 2 at distance <= R = sqrt(l2^2 + (w/2)^2) from the elbow moves at most
+        l1 |dt1| + R |dt1 + dt2| = |((l1 + R), R) . (dt1, dt2)| <= sqrt((l1 + R)^2 + R^2) d (Cauchy-Schwarz);
+        link 1's points move less."""
+        l1 = self.link_lengths[0]
+        r = math.hypot(self.link_lengths[1], self.halves[1, 1])
+        return math.sqrt((l1 + r) ** 2 + r ** 2)
 
     def joints(self, Q) -> np.ndarray:
         """Base, elbow and tip positions, shape (N, 3, 2)."""
@@ -371,12 +416,10 @@ class Arm(Robot):
         tip = elbow + l2 * np.stack([np.cos(a12), np.sin(a12)], axis=1)
         return np.stack([np.broadcast_to(self.base, elbow.shape), elbow, tip], axis=1)
 
-    def footprint(self, Q):
-        Q = np.atleast_2d(Q)
-        pts = self.joints(Q)
-        centres = 0.5 * (pts[:, :2] + pts[:, 1:])
-        angles = np.stack([Q[:, 0], Q[:, 0] + Q[:, 1]], axis=1)
-        return centres, angles, self.halves
+    def footprint_cs(self, Q):
+        absolute = Q @ self._to_absolute
+        c, s = np.cos(absolute), np.sin(absolute)
+        return self.base[0] + c @ self._centre_lever, self.base[1] + s @ self._centre_lever, c, s
 
 
 class Car(Robot):
@@ -409,6 +452,13 @@ class Car(Robot):
                            wrapped=[False, False, True, False], weights=[1.0, 1.0, ANGLE_WEIGHT, self.STEERING_WEIGHT])
 
     @property
+    def point_speed_bound(self) -> float:
+        """Per metre driven a body point at distance <= rho from the rear axle moves at most
+        1 + rho kappa_max (translation plus rotation, kappa_max = tan(phi_max) / L)."""
+        rho = math.hypot(self.size[0] - CAR_REAR_OVERHANG, self.size[1] / 2.0)
+        return 1.0 + rho * math.tan(self.max_steering) / self.wheelbase
+
+    @property
     def min_turning_radius(self) -> float:
         """R = L / tan(phi_max), the tightest circle the rear axle can drive."""
         return self.wheelbase / math.tan(self.max_steering)
@@ -418,11 +468,10 @@ class Car(Robot):
         Q = np.atleast_2d(Q)
         return np.hypot(Q[:, 0] - goal[0], Q[:, 1] - goal[1]), np.abs(wrap_angle(Q[:, 2] - goal[2]))
 
-    def footprint(self, Q):
-        Q = np.atleast_2d(Q)
-        heading = np.stack([np.cos(Q[:, 2]), np.sin(Q[:, 2])], axis=1)
-        centres = Q[:, :2] + self.centre_offset * heading
-        return centres[:, None, :], Q[:, None, 2], self.halves
+    def footprint_cs(self, Q):
+        heading = Q[:, 2:3]
+        c, s = np.cos(heading), np.sin(heading)
+        return Q[:, 0:1] + self.centre_offset * c, Q[:, 1:2] + self.centre_offset * s, c, s
 
     def simulate(self, state, speeds, steerings, duration: float, dt: float) -> np.ndarray:
         """Forward-simulate constant controls (one per row of speeds/steerings) from ``state``.
@@ -464,21 +513,31 @@ def make_robot(name: str, **options) -> Robot:
 # Collision checking
 
 
-def edge_configurations(robot: Robot, starts, ends, resolution: float):
+def edge_configurations(robot: Robot, starts, ends, resolution: float, wrap: bool = True):
     """Discretise the motions starts[i] -> ends[i] (shortest way) for checking, all at once.
 
     Edge i gets n_i = ceil(d_i / resolution) equal steps; its states are at t = 1/n_i, ..., 1 (the
     start excluded, as in OMPL's DiscreteMotionValidator and the core's ``Space.edge_states``).
     Returns (configurations (sum n_i, d), owner (sum n_i,) = index of the edge of each row).
+    With ``wrap=False`` the angles are left unwrapped (the SAT only needs their cosines and sines).
     """
     ends = np.atleast_2d(np.asarray(ends, dtype=float))
-    starts = np.broadcast_to(np.asarray(starts, dtype=float), ends.shape)
-    n = np.maximum(1, np.ceil(robot.distance(starts, ends) / resolution - 1e-9).astype(int))
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    if len(starts) == 1 and len(ends) == 1:  # one edge: the same arithmetic, fewer array calls
+        delta = robot.difference(starts[0], ends[0])
+        weighted = delta * robot.space.weights
+        n = max(1, int(math.ceil(math.sqrt(float(weighted @ weighted)) / resolution - 1e-9)))
+        configs = starts[0] + (np.arange(1, n + 1) / n)[:, None] * delta
+        return (robot.canonical(configs) if wrap else configs), np.zeros(n, dtype=int)
+    starts, ends = np.broadcast_arrays(starts, ends)
+    delta = robot.difference(starts, ends)
+    weighted = delta * robot.space.weights
+    n = np.maximum(1, np.ceil(np.sqrt(np.sum(weighted * weighted, axis=1)) / resolution - 1e-9).astype(int))
     offsets = np.concatenate([[0], np.cumsum(n)])
     owner = np.repeat(np.arange(len(ends)), n)
     t = (np.arange(offsets[-1]) - offsets[owner] + 1) / n[owner]
-    delta = robot.difference(starts, ends)
-    return robot.canonical(starts[owner] + t[:, None] * delta[owner]), owner
+    configs = starts[owner] + t[:, None] * delta[owner]
+    return (robot.canonical(configs) if wrap else configs), owner
 
 
 class CollisionChecker:
@@ -487,7 +546,16 @@ class CollisionChecker:
     ``valid(Q)`` checks many configurations in one vectorised SAT call (N configurations x K robot
     rectangles x M obstacles); ``motions_valid`` discretises many edges at a resolution and checks all
     their configurations in one such call.  ``checks`` counts the configurations checked.
+
+    Motions are checked conservatively: between two checked states of an edge (at most ``resolution``
+    apart) no point of the robot strays further than L * resolution / 2 from where it is at the nearer
+    of the two (L = ``robot.point_speed_bound``), so checking the states with the robot's rectangles
+    grown by that margin proves the whole continuous motion free, at any finer resolution too
+    (:func:`edge_margin`).  States themselves (start, goal, samples) are checked exactly.
     """
+
+    #: Largest margin the arm's obstacle prefilter allows for (metres).
+    MAX_MARGIN = 0.5
 
     def __init__(self, robot: Robot, obstacles):
         self.robot = robot
@@ -497,20 +565,43 @@ class CollisionChecker:
         # (plus the link half width) cannot collide, so they are left out of every check.
         if isinstance(robot, Arm) and len(self.obstacles):
             gap = np.linalg.norm(self.obstacles.centres - robot.base, axis=1) - self.obstacles.radii
-            self._near = self.obstacles.subset(gap <= robot.reach + robot.halves[0, 1])
+            self._near = self.obstacles.subset(gap <= robot.reach + robot.halves[0, 1] + self.MAX_MARGIN)
         else:
             self._near = self.obstacles
+        halves = robot.halves
+        self._h1, self._h2 = halves[:, 0:1], halves[:, 1:2]  # (K, 1): broadcast against (N, K, M)
+        self._robot_radii = np.hypot(halves[:, 0], halves[:, 1])
 
     def collisions(self, Q) -> np.ndarray:
         """(N, M) bool: which obstacles each configuration's footprint overlaps (all obstacles)."""
         return self._collisions(np.atleast_2d(np.asarray(Q, dtype=float)), self.obstacles)
 
-    def _collisions(self, Q, obstacles: ObstacleSet) -> np.ndarray:
-        centres, angles, halves = self.robot.footprint(Q)
-        # robot rectangles (N, K, 1) against obstacles (M,) -> (N, K, M); any over the rectangles.
-        hit = boxes_overlap(centres[:, :, None, :], angles[:, :, None], halves[None, :, None, :],
-                            obstacles.centres[None, None], obstacles.angles[None, None], obstacles.halves[None, None])
-        return hit.any(axis=1)
+    def _collisions(self, Q, obstacles: ObstacleSet, margin: float = 0.0) -> np.ndarray:
+        """(N, M) overlaps of the robot's K rectangles at Q, each side grown by ``margin``, with the
+        obstacles (batched SAT)."""
+        cx, cy, c, s = self.robot.footprint_cs(Q)
+        # Robot rectangles (N, K, 1) against obstacles (M,) -> (N, K, M).
+        dx = obstacles.x - cx[..., None]
+        dy = obstacles.y - cy[..., None]
+        # Broad phase: bounding circles that do not meet cannot overlap; skip the SAT when no pair is close.
+        reach = (self._robot_radii + margin * math.sqrt(2.0))[:, None] + obstacles.radii
+        close = dx * dx + dy * dy <= reach * reach
+        if not close.any():
+            return np.zeros((len(Q), len(obstacles)), dtype=bool)
+        sep = separated(dx, dy, c[..., None], s[..., None], self._h1 + margin, self._h2 + margin,
+                        obstacles.cos, obstacles.sin, obstacles.h1, obstacles.h2)
+        return (close & ~sep).any(axis=1)
+
+    def collision_free(self, Q, margin: float = 0.0) -> np.ndarray:
+        """(N,) bool: no obstacle overlaps (the robot grown by ``margin``); bounds are not checked
+        (the core's Primitives check them)."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        self.checks += len(Q)
+        if not len(self._near):
+            return np.ones(len(Q), dtype=bool)
+        if margin > self.MAX_MARGIN:
+            raise ValueError(f"margin {margin} exceeds {self.MAX_MARGIN}: use a finer resolution")
+        return ~self._collisions(Q, self._near, margin).any(axis=1)
 
     def valid(self, Q) -> np.ndarray:
         """(N,) bool: in bounds and collision-free."""
@@ -543,17 +634,29 @@ class CollisionChecker:
         return np.vstack([np.asarray(q_from, dtype=float), configs])
 
     def is_motion_valid(self, q_from, q_to, resolution: float) -> bool:
-        return bool(self.valid(self.edge(q_from, q_to, resolution)).all())
+        return bool(self.motions_valid(np.asarray(q_from, dtype=float)[None], np.asarray(q_to, dtype=float)[None], resolution)[0])
 
-    def motions_valid(self, starts, ends, resolution: float) -> np.ndarray:
-        """(N,) bool: validity of the motions starts[i] -> ends[i] (the starts are not re-checked)."""
+    def motions_valid(self, starts, ends, resolution: float, conservative: bool = True) -> np.ndarray:
+        """(N,) bool: validity of the motions starts[i] -> ends[i] (the starts are not re-checked).
+
+        ``conservative`` grows the robot by :func:`edge_margin` (a proof for the continuous motion);
+        without it the discrete states are checked exactly (what a finer re-check does)."""
         ends = np.atleast_2d(np.asarray(ends, dtype=float))
         if len(ends) == 0:
             return np.zeros(0, dtype=bool)
         configs, owner = edge_configurations(self.robot, starts, ends, resolution)
-        ok = self.valid(configs)
+        margin = edge_margin(self.robot, resolution) if conservative else 0.0
+        ok = self.robot.in_bounds(configs) & self.collision_free(configs, margin)
         # An edge is free when none of its configurations collides.
         return np.bincount(owner[~ok], minlength=len(ends)) == 0
+
+
+def edge_margin(robot: Robot, resolution: float) -> float:
+    """Growth of the robot's rectangles that makes a discrete edge check conservative: a state between
+    two checked states at most ``resolution`` apart is within resolution / 2 of one of them, so no
+    robot point is further than L * resolution / 2 from that state's footprint (L the robot's
+    ``point_speed_bound``); growing each rectangle side by that much covers it."""
+    return 0.5 * robot.point_speed_bound * resolution
 
 
 class SATPrimitives(Primitives):
@@ -561,8 +664,20 @@ class SATPrimitives(Primitives):
 
     The core discretises each edge in a Python loop; here :func:`edge_configurations` builds every
     edge's configurations with array arithmetic and the checker tests them in one SAT call, the same
-    states at the same resolution, with the core's counters kept.
+    states at the same resolution, with the core's counters kept.  Edge states are checked with the
+    robot grown by :func:`edge_margin`, so an accepted edge is free along its whole length.
     """
+
+    def motion_states_valid(self, states) -> np.ndarray:
+        """(N,) bool for states along a motion (the car's simulated trajectory): bounds, and the
+        conservative (grown) collision test."""
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        self.state_checks += len(states)
+        inside = np.all((states >= self.space.lower) & (states <= self.space.upper), axis=1)
+        ok = np.zeros(len(states), dtype=bool)
+        if inside.any():
+            ok[inside] = self.checker.collision_free(states[inside], self.margin)
+        return ok
 
     def is_motion_valid(self, a, b) -> bool:
         return bool(self.motions_valid(np.asarray(a, dtype=float)[None], np.asarray(b, dtype=float)[None])[0])
@@ -574,15 +689,25 @@ class SATPrimitives(Primitives):
             return np.zeros(0, dtype=bool)
         count = max(len(starts), len(ends))
         self.motion_checks += count
-        configs, owner = edge_configurations(self.robot, starts, ends, self.resolution)
-        ok = self.valid(configs)
+        configs, owner = edge_configurations(self.robot, starts, ends, self.resolution, wrap=False)
+        self.state_checks += len(configs)
+        # Angles are left unwrapped (the SAT uses their cosines and sines); only the bounded
+        # coordinates need the bounds test, and the ends of edges between valid states are in bounds
+        # already when every coordinate wraps (the arm).
+        ok = self.checker.collision_free(configs, self.margin)
+        if self._bounded.any():
+            b = self._bounded
+            ok &= np.all((configs[:, b] >= self.space.lower[b]) & (configs[:, b] <= self.space.upper[b]), axis=1)
         return np.bincount(owner[~ok], minlength=count) == 0
 
 
 def make_primitives(checker: CollisionChecker, resolution: float) -> SATPrimitives:
     """Bind a map's collision checker to the core's planner interface."""
-    primitives = SATPrimitives(space=checker.robot.space, valid_batch=checker.valid, resolution=float(resolution))
+    primitives = SATPrimitives(space=checker.robot.space, valid_batch=checker.collision_free, resolution=float(resolution))
     primitives.robot = checker.robot
+    primitives.checker = checker
+    primitives.margin = edge_margin(checker.robot, resolution)
+    primitives._bounded = ~checker.robot.space.wrapped
     return primitives
 
 
@@ -606,7 +731,7 @@ def path_is_valid(checker: CollisionChecker, path, resolution: float) -> bool:
         return False
     if len(path) == 1:
         return True
-    return bool(np.all(checker.motions_valid(path[:-1], path[1:], resolution)))
+    return bool(np.all(checker.motions_valid(path[:-1], path[1:], resolution, conservative=False)))
 
 
 def densify(robot: Robot, path, resolution: float) -> np.ndarray:
@@ -726,6 +851,8 @@ def add_output_flags(parser):
              help="prefix of the files written in the working directory (default: derived from script, map and robot)")
     add_flag(parser, "frames", type=positive_int, default=60, metavar="N",
              help="maximum number of animation frames (default 60; the GIF stays small)")
+    add_flag(parser, "save_path", default=None, metavar="FILE",
+             help="also write the path (the car: its simulated trajectory) to FILE, one configuration per line, full precision")
 
 
 def check_configuration(parser, checker: CollisionChecker, values, which: str) -> np.ndarray:
@@ -933,3 +1060,209 @@ def parse_problem(command: str) -> Problem:
         map=values["map"][0],
         goal_rad=float(values.get("goal_rad", ["0.1"])[0]),
     )
+
+
+# --------------------------------------------------------------------------------------------------
+# Running a core planner from a script (shared by prm.py, rrt.py, rrt_star.py, compare_planners.py)
+
+#: Exit status when the planner ran but found no path (usage errors exit with 2).
+EXIT_NO_PATH = 1
+
+
+@dataclass
+class Setup:
+    """Everything a planner script needs for one problem."""
+
+    robot: Robot
+    obstacles: list
+    checker: CollisionChecker
+    primitives: SATPrimitives
+    problem: PlanningProblem
+    map_name: str
+    resolution: float
+
+
+def setup_problem(parser, args, robot: Robot | None = None) -> Setup:
+    """Map, robot, validated start/goal (one-line error + exit 2 otherwise), core problem and primitives."""
+    obstacles = load_map_or_exit(parser, args.map)
+    robot = robot or make_robot(args.robot)
+    checker = CollisionChecker(robot, obstacles)
+    start = check_configuration(parser, checker, args.start, "start")
+    goal = check_configuration(parser, checker, args.goal, "goal")
+    resolution = args.resolution or robot.default_resolution
+    problem = PlanningProblem(start=start, goal=goal, lower=robot.lower(), upper=robot.upper(),
+                              goal_tolerance=float(getattr(args, "goal_rad", 0.0) or 0.0))
+    return Setup(robot, obstacles, checker, make_primitives(checker, resolution), problem, Path(args.map).stem, resolution)
+
+
+def build_problem(problem: Problem, robot: Robot | None = None, resolution: float | None = None) -> Setup:
+    """Setup for a report problem (no command line; errors raise ValueError)."""
+    obstacles = scene_from_file(resolve_map(problem.map))
+    robot = robot or make_robot(problem.robot)
+    checker = CollisionChecker(robot, obstacles)
+    start, goal = robot.canonical(problem.start), robot.canonical(problem.goal)
+    for which, q in (("start", start), ("goal", goal)):
+        if not checker.is_valid(q):
+            raise ValueError(f"{which} {format_config(q)} of {problem} is invalid: {checker.why_invalid(q)}")
+    resolution = resolution or robot.default_resolution
+    planning = PlanningProblem(start=start, goal=goal, lower=robot.lower(), upper=robot.upper(), goal_tolerance=problem.goal_rad)
+    return Setup(robot, obstacles, checker, make_primitives(checker, resolution), planning, Path(problem.map).stem, resolution)
+
+
+class ProgressPrinter(Termination):
+    """A termination condition that never stops the search but prints its progress.
+
+    The core planners evaluate their termination condition once per iteration; combined first in
+    ``any_of(printer, limits...)`` this prints ``line(iteration)`` every ``every`` iterations
+    without touching the planners' code.
+    """
+
+    description = "progress printer"
+
+    def __init__(self, every: int, line, stream=None):
+        self.every = int(every)
+        self.line = line
+        self.stream = stream or sys.stdout
+        self.last = -1  # last iteration printed
+
+    def __call__(self) -> bool:
+        iteration = self.progress.iterations
+        if self.every > 0 and iteration > 0 and iteration % self.every == 0 and iteration != self.last:
+            self.last = iteration
+            print(self.line(iteration), file=self.stream, flush=True)
+        return False
+
+
+def tree_progress(planner, goal, goal_distances=None):
+    """Progress line of a core tree planner: iteration, nodes, distance of the newest vertex to the
+    goal and of the closest one.  ``goal_distances(states)`` defaults to the robot's metric."""
+
+    def line(iteration: int) -> str:
+        tree = planner.tree
+        d = goal_distances(tree.states) if goal_distances else tree.nn.distances(goal)
+        return (f"Iteration {iteration}, nodes: {len(tree)}, distance to goal: {float(d[tree.nn.size - 1]):.3f} "
+                f"(closest {float(np.min(d)):.3f})")
+
+    return line
+
+
+def termination_for(max_iter: int, time_limit_s: float, printer: ProgressPrinter | None = None) -> Termination:
+    """Iteration limit OR wall-clock limit (the printer first, so it sees every iteration)."""
+    limits = [iteration_limit(max_iter), time_limit(time_limit_s)]
+    return any_of(printer, *limits) if printer is not None else any_of(*limits)
+
+
+def report_result(setup: Setup, result: PlanResult, planner_name: str) -> int:
+    """Print the outcome (report-style last line) and return the exit status."""
+    print(f"Iteration: {result.iterations}, Nodes: {result.graph_states}")
+    if result.solved:
+        print(f"{planner_name}: path found with {len(result.path)} waypoints, length {result.cost:.3f} "
+              f"({'rad' if isinstance(setup.robot, Arm) else 'metric units'}), in {result.time:.3f} s "
+              f"({result.state_checks} configurations collision-checked)")
+        for q in result.path:
+            print(f"  waypoint {format_config(q)}")
+        return 0
+    print(f"No path found: {planner_name} stopped after {result.iterations} iterations and {result.time:.2f} s "
+          f"({result.message})", flush=True)
+    return EXIT_NO_PATH
+
+
+def output_name(args, script: str, setup: Setup, kind: str, extension: str) -> str:
+    prefix = args.out_prefix or f"{script}_{setup.map_name}_{setup.robot.name}"
+    return f"{prefix}_{kind}.{extension}"
+
+
+def draw_cspace_obstacles(ax, checker: CollisionChecker, cells: int = 200):
+    """Shade the arm's C-obstacle (a grid of configurations checked in one batched call)."""
+    grid = np.linspace(-math.pi, math.pi, cells, endpoint=False) + math.pi / cells
+    t1, t2 = np.meshgrid(grid, grid, indexing="xy")
+    free = checker.collision_free(np.stack([t1.ravel(), t2.ravel()], axis=1)).reshape(cells, cells)
+    ax.imshow(~free, origin="lower", extent=(-math.pi, math.pi, -math.pi, math.pi), cmap="Greys", vmin=0, vmax=2.5,
+              interpolation="nearest")
+
+
+def plot_search(setup: Setup, edges, path, filename: str, title: str, nodes=None, trajectories=None, show=False) -> str:
+    """Roadmap or tree with the path: the workspace for freeBody/car, the C-space torus (and the
+    workspace) for the arm.  ``edges`` (E, 2, d) pairs of configurations; ``trajectories`` (car) a
+    list of (K, 4) state arrays drawn instead of straight edges."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    robot = setup.robot
+    path = None if path is None else np.asarray(path, dtype=float)
+    if isinstance(robot, Arm):
+        fig, (ax, ax_w) = plt.subplots(1, 2, figsize=(11, 5.5))
+        draw_cspace_obstacles(ax, setup.checker)
+        if len(edges):
+            ax.add_collection(LineCollection(cspace_segments(robot, edges), colors="tab:blue", linewidths=0.5, alpha=0.6))
+        if nodes is not None and len(nodes):
+            ax.plot(nodes[:, 0], nodes[:, 1], ".", color="tab:blue", markersize=2)
+        if path is not None and len(path) > 1:
+            pairs = np.stack([path[:-1], path[1:]], axis=1)
+            ax.add_collection(LineCollection(cspace_segments(robot, pairs), colors="tab:green", linewidths=2.0))
+        ax.plot(*setup.problem.start, "o", color="tab:purple", label="start")
+        ax.plot(*setup.problem.goal, "*", color="tab:orange", markersize=12, label="goal")
+        ax.set_xlim(-math.pi, math.pi)
+        ax.set_ylim(-math.pi, math.pi)
+        ax.set_aspect("equal")
+        ax.set_xlabel("theta1 (rad)")
+        ax.set_ylabel("theta2 (rad)")
+        ax.set_title(title + "\nC-space (grey: C-obstacle; the torus wraps at the edges)", fontsize=9)
+        ax.legend(loc="lower left", fontsize=8)
+        setup_workspace_axes(ax_w, "workspace: arm along the path")
+        draw_obstacles(ax_w, setup.obstacles)
+        if path is not None:
+            for q in path:
+                draw_robot(ax_w, robot, q, color="tab:green", alpha=0.35, linewidth=0.4)
+        draw_robot(ax_w, robot, setup.problem.start, color="tab:purple", alpha=0.9)
+        draw_robot(ax_w, robot, setup.problem.goal, color="tab:orange", alpha=0.9)
+    else:
+        fig, ax = plt.subplots(figsize=(6, 6))
+        setup_workspace_axes(ax, title)
+        draw_obstacles(ax, setup.obstacles)
+        if trajectories is not None:
+            ax.add_collection(LineCollection([t[:, :2] for t in trajectories], colors="tab:blue", linewidths=0.5, alpha=0.6))
+        elif len(edges):
+            ax.add_collection(LineCollection(np.asarray(edges)[:, :, :2], colors="tab:blue", linewidths=0.5, alpha=0.6))
+        if nodes is not None and len(nodes):
+            ax.plot(nodes[:, 0], nodes[:, 1], ".", color="tab:blue", markersize=2)
+        if path is not None:
+            ax.plot(path[:, 0], path[:, 1], "-", color="tab:green", linewidth=2.0)
+        draw_robot(ax, robot, setup.problem.start, color="tab:purple", alpha=0.9)
+        draw_robot(ax, robot, setup.problem.goal, color="tab:orange", alpha=0.9)
+    fig.tight_layout()
+    saved = save_figure(fig, filename)
+    if show:
+        plt.show()
+    plt.close(fig)
+    return saved
+
+
+def tree_edges(tree) -> np.ndarray:
+    """(E, 2, d) parent/child configuration pairs of a core Tree's live vertices."""
+    alive = tree.nn.alive
+    children = [i for i in range(tree.slots) if alive[i] and tree.parent[i] >= 0]
+    if not children:
+        return np.zeros((0, 2, tree.states.shape[1]))
+    parents = [tree.parent[i] for i in children]
+    return np.stack([tree.states[parents], tree.states[children]], axis=1)
+
+
+def write_outputs(args, script: str, setup: Setup, result: PlanResult, edges, nodes=None, trajectories=None,
+                  animation_frames=None, title_extra: str = "") -> None:
+    """Save the search figure (PNG) and, unless --no_animation, the path animation (GIF); print where."""
+    title = (f"{script}: {setup.robot.name} on {setup.map_name}, iteration {result.iterations}, "
+             f"nodes {result.graph_states}{title_extra}")
+    drawn_path = animation_frames if animation_frames is not None else result.path  # the car's path is its trajectory
+    if args.save_path and result.solved:
+        np.savetxt(args.save_path, drawn_path, fmt="%.17g",
+                   header=f"{script} {setup.robot.name} on {setup.map_name}: " + " ".join(setup.robot.labels))
+        print(f"path written to {Path(args.save_path).resolve()}")
+    png = plot_search(setup, edges, drawn_path, output_name(args, script, setup, "search", "png"), title,
+                      nodes=nodes, trajectories=trajectories, show=args.show)
+    print(f"search figure saved to {png}")
+    if result.solved and not args.no_animation:
+        gif = animate_path(setup.robot, setup.obstacles, result.path, output_name(args, script, setup, "path", "gif"),
+                           max_frames=args.frames, title=f"{setup.robot.name} on {setup.map_name}",
+                           trajectory=animation_frames)
+        print(f"path animation saved to {gif}")

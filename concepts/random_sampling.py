@@ -48,7 +48,8 @@ def main(argv=None) -> int:
     parser = lab2r.LabArgumentParser(prog="random_sampling.py", description=__doc__, epilog=EXAMPLES)
     parser.add_argument("--n", type=lab2r.int_at_least(1), default=2, help="number of joints (default 2)")
     parser.add_argument("--joint_limits", type=lab2r.angle_type, nargs=2, default=list(lab2r.JOINT_LIMITS),
-                        metavar=("LOW", "HIGH"), help='limits in rad, the same for every joint (default " -np.pi/2" np.pi/2)')
+                        metavar=("LOW", "HIGH"),
+                        help='limits in rad, the same for every joint (default " -np.pi/2" np.pi/2)')
     parser.add_argument("--num_samples", type=lab2r.int_at_least(1), default=5,
                         help="how many configurations to draw (default 5)")
     parser.add_argument("--seed", type=int, default=lab2r.SEED, help="random seed (default 42)")

@@ -37,7 +37,8 @@ def disc_world(resolution=0.02):
     space = euclidean_space([-3, -3], [3, 3])
     obstacles = ([[0.0, 0.0], [1.5, 1.0], [-1.5, -1.0]], [1.0, 0.6, 0.6])
     check = disc_checker(*obstacles)
-    primitives = make_primitives(space, valid_batch=disc_checker(*obstacles, margin=resolution / 2), resolution=resolution)
+    primitives = make_primitives(space, valid_batch=disc_checker(*obstacles, margin=resolution / 2),
+                                 resolution=resolution)
     problem = PlanningProblem(start=[-2.5, 0.0], goal=[2.5, 0.0], lower=space.lower, upper=space.upper)
     return problem, primitives, check
 

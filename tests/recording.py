@@ -37,12 +37,15 @@ class Recorded:
 
 def read_mcap(path) -> dict[str, list[Recorded]]:
     """Decode every message of an MCAP file with mcap_ros2: {topic: [Recorded, ...]} in time order."""
-    from mcap_ros2.reader import read_ros2_messages
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
     out: dict[str, list[Recorded]] = {}
-    for m in read_ros2_messages(str(path)):
-        out.setdefault(m.channel.topic, []).append(
-            Recorded(m.log_time_ns, m.ros_msg, m.schema.name))
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            out.setdefault(channel.topic, []).append(
+                Recorded(message.log_time, decoded, schema.name))
     return out
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core_scenes import disc_world
-from robot_3r_planners.core import (LinearNeighbors, PlanningProblem, SearchProgress, Space, all_of, any_of,
+from robot_3r_planners.core import (LinearNeighbors, PlanningProblem, SearchProgress, all_of, any_of,
                                     cost_threshold, euclidean_space, exact_solution, iteration_limit, kd_tree,
                                     make_primitives, se2_space, time_limit, torus_space, unit_ball_volume)
 from robot_3r_planners.core.nearest import kd_coordinates

@@ -214,10 +214,15 @@ def _audit(event, _args):
         _audit_state["events"].append(event)
 
 
-sys.addaudithook(_audit)  # audit hooks cannot be removed; it only records while armed
+def _install_audit_hook():
+    # Audit hooks cannot be removed: install one per process, on first use, recording only while armed.
+    if not _audit_state.get("installed"):
+        sys.addaudithook(_audit)
+        _audit_state["installed"] = True
 
 
 def _parse_watched(text):
+    _install_audit_hook()
     _audit_state["armed"] = True
     try:
         return parse_angle(text)

@@ -175,6 +175,13 @@ class RobotModel:
             chain.append(_Joint(j.name, j.type, j.parent, j.child, _readonly(origin),
                                 _readonly(axis), q_index))
         self._chain = tuple(chain)
+        consts = []
+        for j in chain:  # per joint: origin rotation/offset, identity flag, K = [axis]x and K²
+            x, y, z = j.axis
+            k1 = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+            consts.append((j.origin[:3, :3].copy(), j.origin[:3, 3].copy(),
+                           bool(np.array_equal(j.origin[:3, :3], np.eye(3))), k1, k1 @ k1))
+        self._chain_consts = tuple(consts)
         # Links whose pose never changes (no moving joint between them and the root).
         static = {self.root_link}
         for j in chain:
@@ -268,22 +275,27 @@ class RobotModel:
 
         The same chain as :meth:`fk`, kept as (R, p) pairs because that is cheaper than 4x4
         products: R_child = R_parent R_origin M_R, p_child = p_parent + R_parent p_origin (+ the
-        prismatic offset). Fixed origins without rotation skip the rotation product.
+        prismatic offset). Rodrigues' R_parent·Rot(a, q) is expanded as
+        R_parent + sin q (R_parent K) + (1 - cos q)(R_parent K²) with K = [a]x precomputed.
         """
         qs = self._as_batch(q)
         n = qs.shape[0]
-        out = {self.root_link: (np.broadcast_to(np.eye(3), (n, 3, 3)), np.zeros((n, 3)))}
-        for j in self._chain:
+        sin, one_minus_cos = np.sin(qs)[:, :, None, None], (1.0 - np.cos(qs))[:, :, None, None]
+        # Links fixed to the root keep constant (R, p): no per-configuration products for them.
+        out = {self.root_link: (np.eye(3), np.zeros(3))}
+        for j, (o_rot, o_pos, o_is_eye, k1, k2) in zip(self._chain, self._chain_consts):
             rot_p, pos_p = out[j.parent]
-            o_rot, o_pos = j.origin[:3, :3], j.origin[:3, 3]
             pos = pos_p + rot_p @ o_pos
-            rot = rot_p if np.array_equal(o_rot, np.eye(3)) else rot_p @ o_rot
+            rot = rot_p if o_is_eye else rot_p @ o_rot
             if j.kind in ("revolute", "continuous"):
-                rot = rot @ _rotation_about(j.axis, qs[:, j.q_index])
+                i = j.q_index
+                rot = rot + sin[:, i] * (rot @ k1) + one_minus_cos[:, i] * (rot @ k2)
             elif j.kind == "prismatic":
                 pos = pos + (rot @ j.axis) * qs[:, j.q_index, None]
             out[j.child] = (rot, pos)
-        return out
+        # Broadcast the constant ones to the batch (read-only views, no copies).
+        return {link: (np.broadcast_to(rot, (n, 3, 3)), np.broadcast_to(pos, (n, 3)))
+                for link, (rot, pos) in out.items()}
 
     def fk(self, q) -> dict[str, np.ndarray]:
         """World transforms of every link: dict link -> array (N, 4, 4), for q (3,) or (N, 3).

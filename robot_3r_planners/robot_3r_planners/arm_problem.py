@@ -3,8 +3,8 @@
 The joint space is the box of the URDF joint limits (±3.14 rad) with the Euclidean metric, so path
 cost is the lab's "Path cost" (sum of joint-space distances, rad). Validity is
 ``ArmCollisionChecker.valid`` (batched: many configurations per call), and an edge is checked on
-the checker's own discretisation (``collision.edge_configurations``: steps of at most
-``resolution`` rad in every joint, the lab's ``rrts_path_resolution``). Because every call of the
+the checker's discretisation (``collision.edge_configurations``: equal steps of at most
+``resolution`` rad in every joint, the lab's ``rrts_path_resolution``; ``step_norm="max"``). Because every call of the
 checker has a fixed overhead, the core hands it whole edges, or several edges, at once.
 
 Example::
@@ -21,7 +21,7 @@ import numpy as np
 
 from robot_3r_description.model import RobotModel, load_robot
 
-from .collision import ArmCollisionChecker, edge_configurations
+from .collision import ArmCollisionChecker
 from .core.problem import PlanningProblem, Primitives, Space, euclidean_space, make_primitives
 
 __all__ = ["ArmSetup", "arm_space", "arm_primitives", "arm_problem", "make_arm_setup", "resolve_configuration"]
@@ -31,10 +31,6 @@ def arm_space(robot: Optional[RobotModel] = None) -> Space:
     """Joint space of robot_3r: the box of its joint limits, Euclidean metric (rad)."""
     robot = robot if robot is not None else load_robot()
     return euclidean_space(robot.lower, robot.upper)
-
-
-def _arm_edge(a, b, resolution: float) -> np.ndarray:
-    return edge_configurations(a, b, resolution)[1:]  # the start of an edge is already known valid
 
 
 def arm_primitives(checker: Optional[ArmCollisionChecker], resolution: float = 0.1,
@@ -47,7 +43,8 @@ def arm_primitives(checker: Optional[ArmCollisionChecker], resolution: float = 0
             return np.asarray(robot.within_limits(states), bool).reshape(-1)
     else:
         valid_batch = checker.valid
-    return make_primitives(space, valid_batch=valid_batch, resolution=resolution, edge_fn=_arm_edge)
+    # "max": steps of at most `resolution` rad in every joint, as collision.edge_configurations
+    return make_primitives(space, valid_batch=valid_batch, resolution=resolution, step_norm="max")
 
 
 def resolve_configuration(value: Union[str, np.ndarray, list, tuple], robot: RobotModel) -> np.ndarray:

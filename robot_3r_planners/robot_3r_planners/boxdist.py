@@ -47,6 +47,8 @@ __all__ = [
     "separated_distance",
     "vertex_distance",
     "signed_distance",
+    "obb_aabb_max_gap",
+    "obb_aabb_vertex_distance",
 ]
 
 # Corner sign patterns u ∈ {-1, 1}³ (8, 3) and the 12 edges as (start corner, free axis).
@@ -191,3 +193,50 @@ def signed_distance(ca, Ra, ha, cb, Rb, hb) -> np.ndarray:
                 for x, k in ((ca, 1), (Ra, 2), (ha, 1), (cb, 1), (Rb, 2), (hb, 1))]
         out[apart] = separated_distance(*args)
     return out
+
+
+# ---------------------------------------------------------------------------- OBB against AABB
+# Cross axes e_j x u_k for (j, k) in {0,1,2}²; (j1, j2) and (k1, k2) are the cyclic successors.
+_J = np.repeat(np.arange(3), 3)
+_K = np.tile(np.arange(3), 3)
+_J1, _J2 = (_J + 1) % 3, (_J + 2) % 3
+_K1, _K2 = (_K + 1) % 3, (_K + 2) % 3
+
+
+def obb_aabb_max_gap(ca, Ra, ha, cb, hb) -> np.ndarray:
+    """:func:`sat_max_gap` for an oriented box A against an axis-aligned box B, (P,).
+
+    The same 15 separating axes written out with R = Ra (column k = A's axis u_k in world),
+    t = cb - ca and |R| elementwise, so that no 3x3 products are needed (Ericson §4.4.1 with B's
+    frame = world), each gap divided by the length of its axis:
+
+    * B's faces e_j:   |t_j| - hb_j - Σ_k ha_k |R_jk|
+    * A's faces u_k:   |t·u_k| - ha_k - Σ_j hb_j |R_jk|
+    * edges e_j x u_k (length √(1 - R_jk²)), with (j, j1, j2), (k, k1, k2) cyclic:
+      |t_j2 R_j1k - t_j1 R_j2k| - (ha_k1 |R_jk2| + ha_k2 |R_jk1|) - (hb_j1 |R_j2k| + hb_j2 |R_j1k|)
+
+    ``Ra`` must be a proper rotation (det +1), as forward kinematics gives.
+    """
+    t = cb - ca  # (P, 3)
+    a = np.abs(Ra)
+    face_b = np.abs(t) - hb - np.einsum("pjk,pk->pj", a, ha)
+    face_a = np.abs(np.einsum("pj,pjk->pk", t, Ra)) - ha - np.einsum("pjk,pj->pk", a, hb)
+    r_j1k, r_j2k = Ra[:, _J1, _K], Ra[:, _J2, _K]
+    proj = np.abs(t[:, _J2] * r_j1k - t[:, _J1] * r_j2k)
+    rad_a = ha[:, _K1] * a[:, _J, _K2] + ha[:, _K2] * a[:, _J, _K1]
+    rad_b = hb[:, _J1] * np.abs(r_j2k) + hb[:, _J2] * np.abs(r_j1k)
+    norm = np.sqrt(r_j1k * r_j1k + r_j2k * r_j2k)
+    usable = norm > 1e-9
+    edge = np.where(usable, (proj - rad_a - rad_b) / np.where(usable, norm, 1.0), -np.inf)
+    return np.maximum(np.maximum(face_b.max(axis=1), face_a.max(axis=1)), edge.max(axis=1))
+
+
+def obb_aabb_vertex_distance(ca, Ra, ha, cb, hb) -> np.ndarray:
+    """:func:`vertex_distance` for an oriented box A against an axis-aligned box B, (P,)."""
+    va = ca[:, None, :] + np.matmul(_SIGNS * ha[:, None, :], np.swapaxes(Ra, 1, 2))  # (P, 8, 3)
+    gap = np.maximum(np.abs(va - cb[:, None, :]) - hb[:, None, :], 0.0)
+    d_ab = np.sqrt((gap * gap).sum(axis=2)).min(axis=1)
+    local = np.matmul(cb[:, None, :] + _SIGNS * hb[:, None, :] - ca[:, None, :], Ra)  # R^T(v - ca)
+    gap = np.maximum(np.abs(local) - ha[:, None, :], 0.0)
+    d_ba = np.sqrt((gap * gap).sum(axis=2)).min(axis=1)
+    return np.minimum(d_ab, d_ba)

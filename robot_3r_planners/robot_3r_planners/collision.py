@@ -6,8 +6,8 @@ gaps fixed):
 * every link box link1..link3 is placed at its URDF **collision origin** (the lab forgot the
   0.2 / 0.2 / 0.125 m offsets and checked boxes centred on the joints);
 * a configuration is invalid when the signed distance d of any of link1..link3 to any obstacle is
-  below the clearance margin ``min_obs_dist`` (0.1 m by default):  d < min_obs_dist, and with a
-  margin of 0 when the boxes touch or overlap (d ≤ 0);
+  below the clearance margin ``min_obs_dist`` (0.1 m by default):  d < min_obs_dist; with a
+  margin of 0, when the boxes touch or overlap (d < TOUCH_TOLERANCE = 1e-9 m, for float rounding);
 * self-collision: every pair of robot boxes that the SRDF does not disable (adjacent links and the
   lab's "Never" pairs) must not touch: for robot_3r that is link2 and link3 against base_link and
   link0 (the arm folding back onto its own pedestal);
@@ -47,10 +47,14 @@ from robot_3r_description.scene import Scene, load_scene
 
 from . import boxdist
 
-__all__ = ["ArmCollisionChecker", "FclLoopChecker", "OBSTACLE_LINKS", "edge_configurations"]
+__all__ = ["ArmCollisionChecker", "FclLoopChecker", "OBSTACLE_LINKS", "TOUCH_TOLERANCE",
+           "edge_configurations"]
 
 #: Links tested against obstacles (the lab's planners: every link except base_link, link0, world).
 OBSTACLE_LINKS = ("link1", "link2", "link3")
+#: Boxes closer than this (m) count as touching, so that a zero margin still rejects contact
+#: despite float rounding (cos(pi/2) is 6e-17, not 0).
+TOUCH_TOLERANCE = 1e-9
 
 
 def edge_configurations(q1, q2, resolution: float) -> np.ndarray:
@@ -87,6 +91,8 @@ class ArmCollisionChecker:
     self_collision : also check the non-disabled robot link pairs.
     self_clearance : margin for self-collision pairs (default 0: touching/overlap only).
     chunk_size : configurations processed per numpy batch (keeps arrays in cache).
+    fast_path : use the OBB-against-AABB formulas where they apply (default); False sends every
+        pair through the general OBB-OBB code (same answers, slower; used by the tests).
 
     Attributes
     ----------
@@ -98,7 +104,7 @@ class ArmCollisionChecker:
 
     def __init__(self, scene, robot: RobotModel | None = None, clearance: float = 0.1,
                  self_collision: bool = True, self_clearance: float = 0.0,
-                 chunk_size: int = 2048):
+                 chunk_size: int = 2048, fast_path: bool = True):
         self.robot = robot if robot is not None else load_robot()
         self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
         for name, value in (("clearance", clearance), ("self_clearance", self_clearance)):
@@ -110,23 +116,33 @@ class ArmCollisionChecker:
         self.self_clearance = float(self_clearance)
         self.self_collision = bool(self_collision)
         self.chunk_size = int(chunk_size)
+        self.fast_path = bool(fast_path)
         self.checks = 0
         self._build_bodies()
 
     # ------------------------------------------------------------------ set-up
     def _build_bodies(self) -> None:
-        """Index every box (robot boxes first, then obstacles) and list the pairs to test."""
+        """Index every box (robot boxes first, then obstacles) and list the pairs to test.
+
+        Pairs of a moving robot box against a fixed axis-aligned box (all obstacles, and base_link /
+        link0 for self-collision) take the fast OBB-AABB path; any other pair (two moving links,
+        or a rotated fixed box, which robot_3r does not have) takes the general OBB-OBB path.
+        """
         robot = self.robot
         boxes = robot.link_boxes
         n_robot = len(boxes)
         self._robot_links = tuple(b.link for b in boxes)
         self._moving = np.array([b.link not in robot.static_links for b in boxes])
+        self._moving_index = np.cumsum(self._moving) - 1  # robot box -> index among moving boxes
+        self._moving_links = tuple(l for l, m in zip(self._robot_links, self._moving) if m)
         self._coll_rot = np.array([b.origin_transform[:3, :3] for b in boxes])  # (5, 3, 3)
         self._coll_pos = np.array([b.origin_transform[:3, 3] for b in boxes])  # (5, 3)
+        self._coll_rot_is_eye = [bool(np.array_equal(r, np.eye(3))) for r in self._coll_rot]
         obstacles = self.scene.boxes
         self._labels = self._robot_links + tuple(b.label for b in obstacles)
         self._half = np.concatenate([np.array([b.half_size for b in boxes]),
                                      self.scene.half_sizes]).reshape(-1, 3)  # (B, 3)
+        self._moving_half = self._half[:n_robot][self._moving]  # (nm, 3)
         # Static poses: robot boxes at any q (only static ones are used) and obstacles (R = I).
         static_poses = robot.link_box_poses(np.zeros(3))[0]
         n_bodies = n_robot + len(obstacles)
@@ -135,6 +151,8 @@ class ArmCollisionChecker:
         self._static_c[:n_robot] = static_poses[:, :3, 3]
         self._static_r[:n_robot] = static_poses[:, :3, :3]
         self._static_c[n_robot:] = self.scene.centers
+        is_static = np.concatenate([~self._moving, np.ones(len(obstacles), dtype=bool)])
+        axis_aligned = np.array([np.array_equal(r, np.eye(3)) for r in self._static_r])
         ia, ib, margin, kinds = [], [], [], []
         for link in OBSTACLE_LINKS:
             for k in range(len(obstacles)):
@@ -150,29 +168,57 @@ class ArmCollisionChecker:
                 ib.append(self._robot_links.index(b))
                 margin.append(self.self_clearance)
                 kinds.append("self")
-        self._ia = np.array(ia, dtype=int)
-        self._ib = np.array(ib, dtype=int)
-        self._margin = np.array(margin, dtype=float)
+        self._ia = np.array(ia, dtype=int).reshape(-1)
+        self._ib = np.array(ib, dtype=int).reshape(-1)
+        # Invalid iff d < m with m = max(margin, TOUCH_TOLERANCE): one strict test for all cases.
+        self._margin = np.maximum(np.array(margin, dtype=float), TOUCH_TOLERANCE)
         self._kinds = tuple(kinds)
         self.pairs = tuple((self._labels[a], self._labels[b], kind)
                            for a, b, kind in zip(ia, ib, kinds))
         self._obstacle_pairs = np.array([k == "obstacle" for k in kinds], dtype=bool)
+        # Pairs of two fixed boxes never change: decide them once, here.
+        a_static = is_static[self._ia]
+        b_static = is_static[self._ib]
+        both_static = a_static & b_static
+        self._static_ok = True
+        if np.any(both_static):
+            idx = np.nonzero(both_static)[0]
+            d = boxdist.signed_distance(self._static_c[self._ia[idx]], self._static_r[self._ia[idx]],
+                                        self._half[self._ia[idx]], self._static_c[self._ib[idx]],
+                                        self._static_r[self._ib[idx]], self._half[self._ib[idx]])
+            self._static_ok = bool(np.all(d >= self._margin[idx]))
+        # ia is always a robot box; the fast path needs it moving and ib fixed and axis-aligned.
+        fast = (~a_static) & b_static & axis_aligned[self._ib] & self.fast_path
+        general = (~both_static) & (~fast)
+        self._fast = np.nonzero(fast)[0]
+        self._general = np.nonzero(general)[0]
+        self._fast_a = self._moving_index[self._ia[self._fast]]  # index among moving boxes
+        self._fast_cb = self._static_c[self._ib[self._fast]]  # (Kf, 3)
+        self._fast_hb = self._half[self._ib[self._fast]]
+        self._fast_m = self._margin[self._fast]
 
     # ------------------------------------------------------------------ geometry
+    def _moving_frames(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centres (N, nm, 3) and rotations (N, nm, 3, 3) of the moving robot boxes."""
+        rp = self.robot.fk_rotations_positions(qs)
+        n, nm = qs.shape[0], len(self._moving_links)
+        centres, rots = np.empty((n, nm, 3)), np.empty((n, nm, 3, 3))
+        for k, i in enumerate(np.nonzero(self._moving)[0]):
+            rot, pos = rp[self._robot_links[i]]
+            # Box pose = link frame · collision origin: R_box = R_link R_o, c = R_link o + p_link.
+            centres[:, k] = rot @ self._coll_pos[i] + pos
+            rots[:, k] = rot if self._coll_rot_is_eye[i] else rot @ self._coll_rot[i]
+        return centres, rots
+
     def _box_frames(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres (N, B, 3) and rotations (N, B, 3, 3) of every body for configurations qs."""
         n = qs.shape[0]
         centres = np.broadcast_to(self._static_c, (n,) + self._static_c.shape).copy()
         rots = np.broadcast_to(self._static_r, (n,) + self._static_r.shape).copy()
-        frames = self.robot.fk(qs)
-        for i, link in enumerate(self._robot_links):
-            if not self._moving[i]:
-                continue
-            t = frames[link]
-            rot = t[:, :3, :3]
-            # Box pose = link frame · collision origin: R_box = R_link R_o, c = R_link o + p_link.
-            rots[:, i] = rot @ self._coll_rot[i]
-            centres[:, i] = rot @ self._coll_pos[i] + t[:, :3, 3]
+        if np.any(self._moving):
+            mc, mr = self._moving_frames(qs)
+            centres[:, self._moving.nonzero()[0]] = mc
+            rots[:, self._moving.nonzero()[0]] = mr
         return centres, rots
 
     def _pair_arrays(self, centres, rots, rows, pairs):
@@ -181,48 +227,70 @@ class ArmCollisionChecker:
         return (centres[rows, ia], rots[rows, ia], self._half[ia],
                 centres[rows, ib], rots[rows, ib], self._half[ib])
 
-    def _valid_chunk(self, qs: np.ndarray) -> np.ndarray:
-        """Validity of in-limit configurations qs (n, 3): the three-stage test described above."""
-        n = qs.shape[0]
-        ok = np.ones(n, dtype=bool)
-        if self._ia.size == 0 or n == 0:
-            return ok
-        centres, rots = self._box_frames(qs)
-        # Stage 1: world AABBs. e_i = Σ_k |R_ik| h_k per body; distance² between AABBs of each pair.
-        extents = np.einsum("nbij,bj->nbi", np.abs(rots), self._half)
-        gap = np.abs(centres[:, self._ib] - centres[:, self._ia]) - extents[:, self._ia] \
-            - extents[:, self._ib]
-        np.maximum(gap, 0.0, out=gap)
-        lb_sq = np.einsum("npi,npi->np", gap, gap)  # (n, K)
-        margin = self._margin
-        undecided = (lb_sq <= 0.0) | (lb_sq < margin * margin)
-        rows, pairs = np.nonzero(undecided)
-        if rows.size == 0:
-            return ok
-        # Stage 2: separating axes. gap ≤ 0: overlap → collision; gap ≥ margin: fine.
-        boxes = self._pair_arrays(centres, rots, rows, pairs)
-        sat = boxdist.sat_max_gap(*boxes)
-        m = margin[pairs]
+    @staticmethod
+    def _decide(ok, rows, m, boxes, sat_fn, vertex_fn, exact_fn) -> None:
+        """Stages 2-3 for undecided (row, pair) combinations; clears ok[row] on a collision.
+
+        Invalid means d < m for the signed distance d and the (positive) effective margin m.
+        """
+        sat = sat_fn(*boxes)  # lower bound when > 0, exact (-depth) when ≤ 0, so ≤ 0 is a hit
         hit = sat <= 0.0
         ok[rows[hit]] = False
         open_ = (~hit) & (sat < m) & ok[rows]  # rows already invalid need no more work
         if not np.any(open_):
-            return ok
-        rows, pairs, m = rows[open_], pairs[open_], m[open_]
+            return
+        rows, m = rows[open_], m[open_]
         boxes = tuple(x[open_] for x in boxes)
-        # Stage 3a: vertex-to-box distances are achieved distances (upper bound): < margin → hit.
-        upper = boxdist.vertex_distance(*boxes)
+        upper = vertex_fn(*boxes)  # an achieved distance: an upper bound on d
         hit = upper < m
         ok[rows[hit]] = False
         open_ = (~hit) & ok[rows]
         if not np.any(open_):
-            return ok
-        # Stage 3b: exact distance (adds the edge-edge pairs).
+            return
         rows, m = rows[open_], m[open_]
-        boxes = tuple(x[open_] for x in boxes)
-        exact = boxdist.separated_distance(*boxes)
+        exact = exact_fn(*(x[open_] for x in boxes))
         ok[rows[exact < m]] = False
+
+    def _valid_chunk(self, qs: np.ndarray) -> np.ndarray:
+        """Validity of in-limit configurations qs (n, 3): the three-stage test described above."""
+        n = qs.shape[0]
+        ok = np.full(n, self._static_ok, dtype=bool)
+        if n == 0 or not self._static_ok or (self._fast.size == 0 and self._general.size == 0):
+            return ok
+        mc, mr = self._moving_frames(qs)
+        if self._fast.size:
+            fa, cb, hb, margin = self._fast_a, self._fast_cb, self._fast_hb, self._fast_m
+            # Stage 1: world AABB of each moving box, e_i = Σ_k |R_ik| h_k, against the fixed box.
+            # Written per axis on (n, Kf) arrays: small trailing axes make numpy reductions slow.
+            ar = np.abs(mr)
+            h = self._moving_half
+            lb_sq = np.zeros((n, fa.size))
+            for i in range(3):
+                extent = ar[:, :, i, 0] * h[:, 0] + ar[:, :, i, 1] * h[:, 1] + ar[:, :, i, 2] * h[:, 2]
+                gap = np.abs(mc[:, fa, i] - cb[:, i]) - extent[:, fa] - hb[:, i]
+                np.maximum(gap, 0.0, out=gap)
+                lb_sq += gap * gap
+            rows, pairs = np.nonzero(lb_sq < margin * margin)
+            if rows.size:
+                a = fa[pairs]
+                boxes = (mc[rows, a], mr[rows, a], self._moving_half[a], cb[pairs], hb[pairs])
+                self._decide(ok, rows, margin[pairs], boxes, boxdist.obb_aabb_max_gap,
+                             boxdist.obb_aabb_vertex_distance, self._aabb_exact)
+        if self._general.size and np.any(ok):
+            centres, rots = self._box_frames(qs)
+            k = self._general.size
+            rows = np.repeat(np.arange(n), k)
+            pairs = np.tile(self._general, n)
+            keep = ok[rows]
+            rows, pairs = rows[keep], pairs[keep]
+            boxes = self._pair_arrays(centres, rots, rows, pairs)
+            self._decide(ok, rows, self._margin[pairs], boxes, boxdist.sat_max_gap,
+                         boxdist.vertex_distance, boxdist.separated_distance)
         return ok
+
+    @staticmethod
+    def _aabb_exact(ca, ra, ha, cb, hb) -> np.ndarray:
+        return boxdist.separated_distance(ca, ra, ha, cb, np.eye(3), hb)
 
     # ------------------------------------------------------------------ public API
     @staticmethod
@@ -238,7 +306,11 @@ class ArmCollisionChecker:
         """Validity of many configurations at once: bool array (N,) for qs of shape (N, 3)."""
         qs = self._batch(qs)
         self.checks += qs.shape[0]
-        ok = np.asarray(self.robot.within_limits(qs), dtype=bool).reshape(-1)
+        ok = np.all((qs >= self.robot.lower) & (qs <= self.robot.upper), axis=1)  # NaN fails too
+        if ok.all():  # the common case: no index gathering
+            for start in range(0, qs.shape[0], self.chunk_size):
+                ok[start:start + self.chunk_size] = self._valid_chunk(qs[start:start + self.chunk_size])
+            return ok
         idx = np.nonzero(ok)[0]
         for start in range(0, idx.size, self.chunk_size):
             part = idx[start:start + self.chunk_size]
@@ -307,15 +379,15 @@ class ArmCollisionChecker:
             return "; ".join(reasons)
         found = []
         for (a, b, kind, d), m in zip(self.signed_distances(qs[0]), self._margin):
-            if d > 0.0 and d >= m:
+            if d >= m:
                 continue
             if kind == "self":
                 text = f"{a} collides with {b}"
-                if d < 0.0:
+                if d < -TOUCH_TOLERANCE:
                     text += f" ({-d:.3f} m deep)"
-            elif d < 0.0:
+            elif d < -TOUCH_TOLERANCE:
                 text = f"{a} is {-d:.3f} m inside {b}"
-            elif d == 0.0:
+            elif d <= TOUCH_TOLERANCE:
                 text = f"{a} touches {b}"
             else:
                 text = f"{a} is {d:.3f} m from {b} (clearance {m:.3f} m)"
@@ -372,6 +444,19 @@ class FclLoopChecker:
                 self._objects[box.link].setTransform(fcl.Transform(poses[i, :3, :3], poses[i, :3, 3]))
         return out
 
+    def _pair_boxes(self, poses):
+        """(link, obstacle) box pairs of one configuration, as boxdist arrays."""
+        a_c, a_r, a_h, b_c, b_h = [], [], [], [], []
+        for link in OBSTACLE_LINKS:
+            for box, _obs in self._obstacles:
+                a_c.append(poses[link][:3, 3])
+                a_r.append(poses[link][:3, :3])
+                a_h.append(self._boxes[link].half_size)
+                b_c.append(box.center)
+                b_h.append(box.half_size)
+        return (np.array(a_c), np.array(a_r), np.array(a_h), np.array(b_c),
+                np.broadcast_to(np.eye(3), (len(b_c), 3, 3)), np.array(b_h))
+
     @staticmethod
     def _collide(o1, o2) -> bool:
         return fcl.collide(o1, o2, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
@@ -382,25 +467,20 @@ class FclLoopChecker:
         if not self.robot.within_limits(q):
             return False
         poses = self._place(q)
-        margin = self.min_obs_dist
+        margin = max(self.min_obs_dist, TOUCH_TOLERANCE)
         for link in OBSTACLE_LINKS:
             obj = self._objects[link]
-            for box, obs in self._obstacles:
+            for _box, obs in self._obstacles:
                 if self.mode == "distance":
                     request = fcl.DistanceRequest(enable_signed_distance=True)
-                    d = fcl.distance(obj, obs, request, fcl.DistanceResult())
-                    if d < margin or d <= 0.0:
+                    if fcl.distance(obj, obs, request, fcl.DistanceResult()) < margin:
                         return False
-                    continue
-                if self._collide(obj, obs):
+                elif self._collide(obj, obs):
                     return False
-                if margin > 0.0:
-                    pose = poses[link]
-                    d = boxdist.separated_distance(pose[:3, 3], pose[:3, :3],
-                                                   self._boxes[link].half_size, box.center,
-                                                   np.eye(3), box.half_size)
-                    if d < margin:
-                        return False
+        if self.mode == "collide" and margin > TOUCH_TOLERANCE and self._obstacles:
+            # No overlap: the exact distances of this configuration's pairs decide the margin.
+            if np.min(boxdist.separated_distance(*self._pair_boxes(poses))) < margin:
+                return False
         for a, b in self._self_pairs:
             if self._collide(self._objects[a], self._objects[b]):
                 return False

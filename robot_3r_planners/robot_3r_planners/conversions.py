@@ -26,6 +26,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from robot_3r_planners.markers import quaternion_from_matrix
+
 __all__ = [
     "MissingJointsError",
     "joint_state_to_q",
@@ -35,7 +37,6 @@ __all__ = [
     "path_to_joint_trajectory",
     "joint_trajectory_to_path",
     "densify_path",
-    "rotation_to_quaternion",
     "ee_path_msg",
 ]
 
@@ -137,34 +138,6 @@ def densify_path(path: np.ndarray, step: float) -> np.ndarray:
     return np.vstack(pieces)
 
 
-def rotation_to_quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
-    """Unit quaternion (x, y, z, w) of a 3×3 rotation matrix (Shepperd's method: the largest of
-    w, x, y, z is computed from the trace first, which keeps the square root well conditioned)."""
-    m = np.asarray(rotation, dtype=float)
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    if trace > 0.0:
-        s = 2.0 * np.sqrt(trace + 1.0)
-        w, x = 0.25 * s, (m[2, 1] - m[1, 2]) / s
-        y, z = (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        w, x = (m[2, 1] - m[1, 2]) / s, 0.25 * s
-        y, z = (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        w, x = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s
-        y, z = 0.25 * s, (m[1, 2] + m[2, 1]) / s
-    else:
-        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        w, x = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s
-        y, z = (m[1, 2] + m[2, 1]) / s, 0.25 * s
-    q = np.array([x, y, z, w])
-    q /= np.linalg.norm(q)
-    if q[3] < 0.0:  # one canonical sign, so equal rotations give equal messages
-        q = -q
-    return tuple(float(v) for v in q)
-
-
 def ee_path_msg(transforms: np.ndarray, frame_id: str = "base_link",
                 stamp: Time | None = None) -> Path:
     """nav_msgs/Path of tool poses given as (N, 4, 4) homogeneous transforms."""
@@ -175,7 +148,6 @@ def ee_path_msg(transforms: np.ndarray, frame_id: str = "base_link",
     for transform in np.asarray(transforms, dtype=float):
         pose = Pose()
         pose.position.x, pose.position.y, pose.position.z = (float(v) for v in transform[:3, 3])
-        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-         pose.orientation.w) = rotation_to_quaternion(transform[:3, :3])
+        pose.orientation = quaternion_from_matrix(transform[:3, :3])
         msg.poses.append(PoseStamped(header=header, pose=pose))
     return msg

@@ -29,7 +29,7 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from robot_3r_planners.conversions import rotation_to_quaternion
+from robot_3r_planners.markers import robot_link_markers
 
 __all__ = [
     "START_COLOR",
@@ -87,28 +87,19 @@ def clear_markers(frame_id: str = "base_link") -> Marker:
 
 def planned_jsp_path_markers(robot, path: np.ndarray, frame_id: str = "base_link",
                              stamp=None) -> MarkerArray:
-    """Link-box CUBE markers for every waypoint of ``path`` ((N, 3) joint configurations)."""
+    """Link-box CUBE markers for every waypoint of ``path`` ((N, 3) joint configurations).
+
+    The boxes of one waypoint are the arm's link markers (:func:`robot_3r_planners.markers.
+    robot_link_markers`, posed by forward kinematics) in namespace ``path_wp_<k>``, recoloured.
+    """
     path = np.atleast_2d(np.asarray(path, dtype=float))
-    header = Header(frame_id=frame_id)
-    if stamp is not None:
-        header.stamp = stamp
     array = MarkerArray(markers=[clear_markers(frame_id)])
-    if path.shape[0] == 0:
-        return array
-    poses = np.asarray(robot.link_box_poses(path))  # (N, n_boxes, 4, 4), box centres
     names = [box.link for box in robot.link_boxes]
-    for k in range(path.shape[0]):
-        colors = waypoint_colors(k, path.shape[0], names)
-        for i, box in enumerate(robot.link_boxes):
-            marker = Marker(header=header, ns=f"path_wp_{k}", id=i, type=Marker.CUBE,
-                            action=Marker.ADD)
-            transform = poses[k, i]
-            marker.pose.position.x, marker.pose.position.y, marker.pose.position.z = (
-                float(v) for v in transform[:3, 3])
-            (marker.pose.orientation.x, marker.pose.orientation.y, marker.pose.orientation.z,
-             marker.pose.orientation.w) = rotation_to_quaternion(transform[:3, :3])
-            marker.scale.x, marker.scale.y, marker.scale.z = (float(v) for v in box.size)
-            marker.color = _rgba(colors[i])
+    for k, q in enumerate(path):
+        boxes = robot_link_markers(robot, q, frame_id, stamp, ns=f"path_wp_{k}")
+        for marker, color in zip(boxes.markers, waypoint_colors(k, len(path), names)):
+            marker.color = _rgba(color)
+            marker.text = ""
             array.markers.append(marker)
     return array
 

@@ -68,3 +68,21 @@ def parse_bool(text: str) -> bool:
     if value in ("false", "0", "no", "off"):
         return False
     raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+
+
+def init_ros(program: str, ros_args: Sequence[str]) -> None:
+    """``rclpy.init`` with Python's own signal handling: SIGINT and SIGTERM both raise
+    KeyboardInterrupt in the main thread, so ``main`` can destroy its nodes and close files
+    before the context goes away (rclpy's handlers shut the context down first, which turns a
+    clean Ctrl+C into an error inside ``spin``)."""
+    import signal
+
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    def _interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    rclpy.init(args=[program] + list(ros_args), signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)

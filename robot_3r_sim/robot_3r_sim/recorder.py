@@ -185,12 +185,14 @@ def subscription_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
 
     Reliable only if every publisher is reliable; transient_local only if every publisher is
     transient_local (then the last messages published before we joined are delivered too).
+    KEEP_ALL: a reliable reader then acknowledges only what it keeps, so a burst is never
+    overwritten in our queue before the callback writes it.
     """
     reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered) if offered else True
     latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL
                                     for q in offered)
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=1000,
+        history=HistoryPolicy.KEEP_ALL, depth=1000,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 

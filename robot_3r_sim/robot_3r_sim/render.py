@@ -41,10 +41,6 @@ MOVING_SPEED = 1e-3
 #: Seconds shown before the motion starts and after it ends.
 ANIMATION_MARGIN = 0.5
 
-LINK_COLORS = {  # URDF materials (lab5_facts §1)
-    "base_link": (0.2, 0.2, 0.2), "link0": (0.0, 0.0, 0.0),
-    "link1": (0.8, 0.0, 0.0), "link2": (0.0, 0.8, 0.0), "link3": (0.0, 0.0, 0.8),
-}
 PLANNED_COLOR = "#d01fd0"
 EXECUTED_COLOR = "#1f5fd0"
 # Vertex order of a box's six faces, corners indexed by the bits (x, y, z) of 0..7.
@@ -169,14 +165,25 @@ def _obstacle_faces(box) -> list[np.ndarray]:
     return _box_faces(pose, box.size)
 
 
-def _arm_faces(robot, q) -> tuple[list[np.ndarray], list]:
-    """Faces and face colours of every link box of the arm at configuration ``q``."""
+def _arm_faces(robot, q, alpha: float = 1.0) -> tuple[list[np.ndarray], list]:
+    """Faces and RGBA face colours of every link box of the arm at configuration ``q``."""
+    from robot_3r_planners.markers import LINK_COLORS
     poses = robot.link_box_poses(np.asarray(q, dtype=float))[0]
     faces, colors = [], []
     for box, pose in zip(robot.link_boxes, poses):
         box_faces = _box_faces(pose, box.size)
         faces += box_faces
-        colors += [LINK_COLORS.get(box.link, (0.5, 0.5, 0.5))] * len(box_faces)
+        colors += [tuple(LINK_COLORS.get(box.link, (0.5, 0.5, 0.5, 1.0))[:3]) + (alpha,)] * len(box_faces)
+    return faces, colors
+
+
+def _obstacle_faces_and_colors(recording: Recording) -> tuple[list[np.ndarray], list]:
+    faces, colors = [], []
+    for box in recording.obstacles:
+        rgb = tuple(box.color[:3]) if box.color is not None else (1.0, 0.64, 0.0)
+        box_faces = _obstacle_faces(box)
+        faces += box_faces
+        colors += [rgb + (0.85,)] * len(box_faces)
     return faces, colors
 
 
@@ -186,23 +193,18 @@ def _planned_ee_path(robot, waypoints: np.ndarray, step: float = 0.02) -> np.nda
     return robot.tool_positions(densify_path(waypoints, step))
 
 
-def _setup_axes(fig, recording: Recording, title: str):
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
+def _setup_axes(fig, title: str):
     ax = fig.add_subplot(111, projection="3d")
     ax.set_xlim(-1.0, 1.0)
     ax.set_ylim(-1.0, 1.0)
     ax.set_zlim(0.0, 2.2)
-    ax.set_box_aspect((2.0, 2.0, 2.2))
+    ax.set_box_aspect((2.0, 2.0, 2.2), zoom=1.0)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.view_init(elev=24, azim=-60)
     ax.set_title(title, fontsize=10)
-    for box in recording.obstacles:
-        color = tuple(box.color[:3]) if box.color is not None else (1.0, 0.64, 0.0)
-        ax.add_collection3d(Poly3DCollection(_obstacle_faces(box), facecolors=color, edgecolors="#7a4a00",
-                                             linewidths=0.3, alpha=0.85))
     return ax
 
 
@@ -214,11 +216,15 @@ def render_png(recording: Recording, robot, out_path, title: str | None = None) 
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     fig = plt.figure(figsize=(7.0, 6.0), dpi=100)
-    ax = _setup_axes(fig, recording, title or f"robot_3r: {recording.path.name}")
+    ax = _setup_axes(fig, title or f"robot_3r: {recording.path.name}")
     goal = recording.planned_path[-1] if recording.planned_path is not None else recording.end
-    for q, alpha in ((recording.start, 0.25), (goal, 0.9)):
-        faces, colors = _arm_faces(robot, q)
-        ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors="k", linewidths=0.2, alpha=alpha))
+    # One collection for every box face: mplot3d sorts faces by depth only within a collection.
+    faces, colors = _obstacle_faces_and_colors(recording)
+    for q, alpha in ((recording.start, 0.3), (goal, 0.95)):
+        arm_faces, arm_colors = _arm_faces(robot, q, alpha)
+        faces += arm_faces
+        colors += arm_colors
+    ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors=(0, 0, 0, 0.35), linewidths=0.2))
     if recording.planned_path is not None:
         planned = _planned_ee_path(robot, recording.planned_path)
         ax.plot(*planned.T, color=PLANNED_COLOR, linestyle="--", linewidth=1.6, label="planned EE path")
@@ -268,17 +274,19 @@ def render_animation(recording: Recording, robot, out_dir, stem: str = "run", fp
     speedup = (end - start) / max((count - 1) / fps, 1e-9)
 
     fig = plt.figure(figsize=(5.6, 4.8), dpi=80)
-    ax = _setup_axes(fig, recording, "")
+    ax = _setup_axes(fig, "")
     if recording.planned_path is not None:
         ax.plot(*_planned_ee_path(robot, recording.planned_path).T, color=PLANNED_COLOR, linestyle="--",
                 linewidth=1.2)
-    faces, colors = _arm_faces(robot, configurations[0])
-    arm = Poly3DCollection(faces, facecolors=colors, edgecolors="k", linewidths=0.2, alpha=0.95)
+    static_faces, static_colors = _obstacle_faces_and_colors(recording)
+    arm_faces, arm_colors = _arm_faces(robot, configurations[0])
+    arm = Poly3DCollection(static_faces + arm_faces, facecolors=static_colors + arm_colors,
+                           edgecolors=(0, 0, 0, 0.35), linewidths=0.2)
     ax.add_collection3d(arm)
     (trail,) = ax.plot([], [], [], color=EXECUTED_COLOR, linewidth=1.4)
 
     def draw(frame: int):
-        arm.set_verts(_arm_faces(robot, configurations[frame])[0])
+        arm.set_verts(static_faces + _arm_faces(robot, configurations[frame])[0])
         trail.set_data_3d(*ee_trail[: frame + 1].T)
         label = f"t = {times[frame] - start:5.2f} s"
         if speedup > 1.01:

@@ -39,7 +39,7 @@ from robot_3r_description.model import load_robot
 
 from . import conversions as conv
 from . import execution as ex
-from ._cli import ParamDoc, make_parser, split_ros_args
+from ._cli import ParamDoc, init_ros, make_parser, split_ros_args
 
 DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
 
@@ -344,8 +344,9 @@ def main(args=None):
     argv = list(sys.argv[1:] if args is None else args)
     ours, ros = split_ros_args(argv)
     build_parser().parse_args(ours)
-    rclpy.init(args=["robot_3r_sim"] + ros)
+    init_ros("robot_3r_sim", ros)
     node = None
+    executor = None
     code = 0
     try:
         node = KinematicArmSim()
@@ -362,7 +363,9 @@ def main(args=None):
         code = 2
     finally:
         if node is not None:
-            node.destroy_node()
+            node.destroy_node()  # ends waiting goals first, so the executor threads can finish
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
     return code
 

@@ -62,6 +62,9 @@ START_TOLERANCE = 1e-3
 #: Samples per segment for the end-effector line and the clearance check.
 DENSE_POINTS_PER_SEGMENT = 25
 
+#: Timer ticks (s) to wait for /obstacle_markers before sending without a clearance check.
+OBSTACLE_WAIT_TICKS = 2
+
 EXIT_SUCCESS, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 
@@ -95,7 +98,9 @@ class ViaPointTrajectoryNode(Node):
         self.goal_sent = False
         self.result_succeeded = False
         self.clearance_checked = False
+        self.clearance_ok = False
         self._waiting_logged: set[str] = set()
+        self._obstacle_ticks = 0
 
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -177,7 +182,8 @@ class ViaPointTrajectoryNode(Node):
         try:
             points = joint_trajectory_to_via_points(msg, self.joint_names)
         except ValueError as exc:
-            self.get_logger().error(f"Ignoring the planned path on {self.planner_path_topic}: {exc}")
+            # The planner publishes its path once (latched): waiting for a better one would hang.
+            self._fail(f"The planned path on {self.resolve_topic_name(self.planner_path_topic)} is unusable: {exc}")
             return
         self.planned_via_points = points
         self.plan = None  # rebuild from the newest path
@@ -245,22 +251,36 @@ class ViaPointTrajectoryNode(Node):
         return True
 
     def check_clearance(self) -> bool:
-        """Log the smallest obstacle distance along the trajectory; False if it collides."""
+        """Log the smallest obstacle distance along the trajectory; False if it collides.
+
+        Rest-to-rest cubic segments move along the straight joint-space edges between via points
+        (q_i + s(t)·Δq), so they sweep the same configurations a planner checked; a smooth spline
+        leaves those edges, which is why the check runs on the trajectory itself, densely sampled.
+        """
         from robot_3r_planners.collision import ArmCollisionChecker
-        checker = ArmCollisionChecker(self.scene, robot=self.robot, clearance=self.clearance_warning)
-        distances = np.array([checker.clearance(q) for q in self.dense_q])
+        checker = ArmCollisionChecker(self.scene, robot=self.robot, clearance=0.0)
         self.clearance_checked = True
-        k = int(np.argmin(distances))
-        closest, at_time = float(distances[k]), float(self.dense_times[k])
-        where = f"at t = {at_time:.2f} s, q = {np.round(self.dense_q[k], 3).tolist()}"
-        if closest <= 0.0:
-            self.get_logger().error(f"The trajectory collides with an obstacle {where}")
+        self.clearance_ok = False
+        distances = checker.clearances(self.dense_q)
+        valid = checker.valid(self.dense_q)  # also catches self-collision
+        if not np.isfinite(distances).any() and valid.all():
+            self.get_logger().info("The scene has no obstacles; nothing to keep clear of")
+            self.clearance_ok = True
+            return True
+        k = int(np.argmin(distances)) if valid.all() else int(np.argmin(valid))
+        where = f"at t = {self.dense_times[k]:.2f} s, q = {np.round(self.dense_q[k], 3).tolist()}"
+        if not valid.all():
+            self.get_logger().error(f"The trajectory collides {where}: {checker.why_invalid(self.dense_q[k])}")
             return False
-        message = f"Minimum obstacle clearance along the trajectory: {closest:.3f} m ({where})"
+        closest = float(distances[k])
+        pair = min((d, a, b) for a, b, kind, d in checker.signed_distances(self.dense_q[k]) if kind == "obstacle")
+        message = (f"Minimum obstacle clearance along the trajectory: {closest:.3f} m "
+                   f"({pair[1]} to {pair[2]} {where})")
         if closest < self.clearance_warning:
-            self.get_logger().warn(f"{message}, closer than the {self.clearance_warning:.3f} m clearance")
+            self.get_logger().warn(f"{message}; closer than the planners' {self.clearance_warning:.3f} m clearance")
         else:
             self.get_logger().info(message)
+        self.clearance_ok = True
         return True
 
     # ---------------------------------------------------------------- sending
@@ -285,15 +305,21 @@ class ViaPointTrajectoryNode(Node):
             self.clearance_checked = False
             if not self.build_trajectory():
                 return
-        if self.scene is not None and not self.clearance_checked and not self.check_clearance():
+        if self.scene is None and self._obstacle_ticks < OBSTACLE_WAIT_TICKS:
+            # Obstacles are latched; give a publisher started together with us a moment.
+            self._obstacle_ticks += 1
+            self._wait("obstacles", f"Waiting for obstacles on {self.obstacle_topic}...")
+            return
+        if self.scene is not None and not self.clearance_checked:
+            self.check_clearance()
+        if self.clearance_checked and not self.clearance_ok:
             self._fail("Not sending a trajectory that collides with an obstacle")
             return
         if not self.action_client.server_is_ready():
             self._wait("server", "Trajectory controller action server not available", warn=True)
             return
         if self.scene is None:
-            self.get_logger().info(f"No obstacles received on {self.obstacle_topic} yet; "
-                                   "checking clearance when they arrive")
+            self.get_logger().info(f"No obstacles on {self.obstacle_topic}; checking clearance if they arrive")
         goal = FollowJointTrajectory.Goal()
         goal.trajectory = samples_to_joint_trajectory(self.plan.samples, self.joint_names)
         self.get_logger().info(f"Sending {self.plan.num_points}-point VIA trajectory to controller")

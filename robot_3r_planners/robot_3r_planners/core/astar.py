@@ -35,16 +35,13 @@ import itertools
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Sequence
 
 import numpy as np
 
 from .result import Status
 
 __all__ = ["GridSearchResult", "astar", "bfs", "grid_heuristic", "free_components", "neighbour_offsets"]
-
-Cell = Tuple[int, ...]
-
 
 @dataclass
 class GridSearchResult:

@@ -53,8 +53,8 @@ def _as_vector(values, name: str, dimension: Optional[int] = None) -> np.ndarray
 class PlanningProblem:
     """Start, goal and bounds of one query.
 
-    ``goal_tolerance`` > 0 makes the goal a ball: any tree state within that distance of ``goal``
-    counts as reaching it (the returned path still ends exactly at ``goal``).
+    ``goal_tolerance`` > 0 makes the goal a ball: a tree state within that distance of ``goal``
+    counts as reaching it (the path then ends at that state).
     """
 
     start: np.ndarray
@@ -197,15 +197,42 @@ class Space:
         sides = np.where(self.wrapped, 0.5, 1.0) * (self.upper - self.lower) * self.weights
         return float(np.linalg.norm(sides))
 
-    def edge_states(self, a, b, resolution: float) -> np.ndarray:
+    def edge_steps(self, starts: np.ndarray, ends: np.ndarray, resolution: float,
+                   step_norm: str = "metric") -> np.ndarray:
+        """Number of equal steps n per edge so that each step is ≤ ``resolution``.
+
+        ``step_norm`` "metric": measured with :meth:`distance` (OMPL DiscreteMotionValidator);
+        "max": the largest single-coordinate change (the lab's "radians per cell side length",
+        also the 3R collision checker's ``edge_configurations``).
+        """
+        delta = self.difference(starts, ends)
+        if step_norm == "max":
+            span = np.max(np.abs(delta), axis=-1)
+        else:
+            span = np.sqrt(np.sum((delta * self.weights) ** 2, axis=-1))
+        # the relative slack keeps 0.3 / 0.1 = 3.0000000000000004 from adding a needless step
+        return np.maximum(1, np.ceil(span / resolution * (1.0 - 1e-12))).astype(int)
+
+    def edge_states(self, a, b, resolution: float, step_norm: str = "metric") -> np.ndarray:
         """States checked along the straight local path a → b, excluding ``a``, including ``b``.
 
-        n = ⌈d(a, b) / resolution⌉ equal steps (OMPL DiscreteMotionValidator: every step ≤ the
-        resolution), so the states are at t = 1/n, 2/n, …, 1.
+        n equal steps (:meth:`edge_steps`), so the states are at t = 1/n, 2/n, …, 1.
         """
-        d = self.distance(a, b)
-        n = max(1, int(math.ceil(d / resolution - 1e-9)))
+        n = int(self.edge_steps(np.asarray(a, float), np.asarray(b, float), resolution, step_norm))
         return self.interpolate(a, b, np.arange(1, n + 1) / n)
+
+    def edges_states(self, starts: np.ndarray, ends: np.ndarray, resolution: float,
+                     step_norm: str = "metric"):
+        """The states of many edges at once: (states (Σn, d), n per edge (E,)), edge after edge."""
+        starts = np.atleast_2d(np.asarray(starts, float))
+        ends = np.atleast_2d(np.asarray(ends, float))
+        steps = self.edge_steps(starts, ends, resolution, step_norm)
+        edge = np.repeat(np.arange(len(steps)), steps)
+        first = np.cumsum(steps) - steps
+        t = (np.arange(edge.size) - first[edge] + 1) / steps[edge]
+        delta = self.difference(starts, ends)
+        states = self.wrap(starts[edge] + t[:, None] * delta[edge])
+        return states, steps
 
 
 def euclidean_space(lower, upper) -> Space:
@@ -237,9 +264,8 @@ class Primitives:
     space: Space
     valid_batch: Callable[[np.ndarray], np.ndarray]
     resolution: float = 0.1
-    #: optional ``edge_fn(a, b, resolution) -> (K, d)`` states checked on the edge a → b (``a``
-    #: excluded); the default is :meth:`Space.edge_states` (steps ≤ resolution in the metric)
-    edge_fn: Optional[Callable[[np.ndarray, np.ndarray, float], np.ndarray]] = None
+    #: how the step length of an edge check is measured: "metric" or "max" (see Space.edge_steps)
+    step_norm: str = "metric"
     #: number of states handed to the validity checker
     state_checks: int = field(default=0)
     #: number of local paths (edges) checked
@@ -286,9 +312,7 @@ class Primitives:
 
     def edge_states(self, a, b) -> np.ndarray:
         """States checked along a → b (``a`` excluded, ``b`` included)."""
-        if self.edge_fn is not None:
-            return self.edge_fn(a, b, self.resolution)
-        return self.space.edge_states(a, b, self.resolution)
+        return self.space.edge_states(a, b, self.resolution, self.step_norm)
 
     def motions_valid(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """Several edges in one validity call: result[i] tells whether starts[i] → ends[i] is free."""
@@ -301,10 +325,9 @@ class Primitives:
         if len(starts) == 1 and len(ends) > 1:
             starts = np.repeat(starts, len(ends), axis=0)
         self.motion_checks += len(starts)
-        pieces = [self.edge_states(a, b) for a, b in zip(starts, ends)]
-        counts = np.fromiter((len(p) for p in pieces), int, len(pieces))
-        ok = self.valid(np.concatenate(pieces, axis=0))
-        offsets = np.concatenate(([0], np.cumsum(counts)[:-1]))
+        states, counts = self.space.edges_states(starts, ends, self.resolution, self.step_norm)
+        ok = self.valid(states)
+        offsets = np.cumsum(counts) - counts
         return np.logical_and.reduceat(ok, offsets)
 
     def path_valid(self, path: np.ndarray) -> bool:
@@ -323,13 +346,16 @@ class Primitives:
 
 def make_primitives(space: Space, is_valid: Optional[Callable[[np.ndarray], bool]] = None,
                     valid_batch: Optional[Callable[[np.ndarray], np.ndarray]] = None,
-                    resolution: float = 0.1, edge_fn=None) -> Primitives:
+                    resolution: float = 0.1, step_norm: str = "metric") -> Primitives:
     """Bundle a space with a validity checker.
 
     Give ``valid_batch(Q) -> bool (N,)`` when the checker is vectorised (preferred), else
     ``is_valid(q) -> bool``; with neither, every state inside the bounds is free.
-    ``resolution`` is the longest step between two checked states of an edge, in metric units.
+    ``resolution`` is the longest step between two checked states of an edge, in metric units
+    (``step_norm`` "metric") or per coordinate (``step_norm`` "max").
     """
+    if step_norm not in ("metric", "max"):
+        raise ValueError(f"step_norm must be 'metric' or 'max', got {step_norm!r}")
     if not (resolution > 0 and math.isfinite(resolution)):
         raise ValueError(f"resolution must be > 0, got {resolution}")
     if valid_batch is None:
@@ -341,4 +367,4 @@ def make_primitives(space: Space, is_valid: Optional[Callable[[np.ndarray], bool
 
             def valid_batch(states):
                 return np.fromiter((bool(point_check(q)) for q in states), bool, len(states))
-    return Primitives(space=space, valid_batch=valid_batch, resolution=float(resolution), edge_fn=edge_fn)
+    return Primitives(space=space, valid_batch=valid_batch, resolution=float(resolution), step_norm=step_norm)

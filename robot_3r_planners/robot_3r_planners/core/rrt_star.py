@@ -127,6 +127,9 @@ class RRTStarSettings:
     prune: bool = False
     #: stop as soon as the best cost equals the lower bound d(start, goal): nothing can beat it
     stop_at_lower_bound: bool = True
+    #: True (OMPL's default): check parent candidates lazily in cost order; False: check every
+    #: neighbour edge in one batch (one checker call per iteration, pays off when a call is costly)
+    delay_collision_checking: bool = True
 
     def __post_init__(self):
         if not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
@@ -146,6 +149,10 @@ class RRTStarSettings:
 
     def replace(self, **changes) -> "RRTStarSettings":
         return dataclasses.replace(self, **changes)
+
+
+#: cache key of the edge q_new → goal
+GOAL = -2
 
 
 class RRTStar:
@@ -236,28 +243,57 @@ class RRTStar:
     def choose_parent(self, q_new: np.ndarray, near: np.ndarray, near_d: np.ndarray):
         """Step 4: lowest-cost parent over a free edge, checking candidates in cost order.
 
-        Returns (parent or -1, cost-to-come, validity cache {vertex: edge free}).
-        The best candidate is checked alone (usually free); if not, the others go in one batch.
+        Returns (parent or -1, cost-to-come, validity cache {vertex: edge free, GOAL: q_new → goal}).
+
+        Every checker call has a fixed overhead, so the lazy check is batched speculatively: the
+        cheapest candidate goes in one call together with the edges the rewire step will need if
+        that candidate is the parent, and the edge q_new → goal when step 7 will try it. Only if
+        the cheapest candidate is blocked are the others checked (one more call); the rewire set
+        then only shrinks (c_new grows), so its edges are already cached.
         """
-        costs = self.tree.cost[near] + near_d
+        tree = self.tree
+        costs = tree.cost[near] + near_d
         order = np.argsort(costs, kind="stable")
         cache: Dict[int, bool] = {}
-        states = self.tree.states
-        first = int(near[order[0]])
-        cache[first] = self.primitives.is_motion_valid(states[first], q_new)
-        if cache[first]:
-            return first, float(costs[order[0]]), cache
-        rest = near[order[1:]]
-        if len(rest) == 0:
+        states = tree.states
+        if not self.settings.delay_collision_checking:  # eager: all edges, one call
+            free = self.primitives.motions_valid(states[near], q_new)
+            cache.update(zip(near.tolist(), free.tolist()))
+            for position in order:
+                if free[position]:
+                    return int(near[position]), float(costs[position]), cache
             return -1, math.inf, cache
-        free = self.primitives.motions_valid(states[rest], q_new)
-        for v, ok in zip(rest.tolist(), free.tolist()):
-            cache[v] = ok
+        first = int(near[order[0]])
+        c_first = float(costs[order[0]])
+        wanted = near[(c_first + near_d < tree.cost[near] - 1e-12) & (near != first)]
+        batch_starts = states[np.concatenate(([first], wanted)).astype(int)]
+        batch_ends = np.repeat(q_new[None, :], len(batch_starts), axis=0)
+        goal_d = self.primitives.distance(q_new, self.goal)
+        with_goal = self._goal_edge_wanted(c_first, goal_d)
+        if with_goal:
+            batch_starts = np.vstack([batch_starts, q_new])
+            batch_ends = np.vstack([batch_ends, self.goal])
+        free = self.primitives.motions_valid(batch_starts, batch_ends).tolist()
+        if with_goal:
+            cache[GOAL] = free.pop()
+        cache.update(zip([first] + wanted.tolist(), free))
+        if cache[first]:
+            return first, c_first, cache
+        rest = [int(v) for v in near[order[1:]] if int(v) not in cache]
+        if rest:
+            more = self.primitives.motions_valid(states[rest], q_new)
+            cache.update(zip(rest, more.tolist()))
         for position in order[1:]:
             v = int(near[position])
             if cache[v]:
                 return v, float(costs[position]), cache
         return -1, math.inf, cache
+
+    def _goal_edge_wanted(self, cost_to_come: float, goal_d: float) -> bool:
+        """Would step 7 check the edge to the goal from a vertex with this cost and distance?"""
+        if goal_d <= max(self.problem.goal_tolerance, 1e-12):
+            return False  # in the goal region already: no edge needed
+        return goal_d <= self.goal_connect_dist and cost_to_come + goal_d < self.best_cost
 
     def add(self, q_new: np.ndarray, parent: int, cost: float) -> int:
         """Step 5: insert q_new under its parent."""
@@ -289,19 +325,21 @@ class RRTStar:
         self.rewires += count
         return count
 
-    def try_connect_goal(self, i: int) -> bool:
+    def try_connect_goal(self, i: int, cache: Optional[Dict[int, bool]] = None) -> bool:
         """Step 7: record vertex i as a goal parent if a straight free edge reaches the goal."""
         q = self.tree.state(i)
         d = self.primitives.distance(q, self.goal)
         if d <= max(self.problem.goal_tolerance, 1e-12):
             self.goal_links[i] = 0.0  # the vertex itself is in the goal region
             return True
-        if d > self.goal_connect_dist or self.tree.cost[i] + d >= self.best_cost:
+        if not self._goal_edge_wanted(float(self.tree.cost[i]), d):
             return False  # out of range, or cannot improve the solution
-        if self.primitives.is_motion_valid(q, self.goal):
+        free = cache.get(GOAL) if cache is not None else None
+        if free is None:
+            free = self.primitives.is_motion_valid(q, self.goal)
+        if free:
             self.goal_links[i] = d
-            return True
-        return False
+        return bool(free)
 
     def update_best(self) -> bool:
         """Best solution over all goal parents with their *current* costs; True if it improved."""
@@ -332,14 +370,19 @@ class RRTStar:
         alive = tree.nn.alive
         f = tree.cost + self.primitives.distances(tree.states, self.goal)
         doomed = np.flatnonzero(alive & (f > self.best_cost * (1.0 + 1e-9)))
-        doomed = doomed[doomed != 0]  # never the root
-        if len(doomed) == 0:
-            return 0
+        # never the best path itself (it passes the test, but guard against rounding)
+        protected = set()
+        v = self.best_vertex
+        while v >= 0:
+            protected.add(v)
+            v = tree.parent[v]
+        protected.add(0)
         closed = set()
         for v in doomed.tolist():
-            if v not in closed:
-                closed.update(tree.subtree(v))
-        closed.discard(self.best_vertex)
+            if v not in closed and v not in protected:
+                closed.update(tree.subtree(v))  # a subtree of an unprotected vertex has none
+        if not closed:
+            return 0
         tree.remove(sorted(closed))
         for v in closed:
             self.goal_links.pop(v, None)
@@ -358,7 +401,7 @@ class RRTStar:
             return  # no free edge from any neighbour: the iteration still counted
         i_new = self.add(q_new, parent, cost)
         self.rewire(i_new, near, near_d, cache)
-        self.try_connect_goal(i_new)
+        self.try_connect_goal(i_new, cache)
 
     # -- driver --------------------------------------------------------------------------------
     def best_path(self) -> Optional[np.ndarray]:

@@ -45,9 +45,10 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.model import load_robot
-from robot_3r_planners import conversions, params as planner_params, path_markers
+from robot_3r_planners import conversions, markers, params as planner_params, path_markers
 from robot_3r_planners.collision import ArmCollisionChecker
-from robot_3r_planners.core.problem import PlanningProblem, euclidean_space, make_primitives
+from robot_3r_planners.arm_problem import arm_primitives
+from robot_3r_planners.core.problem import PlanningProblem
 from robot_3r_planners.core.result import PlanResult
 from robot_3r_planners.core.rrt_star import InformedRRTStar, RRTStar, RRTStarSettings
 from robot_3r_planners.core.termination import any_of, iteration_limit, time_limit
@@ -238,7 +239,6 @@ class PlannerNode(Node):
                 self.get_logger().warning(f"Ignoring a joint state: {exc}")
 
     def _on_obstacle_markers(self, msg: MarkerArray) -> None:
-        from robot_3r_planners import markers
         try:
             scene = markers.scene_from_marker_array(msg)
         except ValueError as exc:
@@ -315,11 +315,12 @@ class PlannerNode(Node):
 
     def build_primitives(self, params: PlannerParams):
         """Validity callbacks of the arm in the current scene (or none with check_collision off)."""
-        space = euclidean_space(self.robot.lower, self.robot.upper)
-        if not params.check_collision:
-            primitives = make_primitives(space, resolution=params.rrts_path_resolution)
-            primitives.checker = None
-            return primitives
+        checker = (ArmCollisionChecker(self._scene, self.robot, clearance=params.clearance,
+                                       self_collision=True)
+                   if params.check_collision else None)
+        primitives = arm_primitives(checker, params.rrts_path_resolution, self.robot)
+        primitives.checker = checker  # kept for the "why in collision" explanations
+        return primitives
         checker = ArmCollisionChecker(self._scene, self.robot, clearance=params.clearance,
                                       self_collision=True)
         primitives = make_primitives(space, valid_batch=checker.valid,

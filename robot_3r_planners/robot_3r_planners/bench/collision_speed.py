@@ -1,0 +1,166 @@
+"""How many configurations per second the 3R collision checker handles: batched vs a plain loop.
+
+Three ways to check the same seeded random configurations (uniform in the joint limits):
+
+batched        ``ArmCollisionChecker.valid(Q)``: batched FK + AABB / separating-axis / exact box
+               distance stages on numpy arrays (collision.py).
+fcl-distance   the lab's "proximity" checker: per configuration, FK, then one python-fcl signed
+               distance query per (link, obstacle) pair, invalid if below the clearance; plus
+               fcl.collide for the self-collision pairs.
+fcl-collide    the cheapest python-fcl loop: fcl.collide per pair, the clearance margin ignored
+               (what a loop costs even when it answers an easier question).
+
+Each is run repeatedly for about ``--seconds`` and reported as configurations/s with its ratio to
+the batched path. Also printed: how often fcl-distance disagrees with the batched (exact) answer,
+which is python-fcl's box-distance error near the margin (fcl issue #508), and the batched
+throughput for small batches (the size of one edge), where numpy's per-call overhead dominates.
+
+Targets (issue 2): on one core, batched ≥ 10x the plain loop (~7 k configurations/s); aim for
+≥ 200 k configurations/s in the dense scene. Timings depend on the machine and its load: this script
+prints numbers and ratios, tests never assert them.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+EPILOG = """examples:
+  bench_collision                          both lab scenes, 20000 configurations, ~2 s per row
+  bench_collision --scene dense --n 50000 --seconds 5
+  bench_collision --scene my_scene.yaml --clearance 0.05 --batch-sizes 1 10 100
+"""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (value > 0 and np.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not (value >= 0 and np.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="bench_collision",
+        description="Configurations checked per second: the batched 3R collision checker side by "
+                    "side with a plain per-configuration python-fcl loop, with their ratio.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scene", nargs="+", default=["sparse", "dense"], metavar="SCENE",
+                        help="scene names (sparse, dense) or YAML paths (default: sparse dense)")
+    parser.add_argument("--n", type=_positive_int, default=20000,
+                        help="random configurations per batched call (default: 20000)")
+    parser.add_argument("--seconds", type=_positive_float, default=2.0,
+                        help="approximate time spent on each measurement (default: 2.0)")
+    parser.add_argument("--clearance", type=_non_negative_float, default=0.1,
+                        help="obstacle clearance margin min_obs_dist in m (default: 0.1)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the numpy Generator drawing the configurations (default: 0)")
+    parser.add_argument("--batch-sizes", type=_positive_int, nargs="*", default=[1, 8, 64, 512],
+                        metavar="K", help="also time batched calls of these sizes (default: 1 8 64 "
+                                          "512; give none to skip)")
+    parser.add_argument("--no-self-collision", action="store_true",
+                        help="check obstacles and joint limits only")
+    return parser
+
+
+def _rate(run, count: int, seconds: float) -> float:
+    """Configurations/s of ``run()`` (which checks ``count`` configurations), timed for ~seconds."""
+    run()  # warm-up (first-call allocations, caches)
+    done, start = 0, time.perf_counter()
+    while True:
+        run()
+        done += count
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return done / elapsed
+
+
+def bench_scene(scene, args, rng, out=sys.stdout) -> dict:
+    """Measure one scene and print its rows; returns the figures."""
+    from robot_3r_planners.collision import ArmCollisionChecker, FclLoopChecker
+
+    self_collision = not args.no_self_collision
+    checker = ArmCollisionChecker(scene, clearance=args.clearance, self_collision=self_collision)
+    robot = checker.robot
+    qs = rng.uniform(robot.lower, robot.upper, size=(args.n, 3))
+    batched = _rate(lambda: checker.valid(qs), args.n, args.seconds)
+    answers = checker.valid(qs)
+
+    loop_n = min(args.n, 2000)
+    loops = {}
+    disagree = 0
+    for mode, clearance in (("distance", args.clearance), ("collide", 0.0)):
+        loop = FclLoopChecker(scene, clearance=clearance, self_collision=self_collision, mode=mode)
+        loops[mode] = _rate(lambda: loop.valid(qs[:loop_n]), loop_n, args.seconds)
+        if mode == "distance":
+            disagree = int(np.count_nonzero(loop.valid(qs[:loop_n]) != answers[:loop_n]))
+
+    name = checker.scene.name
+    print(f"scene {name}: {len(checker.scene)} obstacles, {len(checker.pairs)} box pairs, "
+          f"clearance {args.clearance} m, {100.0 * answers.mean():.1f} % of the configurations valid",
+          file=out)
+    print(f"  {'method':<34}{'configurations/s':>18}{'batched / method':>18}", file=out)
+    print(f"  {'batched ArmCollisionChecker.valid':<34}{batched:>18,.0f}{1.0:>18.1f}", file=out)
+    print(f"  {'plain loop, fcl signed distance':<34}{loops['distance']:>18,.0f}"
+          f"{batched / loops['distance']:>18.1f}", file=out)
+    print(f"  {'plain loop, fcl.collide only':<34}{loops['collide']:>18,.0f}"
+          f"{batched / loops['collide']:>18.1f}", file=out)
+    print(f"  fcl signed distance disagrees with the exact answer on {disagree} of {loop_n} "
+          f"configurations (fcl issue #508 near the margin)", file=out)
+    small = {}
+    for k in args.batch_sizes:
+        part = qs[:k]
+        small[k] = _rate(lambda: checker.valid(part), len(part), min(args.seconds, 1.0))
+    if small:
+        row = ", ".join(f"{k}: {rate:,.0f}/s" for k, rate in small.items())
+        print(f"  batched, small calls (batch size: configurations/s): {row}", file=out)
+    return {"scene": name, "batched": batched, "fcl_distance": loops["distance"],
+            "fcl_collide": loops["collide"], "disagree": disagree, "small": small}
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from robot_3r_description.scene import SceneError, load_scene
+
+    scenes = []
+    for text in args.scene:
+        try:
+            scenes.append(load_scene(text))
+        except SceneError as exc:
+            parser.error(str(exc))
+    rng = np.random.default_rng(args.seed)
+    print(f"bench_collision: {args.n} random configurations per batch, seed {args.seed}, "
+          f"~{args.seconds} s per measurement, numpy {np.__version__}")
+    for scene in scenes:
+        bench_scene(scene, args, rng)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

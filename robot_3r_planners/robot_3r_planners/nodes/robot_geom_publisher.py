@@ -1,0 +1,124 @@
+"""robot_geom_publisher: /robot_description and the arm's link boxes as markers.
+
+- ``/robot_description`` (std_msgs/String, latched): the package URDF, for RViz's RobotModel
+  and robot_state_publisher.
+- ``/robot_link_markers`` (visualization_msgs/MarkerArray): one CUBE per collision box
+  (base_link, link0..link3) posed by forward kinematics at the latest ``/joint_states``
+  (matched by joint name), at most ``marker_rate`` Hz and only when the arm moved. Viewers
+  without TF, such as an MCAP file opened in Foxglove, show the arm moving from these.
+
+Unlike the lab's node (which piled up timers and only knew the zero configuration, lab5_facts
+§3), the geometry follows the arm.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from robot_3r_description.model import RobotModelError, load_robot
+from robot_3r_planners.markers import robot_link_markers
+
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+MARKER_TOPIC = "/robot_link_markers"
+
+
+class RobotGeomPublisher(Node):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs):
+        super().__init__("robot_geom_publisher", **kwargs)
+        self.declare_parameter("urdf_file", "", ParameterDescriptor(
+            description="URDF to publish (default: the package's robot_3r.urdf)"))
+        self.declare_parameter("marker_rate", 20.0, ParameterDescriptor(
+            description="maximum Hz of /robot_link_markers (published only when the arm moved)",
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=1000.0)]))
+        self.declare_parameter("frame_id", "world", ParameterDescriptor(
+            description="frame of the link markers"))
+        urdf = self.get_parameter("urdf_file").value.strip()
+        self.robot = load_robot(urdf or None)  # RobotModelError propagates to main()
+        self._frame = self.get_parameter("frame_id").value
+        self._description_pub = self.create_publisher(String, "/robot_description", LATCHED_QOS)
+        self._description_pub.publish(String(data=self.robot.urdf_xml))
+        self._marker_pub = self.create_publisher(MarkerArray, MARKER_TOPIC, LATCHED_QOS)
+        self._q: np.ndarray | None = None
+        self._drawn: np.ndarray | None = None
+        self._problem = ""
+        self.create_subscription(JointState, "/joint_states", self._on_joint_state, 10)
+        self.create_timer(1.0 / self.get_parameter("marker_rate").value, self._publish_markers)
+        links = [box.link for box in self.robot.link_boxes]
+        self.get_logger().info(
+            f"Publishing robot geometry for {self.robot.name} with {len(links)} links: {links}")
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        index = {name: i for i, name in enumerate(msg.name)}
+        missing = [j for j in self.robot.joint_names
+                   if j not in index or index[j] >= len(msg.position)]
+        if missing:
+            problem = f"Ignoring a joint state without {', '.join(missing)}"
+            if problem != self._problem:
+                self._problem = problem
+                self.get_logger().warning(problem)
+            return
+        self._q = np.array([msg.position[index[j]] for j in self.robot.joint_names], float)
+
+    def _publish_markers(self) -> None:
+        if self._q is None or (self._drawn is not None and np.array_equal(self._q, self._drawn)):
+            return
+        self._drawn = self._q.copy()
+        self._marker_pub.publish(robot_link_markers(
+            self.robot, self._drawn, self._frame, self.get_clock().now().to_msg()))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    return argparse.ArgumentParser(
+        prog="robot_geom_publisher",
+        description="Publish /robot_description (latched) and the arm's collision boxes as "
+                    "CUBE markers on /robot_link_markers at the current /joint_states.",
+        epilog="ROS parameters (--ros-args -p name:=value):\n"
+               "  urdf_file    URDF to publish (default: the package's robot_3r.urdf)\n"
+               "  marker_rate  maximum marker rate in Hz (default: 20.0)\n"
+               "  frame_id     frame of the markers (default: world)\n\n"
+               "example:\n"
+               "  robot_geom_publisher --ros-args -p marker_rate:=10.0",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def main(args=None) -> int:
+    argv = list(sys.argv if args is None else ["robot_geom_publisher"] + list(args))
+    build_parser().parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    code = 0
+    try:
+        node = RobotGeomPublisher()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RobotModelError as exc:
+        print(f"robot_geom_publisher: error: {exc}", file=sys.stderr)
+        code = 2
+    except rclpy.exceptions.ParameterException as exc:
+        print(f"robot_geom_publisher: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,205 @@
+"""robot_3r_bringup: the launch file's nodes in one process, for pip users without ``ros2 launch``.
+
+It runs, in one MultiThreadedExecutor:
+
+- ``robot_3r_sim`` (always);
+- ``simple_obstacle_publisher`` and ``robot_geom_publisher`` when ``launch_planning_nodes``;
+
+and, when ``run_headless`` is false and a ROS install provides them, ``robot_state_publisher``
+and ``rviz2`` as child processes (RViz config chosen by ``exercise``). ``--foxglove`` adds a
+Foxglove WebSocket server (needs the ``foxglove-sdk`` extra) streaming the markers and joint
+states to the Foxglove app.
+
+The arguments are the launch file's, given either way:
+
+    robot_3r_bringup --is_dense true --run_headless true
+    robot_3r_bringup --ros-args -p is_dense:=true
+
+Plain flags win over ``-p``. Any other ``-p`` is passed to the nodes (e.g.
+``-p initial_positions:="[0.0, 0.5, 0.5]"`` for the simulator, ``-p scene_file:=my.yaml`` for the
+obstacle publisher). Ctrl+C (or SIGTERM) stops every node and child within about a second.
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import signal
+import subprocess
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.parameter import Parameter
+
+from ._cli import init_ros, parse_bool, split_ros_args
+
+ARGUMENTS = {  # name: (default, help) — the launch file's DeclareLaunchArgument set
+    "launch_planning_nodes": (True, "start simple_obstacle_publisher and robot_geom_publisher"),
+    "run_headless": (True, "false: also start robot_state_publisher + RViz (needs a ROS install)"),
+    "is_dense": (False, "obstacles: false = the lab's 2 posts, true = the 10-post ring"),
+    "exercise": (False, "RViz config with the /via_point_markers display"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="robot_3r_bringup",
+        description="Run the kinematic 3R simulator with the obstacle and robot geometry "
+                    "publishers in one process (the pip counterpart of "
+                    "`ros2 launch robot_3r_sim robot_3r_bringup.launch.py`). Ctrl+C stops all.",
+        epilog="The launch arguments can also be given the ROS way, e.g.\n"
+               "  robot_3r_bringup --ros-args -p is_dense:=true -p run_headless:=true\n"
+               "(plain flags win). Other -p parameters go to the nodes, e.g.\n"
+               "  robot_3r_bringup --ros-args -p initial_positions:=\"[0.0, 0.5, 0.5]\"\n\n"
+               "examples:\n"
+               "  robot_3r_bringup\n"
+               "  robot_3r_bringup --is_dense true\n"
+               "  robot_3r_bringup --scene_file my_scene.yaml --foxglove   "
+               "# then open ws://localhost:8765 in the Foxglove app",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    for name, (default, text) in ARGUMENTS.items():
+        parser.add_argument(f"--{name}", type=parse_bool, default=None, metavar="true|false",
+                            help=f"{text} (default: {str(default).lower()})")
+    parser.add_argument("--scene_file", default=None, metavar="YAML",
+                        help="obstacle scene file; overrides --is_dense")
+    parser.add_argument("--foxglove", action="store_true",
+                        help="also serve a Foxglove WebSocket live view (pip install foxglove-sdk)")
+    parser.add_argument("--foxglove_port", type=int, default=8765, metavar="PORT",
+                        help="port of the Foxglove server on localhost (default: 8765)")
+    return parser
+
+
+def ros_parameter_values(ros_args: list[str]) -> dict[str, str]:
+    """``name -> value`` of every ``-p/--param name:=value`` in the ROS arguments."""
+    out = {}
+    for flag, item in zip(ros_args, ros_args[1:]):
+        if flag in ("-p", "--param") and ":=" in item:
+            name, value = item.split(":=", 1)
+            out[name.strip()] = value.strip()
+    return out
+
+
+def resolve_arguments(opts, ros_args: list[str], parser) -> dict[str, bool]:
+    """The four launch arguments: plain flag, else ``-p name:=value``, else the default."""
+    from_ros = ros_parameter_values(ros_args)
+    values = {}
+    for name, (default, _) in ARGUMENTS.items():
+        value = getattr(opts, name)
+        if value is None and name in from_ros:
+            try:
+                value = parse_bool(from_ros[name])
+            except argparse.ArgumentTypeError as exc:
+                parser.error(f"-p {name}:={from_ros[name]}: {exc}")
+        values[name] = default if value is None else value
+    return values
+
+
+class _Children:
+    """Child processes (robot_state_publisher, rviz2), stopped with SIGINT then SIGKILL."""
+
+    def __init__(self):
+        self.procs: list[subprocess.Popen] = []
+
+    def start(self, argv: list[str]) -> None:
+        self.procs.append(subprocess.Popen(argv, stdin=subprocess.DEVNULL))
+
+    def stop(self, timeout: float = 1.0) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def _start_gui(children: _Children, exercise: bool, robot_xml: str, ros_args: list[str]) -> None:
+    from robot_3r_description.resources import share_file
+
+    missing = [exe for exe in ("robot_state_publisher", "rviz2") if shutil.which(exe) is None]
+    if missing:
+        print(f"robot_3r_bringup: {' and '.join(missing)} not found (no ROS install here): "
+              "running headless; use --foxglove or record with robot_3r_record", flush=True)
+        return
+    config = share_file("robot_3r_description", "rviz",
+                        "view_3r_tf_obs_ex.rviz" if exercise else "view_3r_tf_obs.rviz")
+    children.start(["robot_state_publisher", "--ros-args", "-p", f"robot_description:={robot_xml}"])
+    children.start(["rviz2", "-d", str(config)])
+
+
+def main(args=None) -> int:
+    argv = list(sys.argv[1:] if args is None else args)
+    ours, ros = split_ros_args(argv)
+    parser = build_parser()
+    opts = parser.parse_args(ours)
+    values = resolve_arguments(opts, ros, parser)
+    if not 0 < opts.foxglove_port < 65536:
+        parser.error(f"--foxglove_port must be 1..65535, got {opts.foxglove_port}")
+    if opts.foxglove:
+        try:
+            import foxglove  # noqa: F401
+        except ImportError:
+            parser.error("--foxglove needs the foxglove-sdk package: pip install foxglove-sdk")
+
+    # Imported here so that --help and usage errors answer fast.
+    from robot_3r_description.scene import SceneError
+    from robot_3r_planners.nodes.obstacle_publisher import ObstaclePublisher
+    from robot_3r_planners.nodes.robot_geom_publisher import RobotGeomPublisher
+    from .sim_node import KinematicArmSim, SimConfigError
+
+    init_ros("robot_3r_bringup", ros)
+    nodes = []
+    children = _Children()
+    bridge = None
+    executor = None
+    code = 0
+    try:
+        nodes.append(KinematicArmSim())
+        if values["launch_planning_nodes"]:
+            overrides = [Parameter("is_dense", value=values["is_dense"])]
+            if opts.scene_file is not None:
+                overrides.append(Parameter("scene_file", value=opts.scene_file))
+            nodes.append(ObstaclePublisher(parameter_overrides=overrides))
+            nodes.append(RobotGeomPublisher())
+        if opts.foxglove:
+            from .foxglove import FoxgloveBridge
+            bridge = FoxgloveBridge(port=opts.foxglove_port)
+            nodes.append(bridge)
+        if not values["run_headless"]:
+            from robot_3r_description.model import load_robot
+            _start_gui(children, values["exercise"], load_robot().urdf_xml, ros)
+        names = ", ".join(n.get_name() for n in nodes)
+        print(f"robot_3r_bringup: running {names} "
+              f"({'dense' if values['is_dense'] else 'sparse'} scene"
+              f"{', scene file ' + opts.scene_file if opts.scene_file else ''}); Ctrl+C to stop",
+              flush=True)
+        executor = MultiThreadedExecutor(num_threads=4)
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (SimConfigError, SceneError) as exc:
+        print(f"robot_3r_bringup: error: {exc}", file=sys.stderr)
+        code = 2
+    except rclpy.exceptions.ParameterException as exc:
+        print(f"robot_3r_bringup: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        code = 2
+    finally:
+        children.stop()
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        for node in reversed(nodes):
+            node.destroy_node()
+        if bridge is not None:
+            bridge.close()
+        rclpy.try_shutdown()
+    if code == 0:
+        print("robot_3r_bringup: stopped", flush=True)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,182 @@
+"""simple_obstacle_publisher and robot_geom_publisher as real processes, checked on what the
+MCAP recorder captured. Expected numbers are the lab's (shared/reference/lab5_facts.md §2, §3)."""
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
+from visualization_msgs.msg import MarkerArray  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from rosutil import NodeProcess, run  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+TRANSIENT_LOCAL = DurabilityPolicy.TRANSIENT_LOCAL
+ORANGE = (1.0, 0.64, 0.0, 1.0)
+SPARSE = {1: ((0.0, 0.6, 0.5), (0.1, 0.1, 1.0)), 2: ((0.6, 0.0, 0.5), (0.1, 0.1, 1.0))}
+FLOOR, PLATFORM = (0.1, 0.1, 1.0), (0.15, 0.15, 0.8)
+DENSE = {  # lab5_facts.md §2, 4 decimals
+    1: ((0.4500, 0.0000, 0.500), FLOOR), 2: ((0.3641, 0.2645, 1.155), PLATFORM),
+    3: ((0.1391, 0.4280, 0.500), FLOOR), 4: ((-0.1391, 0.4280, 1.155), PLATFORM),
+    5: ((-0.3641, 0.2645, 0.500), FLOOR), 6: ((-0.4500, 0.0000, 1.155), PLATFORM),
+    7: ((-0.3641, -0.2645, 0.500), FLOOR), 8: ((-0.1391, -0.4280, 1.155), PLATFORM),
+    9: ((0.1391, -0.4280, 0.500), FLOOR), 10: ((0.3641, -0.2645, 1.155), PLATFORM),
+}
+
+
+def assert_obstacles(marker_array, expected):
+    markers = marker_array.markers
+    assert [m.id for m in markers] == sorted(expected)
+    for m in markers:
+        center, size = expected[m.id]
+        assert (m.ns, m.type, m.action, m.header.frame_id) == ("obstacles", 1, 0, "world")
+        assert [m.pose.position.x, m.pose.position.y, m.pose.position.z] == pytest.approx(
+            center, abs=5e-5)
+        assert [m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
+                m.pose.orientation.w] == [0.0, 0.0, 0.0, 1.0]
+        assert [m.scale.x, m.scale.y, m.scale.z] == pytest.approx(size, abs=1e-12)
+        assert [m.color.r, m.color.g, m.color.b, m.color.a] == pytest.approx(ORANGE, abs=1e-6)
+
+
+def record_obstacles(mcap_recorder, argv, name=None):
+    rec = mcap_recorder(["/obstacle_markers"], name=name)
+    with NodeProcess(["simple_obstacle_publisher"] + argv) as pub:
+        line = pub.wait_for(r"Published (\d+) obstacle markers", timeout=30)
+        rec.wait_for_topic("/obstacle_markers")
+        messages = rec.stop()
+    return int(line.group(1)), messages["/obstacle_markers"]
+
+
+@pytest.mark.parametrize("argv, expected", [
+    ([], SPARSE),
+    (["--ros-args", "-p", "is_dense:=false"], SPARSE),
+    (["--ros-args", "-p", "is_dense:=true"], DENSE),
+], ids=["default", "sparse", "dense"])
+def test_obstacle_markers_are_the_labs(argv, expected, mcap_recorder):
+    count, recorded = record_obstacles(mcap_recorder, argv)
+    assert count == len(expected)
+    assert len(recorded) >= 1  # latched: the recorder gets it even though it subscribed later
+    assert_obstacles(recorded[-1].msg, expected)
+    assert recorded[-1].schema == "visualization_msgs/msg/MarkerArray"
+
+
+def test_scene_file_overrides_is_dense(tmp_path, mcap_recorder):
+    scene = tmp_path / "one_box.yaml"
+    scene.write_text("name: one\nboxes:\n  - id: 7\n    center: [0.3, -0.2, 0.25]\n"
+                     "    size: [0.2, 0.1, 0.5]\n")
+    count, recorded = record_obstacles(
+        mcap_recorder, ["--ros-args", "-p", "is_dense:=true", "-p", f"scene_file:={scene}"])
+    assert count == 1
+    assert_obstacles(recorded[-1].msg, {7: ((0.3, -0.2, 0.25), (0.2, 0.1, 0.5))})
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, "no such scene file"),
+    ("boxes: [\n", "YAML syntax error"),
+])
+def test_bad_scene_file_is_one_line_error(content, message, tmp_path):
+    path = tmp_path / "bad.yaml"
+    if content is not None:
+        path.write_text(content)
+    proc = run(["simple_obstacle_publisher", "--ros-args", "-p", f"scene_file:={path}"],
+               timeout=60)
+    assert proc.returncode == 2
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("simple_obstacle_publisher: error: ")
+    assert message in lines[0]
+
+
+@pytest.fixture(scope="module")
+def ros_context():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def test_robot_geometry_follows_joint_states(ros_context, mcap_recorder):
+    """/robot_description is the URDF; link boxes sit where the lab's zero-configuration table
+    puts them, rotated about z by joint1."""
+    from robot_3r_description.model import load_robot
+
+    rec = mcap_recorder(["/robot_description", "/robot_link_markers"])
+    node = Node("geom_test_joint_states")
+    pub = node.create_publisher(JointState, "/joint_states", 10)
+    with NodeProcess(["robot_geom_publisher"]) as geom:
+        geom.wait_for(r"Publishing robot geometry for robot_3r with 5 links: \['base_link', "
+                      r"'link0', 'link1', 'link2', 'link3'\]", timeout=30)
+        rec.wait_for_topic("/robot_description")
+        deadline = time.monotonic() + 20
+        while pub.get_subscription_count() == 0:
+            assert time.monotonic() < deadline, "robot_geom_publisher never subscribed"
+            rclpy.spin_once(node, timeout_sec=0.05)
+        for q in ([0.0, 0.0, 0.0], [math.pi / 2, 0.0, 0.0]):
+            # joint names out of order on purpose: the publisher matches by name
+            pub.publish(JointState(name=["joint3", "joint1", "joint2"], position=[q[2], q[0], q[1]]))
+            rec.wait_for_topic("/robot_link_markers")
+            # Wait until the markers show this configuration (link2's box x is -0.05 at 90°).
+            done = threading.Event()
+
+            def on_markers(msg, q=q):
+                if abs(msg.markers[3].pose.position.x - (-0.05 if q[0] else 0.0)) < 1e-9:
+                    done.set()
+
+            sub = node.create_subscription(MarkerArray, "/robot_link_markers", on_markers,
+                                           QoSProfile(depth=1, durability=TRANSIENT_LOCAL))
+            deadline = time.monotonic() + 20
+            while not done.is_set():
+                assert time.monotonic() < deadline, "no markers for the configuration"
+                rclpy.spin_once(node, timeout_sec=0.05)
+            node.destroy_subscription(sub)
+        messages = rec.stop()
+    node.destroy_node()
+    assert messages["/robot_description"][-1].msg.data == load_robot().urdf_xml
+    arrays = [m.msg for m in messages["/robot_link_markers"]]
+    zero = {  # lab5_facts.md §3: link geometry poses at q = 0
+        "base_link": (0, 0, 0.3775), "link0": (0, 0, 0.855), "link1": (0, 0, 1.155),
+        "link2": (0, 0.05, 1.555), "link3": (0, 0.10, 1.880)}
+    first, last = arrays[0], arrays[-1]
+    for m in first.markers:
+        assert (m.ns, m.type, m.header.frame_id) == ("robot_links", 1, "world")
+        assert [m.pose.position.x, m.pose.position.y, m.pose.position.z] == pytest.approx(
+            zero[m.text], abs=1e-9)
+    for m in last.markers:  # rotated by +90° about z: (x, y) -> (-y, x)
+        x, y, z = zero[m.text]
+        assert [m.pose.position.x, m.pose.position.y, m.pose.position.z] == pytest.approx(
+            (-y, x, z), abs=1e-9)
+        qz = math.sin(math.pi / 4) if m.text not in ("base_link", "link0") else 0.0
+        assert m.pose.orientation.z == pytest.approx(qz, abs=1e-9)
+    sizes = {m.text: (m.scale.x, m.scale.y, m.scale.z) for m in last.markers}
+    assert sizes == {"base_link": (1.0, 1.0, 0.755), "link0": (0.35, 0.35, 0.2),
+                     "link1": (0.05, 0.05, 0.5), "link2": (0.05, 0.05, 0.5),
+                     "link3": (0.05, 0.05, 0.35)}
+
+
+def test_marker_round_trip_of_a_scene():
+    from robot_3r_description.scene import load_scene
+    from robot_3r_planners.markers import scene_from_marker_array, scene_to_marker_array
+
+    scene = load_scene("dense")
+    back = scene_from_marker_array(scene_to_marker_array(scene))
+    assert back.ids == scene.ids
+    np.testing.assert_array_equal(back.centers, scene.centers)
+    np.testing.assert_array_equal(back.half_sizes, scene.half_sizes)
+
+
+def test_scene_from_markers_rejects_rotated_boxes():
+    from robot_3r_description.scene import load_scene
+    from robot_3r_planners.markers import scene_from_marker_array, scene_to_marker_array
+
+    msg = scene_to_marker_array(load_scene("sparse"))
+    msg.markers[1].pose.orientation.z = 0.3826834
+    msg.markers[1].pose.orientation.w = 0.9238795
+    with pytest.raises(ValueError, match="marker obstacles/2: rotated boxes are not supported"):
+        scene_from_marker_array(msg)

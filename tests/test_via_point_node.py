@@ -1,0 +1,213 @@
+"""The via_point_trajectory node against the real simulator, over real DDS."""
+import threading
+
+import numpy as np
+import pytest
+import rclpy
+from control_msgs.action import FollowJointTrajectory
+from rclpy.action import ActionClient
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from visualization_msgs.msg import Marker, MarkerArray
+
+from robot_3r_description.model import JOINT_NAMES, load_robot
+from robot_3r_trajectory.via_points import lab_via_points
+from rosutil import NodeProcess, run
+
+pytestmark = pytest.mark.ros
+
+# Fastest segment duration the simulator accepts for the lab's via points: the largest joint step
+# is 0.47 rad, and a rest-to-rest cubic peaks at 1.5·Δq/T ≤ 1.25 rad/s → T ≥ 0.564 s.
+FAST = "trajectory_duration:=0.6"
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def via_node(*params):
+    argv = ["via_point_trajectory", "--ros-args"]
+    for p in params:
+        argv += ["-p", p]
+    return NodeProcess(argv)
+
+
+def sim(*params):
+    argv = ["robot_3r_sim", "--ros-args"]
+    for p in params:
+        argv += ["-p", p]
+    return NodeProcess(argv)
+
+
+@pytest.fixture
+def ros_node():
+    """A node in this test process with its own context and a spinning executor."""
+    context = Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("via_point_test_probe", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield node
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        thread.join(timeout=5)
+
+
+def publish_path(node, topic, waypoints, names=JOINT_NAMES):
+    publisher = node.create_publisher(JointTrajectory, topic, LATCHED)
+    msg = JointTrajectory()
+    msg.joint_names = list(names)
+    for i, q in enumerate(waypoints):
+        point = JointTrajectoryPoint()
+        point.positions = [float(x) for x in q]
+        point.time_from_start.sec = i
+        msg.points.append(point)
+    publisher.publish(msg)
+    return publisher
+
+
+def test_help_lists_parameters_and_an_example():
+    result = run(["via_point_trajectory", "--help"], timeout=30)
+    assert result.returncode == 0
+    for name in ("trajectory_duration", "points_per_segment", "controller_action_topic", "marker_scale",
+                 "marker_frame", "via_points_source", "planner_path_topic", "smooth", "keep_running"):
+        assert name in result.stdout
+    assert "via_point_trajectory --ros-args" in result.stdout
+
+
+@pytest.mark.parametrize("param, message", [
+    ("via_points_source:=rrt", "via_points_source must be one of ['default', 'planner'], got 'rrt'"),
+    ("trajectory_duration:=2", "expecting type 'DOUBLE'"),
+    ("points_per_segment:=1", "out of range"),
+    ("marker_scale:=-0.1", "out of range"),
+])
+def test_bad_parameter_is_one_line_and_exit_2(param, message):
+    result = run(["via_point_trajectory", "--ros-args", "-p", param], timeout=30)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert "Traceback" not in result.stdout + result.stderr
+
+
+def test_default_via_points_one_goal_success_and_markers(ros_node):
+    received = []
+    ready = threading.Event()
+
+    def on_markers(msg):
+        received.append(msg)
+        ready.set()
+
+    ros_node.create_subscription(MarkerArray, "/via_point_markers", on_markers, LATCHED)
+    with via_node(FAST, "marker_frame:=base_link", "marker_scale:=0.08") as node:
+        # The lab's first line: the node waits for the arm before it builds anything.
+        node.wait_for(r"Waiting for joint states\.\.\.", timeout=30)
+        with sim() as simulator:
+            node.wait_for(r"Sending 163-point VIA trajectory to controller", timeout=30)
+            node.wait_for(r"Trajectory goal accepted", timeout=15)
+            node.wait_for(r"Goal successfully reached!", timeout=40)
+            assert node.wait_exit(timeout=15) == 0
+            assert simulator.output.count("Received new action goal") == 1
+        assert "skipping send" not in node.output
+
+    assert ready.wait(timeout=10)
+    markers = received[-1].markers
+    line = [m for m in markers if m.type == Marker.LINE_STRIP]
+    spheres = [m for m in markers if m.type == Marker.SPHERE]
+    assert len(line) == 1 and line[0].ns == "ee_path" and line[0].id == 0
+    assert line[0].scale.x == pytest.approx(0.3 * 0.08)
+    assert (line[0].color.r, line[0].color.g, line[0].color.b, line[0].color.a) == (1.0, 1.0, 1.0, 1.0)
+    assert [m.id for m in spheres] == list(range(1, 20))
+    assert all((m.color.r, m.color.g, m.color.b) == (1.0, 0.0, 1.0) for m in spheres)
+    assert all(m.scale.x == pytest.approx(0.08) for m in spheres)
+    assert {m.header.frame_id for m in markers} == {"base_link"}  # marker_frame is used
+    expected = load_robot().tool_positions(lab_via_points())
+    got = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in spheres])
+    np.testing.assert_allclose(got, expected, atol=1e-9)
+    # The line starts and ends at the first and last via point's end-effector position.
+    ends = np.array([[p.x, p.y, p.z] for p in (line[0].points[0], line[0].points[-1])])
+    np.testing.assert_allclose(ends, expected[[0, -1]], atol=1e-9)
+
+
+def test_rejected_goal_exits_1():
+    with sim() as _simulator, via_node("trajectory_duration:=0.2") as node:
+        node.wait_for(r"Sending 163-point VIA trajectory", timeout=30)
+        node.wait_for(r"Trajectory goal rejected by controller", timeout=15)
+        assert node.wait_exit(timeout=15) == 1
+
+
+def test_preempted_goal_is_an_aborted_execution_exit_1(ros_node):
+    """Another client's goal preempts ours: the controller aborts it, the node says why and exits 1."""
+    client = ActionClient(ros_node, FollowJointTrajectory,
+                          "/threedofbot_joint_trajectory_controller/follow_joint_trajectory")
+    with sim() as _simulator, via_node(FAST) as node:
+        node.wait_for(r"Trajectory goal accepted", timeout=30)
+        goal = FollowJointTrajectory.Goal()
+        goal.trajectory.joint_names = list(JOINT_NAMES)
+        point = JointTrajectoryPoint(positions=[0.0, 0.0, 0.0], velocities=[0.0, 0.0, 0.0])
+        point.time_from_start.sec = 3
+        goal.trajectory.points = [point]
+        assert client.wait_for_server(timeout_sec=10)
+        accepted = client.send_goal_async(goal)
+        node.wait_for(r"\[ERROR\].*Trajectory execution aborted \(error_code -1\): "
+                      r"Current goal preempted by new incoming action\.", timeout=15)
+        assert node.wait_exit(timeout=15) == 1
+        assert accepted.result().accepted
+    client.destroy()
+
+
+def test_planned_path_from_the_sampling_planner_topic(ros_node):
+    waypoints = [[0.0, 0.0, 0.0], [0.2, 0.3, 0.1], [0.4, 0.5, 0.3], [0.5, 0.6, 0.4]]
+    keep = publish_path(ros_node, "/smpb_planner/jsp_path", waypoints)
+    with sim() as _simulator, NodeProcess(["simple_obstacle_publisher"]) as _obstacles, \
+            via_node("via_points_source:=planner", "planner_path_topic:=smpb_planner/jsp_path") as node:
+        node.wait_for(r"Received a planned path with 4 waypoints", timeout=30)
+        # 10 + 2·9 points; rest-to-rest cubics keep to the planned straight edges.
+        node.wait_for(r"Sending 28-point VIA trajectory to controller", timeout=30)
+        node.wait_for(r"Goal successfully reached!", timeout=30)
+        assert node.wait_exit(timeout=15) == 0
+        clearance = node.wait_for(r"Minimum obstacle clearance along the trajectory: ([0-9.]+) m", timeout=1)
+        assert float(clearance.group(1)) >= 0.1
+        assert "[WARN]" not in node.output
+    del keep
+
+
+def test_dense_scene_warns_about_the_post_at_0_054_m():
+    with sim() as _simulator, NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p", "is_dense:=true"]) \
+            as _obstacles, via_node(FAST) as node:
+        warning = node.wait_for(r"\[WARN\].*Minimum obstacle clearance along the trajectory: ([0-9.]+) m "
+                                r"\(link3 to obstacle 2.*closer than the planners' 0\.100 m clearance", timeout=40)
+        assert float(warning.group(1)) == pytest.approx(0.054, abs=0.0005)
+        node.wait_for(r"Goal successfully reached!", timeout=40)
+        assert node.wait_exit(timeout=15) == 0
+
+
+def test_colliding_planned_path_is_not_sent(ros_node):
+    keep = publish_path(ros_node, "/inf_smpb_planner/jsp_path", [[0.0, 0.0, 0.0], [0.2, 1.2, 0.0]])
+    with sim() as simulator, NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p", "is_dense:=true"]) \
+            as _obstacles, via_node("via_points_source:=planner") as node:
+        node.wait_for(r"The trajectory collides at t = .*link3 is 0\.\d+ m inside obstacle 2", timeout=40)
+        node.wait_for(r"Not sending a trajectory that collides with an obstacle", timeout=5)
+        assert node.wait_exit(timeout=15) == 1
+        assert "Received new action goal" not in simulator.output
+    del keep
+
+
+def test_malformed_planned_path_exits_1(ros_node):
+    keep = publish_path(ros_node, "/inf_smpb_planner/jsp_path", [[0.0, 0.0], [0.1, 0.1]], names=("a", "b"))
+    with sim() as _simulator, via_node("via_points_source:=planner") as node:
+        node.wait_for(r"The planned path on /inf_smpb_planner/jsp_path is unusable: the planned path's joint "
+                      r"names \['a', 'b'\] do not match", timeout=30)
+        assert node.wait_exit(timeout=15) == 1
+    del keep
+
+
+def test_arm_away_from_the_first_via_point_gets_a_lead_in_segment():
+    with sim("initial_positions:=[0.3, -0.2, 0.1]") as _simulator, via_node(FAST) as node:
+        node.wait_for(r"The robot is at \[0\.3, -0\.2, 0\.1\], not at the first via point", timeout=30)
+        node.wait_for(r"Sending 172-point VIA trajectory to controller", timeout=15)
+        node.wait_for(r"Goal successfully reached!", timeout=40)
+        assert node.wait_exit(timeout=15) == 0
