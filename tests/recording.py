@@ -8,6 +8,7 @@ assert on what was actually published::
         rec = mcap_recorder()                    # default selection, or mcap_recorder(["/x"])
         ...start nodes...
         rec.wait_for_topic("/joint_states")      # the recorder has subscribed
+        rec.wait_for_message("/obstacle_markers")  # ... and has written one of these
         ...do things...
         messages = rec.stop()                    # SIGINT, file closed; {topic: [Recorded]}
         assert messages["/joint_states"][-1].msg.position == ...
@@ -79,6 +80,10 @@ class Recording:
     def wait_for_topic(self, topic: str, timeout: float = 30.0) -> None:
         """Block until the recorder has subscribed to ``topic``."""
         self.process.wait_for(rf"^Recording {re.escape(topic)} \[", timeout=timeout)
+
+    def wait_for_message(self, topic: str, timeout: float = 30.0) -> None:
+        """Block until the recorder has written at least one message of ``topic``."""
+        self.process.wait_for(rf"^First message on {re.escape(topic)}$", timeout=timeout)
 
     def stop(self) -> dict[str, list[Recorded]]:
         """Stop with SIGINT (file closed cleanly) and return the decoded messages."""

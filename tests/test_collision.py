@@ -284,3 +284,31 @@ def test_bad_arguments():
     with pytest.raises(ValueError, match="shape"):
         checker.valid(np.zeros((4, 2)))
     assert TOUCH_TOLERANCE < 1e-6
+
+
+# ---------------------------------------------------------------------------- benchmark script
+def test_collision_benchmark_runs_and_reports_ratios(capsys):
+    from robot_3r_planners.bench import collision_speed
+
+    assert collision_speed.main(["--scene", "sparse", "--n", "300", "--seconds", "0.05",
+                                 "--batch-sizes", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "scene sparse: 2 obstacles, 10 box pairs, clearance 0.1 m" in out
+    assert "batched ArmCollisionChecker.valid" in out and "plain loop, fcl signed distance" in out
+    assert "batched, small calls (batch size: configurations/s): 4:" in out
+
+
+@pytest.mark.parametrize("argv,expected", [
+    (["--n", "0"], "argument --n: expected a positive integer, got '0'"),
+    (["--seconds", "-1"], "argument --seconds: expected a positive number, got '-1'"),
+    (["--clearance", "nan"], "argument --clearance: expected a number >= 0, got 'nan'"),
+    (["--scene", "no_such.yaml"], "no_such.yaml: no such scene file"),
+])
+def test_collision_benchmark_rejects_bad_flags(capsys, argv, expected):
+    from robot_3r_planners.bench import collision_speed
+
+    with pytest.raises(SystemExit) as info:
+        collision_speed.main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err

@@ -191,3 +191,18 @@ def test_k_nearest_rule_and_settings_validation():
 def free_when_rechecked(primitives, exact, path):
     fine = make_primitives(primitives.space, valid_batch=exact, resolution=primitives.resolution / 10)
     return fine.path_valid(path)
+
+
+def test_focus_restricts_a_fresh_tree_to_the_earlier_best_cost():
+    # the lab's attempt scheme: a new tree per attempt, sampling focused by the best cost so far
+    problem, primitives, _ = disc_world()
+    planner = InformedRRTStar(problem, primitives, rng=0, expand_dist=0.5)
+    planner.focus(6.0)
+    samples = np.array([q for q in (planner.sample() for _ in range(500)) if q is not None])
+    f = np.linalg.norm(samples - problem.start, axis=1) + np.linalg.norm(samples - problem.goal, axis=1)
+    assert len(samples) == 500 and np.all(f <= 6.0 + 1e-9)
+    assert planner.informed.c_min == pytest.approx(5.0) and planner.informed.b == pytest.approx(math.sqrt(11) / 2)
+    result = planner.solve(iteration_limit(800))
+    assert result.solved and result.cost < 6.0 and math.isinf(result.cost_first_solution) is False
+    with pytest.raises(ValueError, match="informed"):
+        RRTStar(problem, primitives).focus(6.0)

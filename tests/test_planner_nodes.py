@@ -8,7 +8,6 @@ process, and checked against the robot model and the collision checker.
 """
 from __future__ import annotations
 
-import math
 import re
 import statistics
 import threading
@@ -18,6 +17,7 @@ import numpy as np
 import pytest
 import rclpy
 from nav_msgs.msg import Path
+from sensor_msgs.msg import JointState
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
@@ -60,6 +60,11 @@ class Listener:
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+
+    def publish_periodically(self, topic: str, msg_type, msg, period: float = 0.05):
+        """Publish ``msg`` every ``period`` s (a real publisher, e.g. a foreign joint state)."""
+        publisher = self.node.create_publisher(msg_type, topic, 10)
+        self.node.create_timer(period, lambda: publisher.publish(msg))
 
     def _spin(self):
         try:
@@ -108,10 +113,14 @@ def world():
     """The simulator (joint state 0, 0, 0) and the sparse obstacle set, both running."""
     procs = []
 
-    def start(dense: bool = False):
-        sim = NodeProcess(["robot_3r_sim"])
-        procs.append(sim)
-        sim.wait_for(r"robot_3r_sim ready", timeout=60)
+    def start(dense: bool = False, sim: bool = True, initial=None):
+        if sim:
+            argv = ["robot_3r_sim"]
+            if initial is not None:
+                argv += ["--ros-args", "-p", f"initial_positions:={list(map(float, initial))}"]
+            sim = NodeProcess(argv)
+            procs.append(sim)
+            sim.wait_for(r"robot_3r_sim ready", timeout=60)
         obstacles = NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p",
                                  f"is_dense:={'true' if dense else 'false'}"])
         procs.append(obstacles)
@@ -240,6 +249,7 @@ def test_rrt_star_plans_publishes_and_keeps_running(world, mcap_recorder, listen
         for topic in planner_topics:  # recorder subscribed before anything is published
             rec.wait_for_topic(topic)
         world()
+        rec.wait_for_topic("/joint_states")
         cost = float(node.wait_for(r"Path cost: (\d+\.\d{3})$", timeout=120).group(1))
         output = node.output
         assert "Planning attempt 1/1" in output and "Found a path on attempt 1!" in output
@@ -305,6 +315,53 @@ def test_colliding_goal_prints_lab_lines_and_exits_1(world):
     assert positions == sorted(positions)
     assert "link3 is 0.020 m inside obstacle 1" in lines  # the checker says why
     assert "Traceback" not in lines
+
+
+def test_colliding_start_prints_lab_lines_and_exits_1(world):
+    world(initial=[1.38, 1.91, 0.51])  # the simulator starts inside obstacle 1
+    node = planner("sampling_based_planner", GOAL_ARG)
+    assert node.wait_exit(timeout=120) == 1, node.output
+    out = node.output
+    assert out.index("Start configuration [1.38 1.91 0.51] is in collision!") < out.index(
+        "Could not find a path. Start configuration in collision.") < out.index(
+        "Planning failed on single attempt. Stopping further planning.")
+    assert "Goal configuration" not in out
+
+
+def test_start_is_matched_by_joint_name(world, listener):
+    world(sim=False)
+    helper = listener({"/smpb_planner/jsp_path": JointTrajectory})
+    foreign = JointState(name=["gripper", "joint3", "joint1", "joint2"],
+                         position=[0.9, 0.3, 0.1, 0.2])  # another order, an extra joint
+    helper.publish_periodically("/joint_states", JointState, foreign)
+    with planner("sampling_based_planner", GOAL_ARG, "use_goal_biased_sampling:=True") as node:
+        node.wait_for(PLANNED, timeout=120)
+        assert "Waypoint: [0.1 0.2 0.3]" in node.output, node.output
+        path = helper.wait("/smpb_planner/jsp_path")
+        np.testing.assert_allclose(path.points[0].positions, [0.1, 0.2, 0.3])
+
+
+def test_joint_state_conversion_by_name_and_its_errors():
+    msg = JointState(name=["joint2", "joint1", "joint3"], position=[2.0, 1.0, 3.0])
+    np.testing.assert_array_equal(conversions.joint_state_to_q(msg, ("joint1", "joint2", "joint3")),
+                                  [1.0, 2.0, 3.0])
+    with pytest.raises(conversions.MissingJointsError, match="has no joint3"):
+        conversions.joint_state_to_q(JointState(name=["joint1", "joint2"], position=[0.0, 0.0]),
+                                     ("joint1", "joint2", "joint3"))
+    with pytest.raises(conversions.MissingJointsError, match="only 1 positions"):
+        conversions.joint_state_to_q(JointState(name=["joint1", "joint2", "joint3"],
+                                                position=[0.0]), ("joint1", "joint2", "joint3"))
+
+
+def test_trajectory_timing_respects_the_scaled_velocity_limit():
+    path = np.array([[0.0, 0.0, 0.0], [0.5, 0.1, 0.0], [0.5, 0.1, 0.0], [0.5, 0.1, -1.0]])
+    msg = conversions.path_to_joint_trajectory(path, ("joint1", "joint2", "joint3"),
+                                               [1.25] * 3, scaling=0.5)
+    times = [conversions.duration_to_seconds(p.time_from_start) for p in msg.points]
+    # slowest joint at 0.625 rad/s: 0.5 rad -> 0.8 s, repeated point -> 0.01 s, 1 rad -> 1.6 s
+    assert times == pytest.approx([0.0, 0.8, 0.81, 2.41])
+    np.testing.assert_array_equal(conversions.joint_trajectory_to_path(
+        msg, ("joint1", "joint2", "joint3")), path)
 
 
 def test_colliding_goal_without_stop_on_failure_keeps_running_and_replans(world):

@@ -51,7 +51,7 @@ def record_obstacles(mcap_recorder, argv, name=None):
     rec = mcap_recorder(["/obstacle_markers"], name=name)
     with NodeProcess(["simple_obstacle_publisher"] + argv) as pub:
         line = pub.wait_for(r"Published (\d+) obstacle markers", timeout=30)
-        rec.wait_for_topic("/obstacle_markers")
+        rec.wait_for_message("/obstacle_markers")
         messages = rec.stop()
     return int(line.group(1)), messages["/obstacle_markers"]
 
@@ -113,7 +113,7 @@ def test_robot_geometry_follows_joint_states(ros_context, mcap_recorder):
     with NodeProcess(["robot_geom_publisher"]) as geom:
         geom.wait_for(r"Publishing robot geometry for robot_3r with 5 links: \['base_link', "
                       r"'link0', 'link1', 'link2', 'link3'\]", timeout=30)
-        rec.wait_for_topic("/robot_description")
+        rec.wait_for_message("/robot_description")
         deadline = time.monotonic() + 20
         while pub.get_subscription_count() == 0:
             assert time.monotonic() < deadline, "robot_geom_publisher never subscribed"

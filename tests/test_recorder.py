@@ -76,7 +76,7 @@ def test_default_selection_discovers_later_topics_and_writes_full_metadata(node,
     msg.markers[0].scale.x = 0.25
     pub.publish(msg)
     ignored.publish(String(data="x"))
-    rec.wait_for_topic("/late_markers")
+    rec.wait_for_message("/late_markers")
     wait_subscribed(node, pub)
     messages = rec.stop()
     assert "/not_recorded_by_default" not in messages

@@ -270,16 +270,16 @@ class RobotModel:
             raise ValueError(f"configurations must have shape (3,) or (N, 3), got {np.shape(q)}")
         return arr
 
-    def fk_rotations_positions(self, q) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """World rotation (N, 3, 3) and position (N, 3) of every link, for q (3,) or (N, 3).
+    def _chain_rotations_positions(self, qs: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """(R, p) of every link for qs (N, 3); links fixed to the world get one (3, 3), (3,) pair.
 
         The same chain as :meth:`fk`, kept as (R, p) pairs because that is cheaper than 4x4
         products: R_child = R_parent R_origin M_R, p_child = p_parent + R_parent p_origin (+ the
         prismatic offset). Rodrigues' R_parent·Rot(a, q) is expanded as
         R_parent + sin q (R_parent K) + (1 - cos q)(R_parent K²) with K = [a]x precomputed.
+        Fixed links are not broadcast to N: the collision checker never needs them per q, and
+        numpy's per-call overhead matters when N is small.
         """
-        qs = self._as_batch(q)
-        n = qs.shape[0]
         sin, one_minus_cos = np.sin(qs)[:, :, None, None], (1.0 - np.cos(qs))[:, :, None, None]
         # Links fixed to the root keep constant (R, p): no per-configuration products for them.
         out = {self.root_link: (np.eye(3), np.zeros(3))}
@@ -293,18 +293,28 @@ class RobotModel:
             elif j.kind == "prismatic":
                 pos = pos + (rot @ j.axis) * qs[:, j.q_index, None]
             out[j.child] = (rot, pos)
-        # Broadcast the constant ones to the batch (read-only views, no copies).
+        return out
+
+    def fk_rotations_positions(self, q) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """World rotation (N, 3, 3) and position (N, 3) of every link, for q (3,) or (N, 3).
+
+        See :meth:`_chain_rotations_positions` for the formulas. Links fixed to the world come as
+        read-only broadcast views: copy them before modifying.
+        """
+        qs = self._as_batch(q)
+        n = qs.shape[0]
         return {link: (np.broadcast_to(rot, (n, 3, 3)), np.broadcast_to(pos, (n, 3)))
-                for link, (rot, pos) in out.items()}
+                for link, (rot, pos) in self._chain_rotations_positions(qs).items()}
 
     def fk(self, q) -> dict[str, np.ndarray]:
         """World transforms of every link: dict link -> array (N, 4, 4), for q (3,) or (N, 3).
 
         A single configuration also gives N = 1 (index ``[0]`` for the 4x4 matrix).
         """
+        qs = self._as_batch(q)
         frames = {}
-        for link, (rot, pos) in self.fk_rotations_positions(q).items():
-            t = np.zeros((rot.shape[0], 4, 4))
+        for link, (rot, pos) in self._chain_rotations_positions(qs).items():
+            t = np.zeros((qs.shape[0], 4, 4))
             t[:, :3, :3] = rot
             t[:, :3, 3] = pos
             t[:, 3, 3] = 1.0

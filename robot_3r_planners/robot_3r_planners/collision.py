@@ -1,7 +1,7 @@
 """The 3R arm's collision checker: obstacles with a clearance margin, self-collision, joint limits.
 
 What counts as a collision (the lab's "proximity" checker, §4.4 of the lab facts, with its two
-gaps fixed):
+gaps fixed: the collision origins, and the self-collision it never checked):
 
 * every link box link1..link3 is placed at its URDF **collision origin** (the lab forgot the
   0.2 / 0.2 / 0.125 m offsets and checked boxes centred on the joints);
@@ -38,6 +38,7 @@ tests compare against (``fcl.collide`` for overlap) and the baseline of the spee
 from __future__ import annotations
 
 import math
+import numbers
 
 import fcl
 import numpy as np
@@ -108,7 +109,8 @@ class ArmCollisionChecker:
         self.robot = robot if robot is not None else load_robot()
         self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
         for name, value in (("clearance", clearance), ("self_clearance", self_clearance)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                    or not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         if int(chunk_size) < 1:
             raise ValueError(f"chunk_size must be >= 1, got {chunk_size!r}")
@@ -200,7 +202,7 @@ class ArmCollisionChecker:
     # ------------------------------------------------------------------ geometry
     def _moving_frames(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres (N, nm, 3) and rotations (N, nm, 3, 3) of the moving robot boxes."""
-        rp = self.robot.fk_rotations_positions(qs)
+        rp = self.robot._chain_rotations_positions(qs)  # noqa: SLF001 (same owner, no broadcasts)
         n, nm = qs.shape[0], len(self._moving_links)
         centres, rots = np.empty((n, nm, 3)), np.empty((n, nm, 3, 3))
         for k, i in enumerate(np.nonzero(self._moving)[0]):

@@ -70,19 +70,28 @@ def parse_bool(text: str) -> bool:
     raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
 
 
-def init_ros(program: str, ros_args: Sequence[str]) -> None:
-    """``rclpy.init`` with Python's own signal handling: SIGINT and SIGTERM both raise
-    KeyboardInterrupt in the main thread, so ``main`` can destroy its nodes and close files
-    before the context goes away (rclpy's handlers shut the context down first, which turns a
-    clean Ctrl+C into an error inside ``spin``)."""
+def init_ros(program: str, ros_args: Sequence[str]):
+    """``rclpy.init`` with our own SIGINT/SIGTERM handling; returns the stop Event they set.
+
+    rclpy's handlers shut the context down as the signal arrives, which turns a clean Ctrl+C
+    into errors inside ``spin`` and, in a MultiThreadedExecutor, can leave the main thread in
+    an endless wait. Here the handlers only set an Event; :func:`spin_until` checks it between
+    bounded waits, so ``main`` destroys its nodes and closes its files before shutting down.
+    """
     import signal
+    import threading
 
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    def _interrupt(signum, frame):
-        raise KeyboardInterrupt
-
+    stop = threading.Event()
     rclpy.init(args=[program] + list(ros_args), signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    return stop
+
+
+def spin_until(executor, stop, period: float = 0.1) -> None:
+    """Spin ``executor`` until ``stop`` is set (checked at least every ``period`` s)."""
+    while not stop.is_set():
+        executor.spin_once(timeout_sec=period)

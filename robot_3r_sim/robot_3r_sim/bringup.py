@@ -31,7 +31,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
-from ._cli import init_ros, parse_bool, split_ros_args
+from ._cli import init_ros, parse_bool, spin_until, split_ros_args
 
 ARGUMENTS = {  # name: (default, help) — the launch file's DeclareLaunchArgument set
     "launch_planning_nodes": (True, "start simple_obstacle_publisher and robot_geom_publisher"),
@@ -149,7 +149,7 @@ def main(args=None) -> int:
     from robot_3r_planners.nodes.robot_geom_publisher import RobotGeomPublisher
     from .sim_node import KinematicArmSim, SimConfigError
 
-    init_ros("robot_3r_bringup", ros)
+    stop = init_ros("robot_3r_bringup", ros)
     nodes = []
     children = _Children()
     bridge = None
@@ -178,7 +178,7 @@ def main(args=None) -> int:
         executor = MultiThreadedExecutor(num_threads=4)
         for node in nodes:
             executor.add_node(node)
-        executor.spin()
+        spin_until(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (SimConfigError, SceneError) as exc:

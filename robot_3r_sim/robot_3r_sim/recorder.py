@@ -291,6 +291,8 @@ class McapRecorder(Node):
                                      sequence=self._sequence[topic])
             self.count += 1
             self.counts[topic] += 1
+            if self.counts[topic] == 1:
+                print(f"First message on {topic}", flush=True)
 
     def close(self) -> None:
         with self._write_lock:

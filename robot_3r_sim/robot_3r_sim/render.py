@@ -244,25 +244,24 @@ def render_png(recording: Recording, robot, out_path, title: str | None = None) 
     return out_path
 
 
-def ffmpeg_available() -> str | None:
-    """Path of imageio-ffmpeg's bundled ffmpeg, or None when the package is not installed."""
+def ffmpeg_available() -> bool:
+    """True when imageio-ffmpeg (which ships its own ffmpeg binary) is installed and usable."""
     try:
         import imageio_ffmpeg
-    except ImportError:
-        return None
-    try:
-        return imageio_ffmpeg.get_ffmpeg_exe()
-    except RuntimeError:
-        return None
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return False
+    return True
 
 
-def render_animation(recording: Recording, robot, out_dir, stem: str = "run", fps: float = 10.0,
-                     max_frames: int = 60, mp4: bool | None = None) -> list[pathlib.Path]:
-    """GIF (and MP4 when ``mp4`` is True, or None and imageio-ffmpeg is installed) of the motion."""
+def render_frames(recording: Recording, robot, fps: float = 10.0, max_frames: int = 60):
+    """RGB frames (H, W, 3 uint8) of the arm moving, and the playback speed-up over real time.
+
+    Every frame is drawn once; the GIF and the MP4 are then written from the same pixels.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib import animation
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     start, end = recording.moving_interval()
@@ -280,40 +279,56 @@ def render_animation(recording: Recording, robot, out_dir, stem: str = "run", fp
                 linewidth=1.2)
     static_faces, static_colors = _obstacle_faces_and_colors(recording)
     arm_faces, arm_colors = _arm_faces(robot, configurations[0])
-    arm = Poly3DCollection(static_faces + arm_faces, facecolors=static_colors + arm_colors,
-                           edgecolors=(0, 0, 0, 0.35), linewidths=0.2)
-    ax.add_collection3d(arm)
+    # One collection for obstacles and arm, so that mplot3d sorts all faces by depth together.
+    boxes = Poly3DCollection(static_faces + arm_faces, facecolors=static_colors + arm_colors,
+                             edgecolors=(0, 0, 0, 0.35), linewidths=0.2)
+    ax.add_collection3d(boxes)
     (trail,) = ax.plot([], [], [], color=EXECUTED_COLOR, linewidth=1.4)
-
-    def draw(frame: int):
-        arm.set_verts(static_faces + _arm_faces(robot, configurations[frame])[0])
-        trail.set_data_3d(*ee_trail[: frame + 1].T)
-        label = f"t = {times[frame] - start:5.2f} s"
+    frames = []
+    for k in range(count):
+        boxes.set_verts(static_faces + _arm_faces(robot, configurations[k])[0])
+        trail.set_data_3d(*ee_trail[: k + 1].T)
+        label = f"t = {times[k] - start:5.2f} s"
         if speedup > 1.01:
-            label += f"  (×{speedup:.1f})"
+            label += f"  (played ×{speedup:.1f})"
         ax.set_title(label, fontsize=10)
-        return arm, trail
+        fig.canvas.draw()
+        frames.append(np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy())
+    plt.close(fig)
+    return frames, speedup
 
-    movie = animation.FuncAnimation(fig, draw, frames=count, blit=False)
+
+def render_animation(recording: Recording, robot, out_dir, stem: str = "run", fps: float = 10.0,
+                     max_frames: int = 60, mp4: bool | None = None) -> list[pathlib.Path]:
+    """``<stem>.gif`` (and ``<stem>.mp4`` when ``mp4`` is True, or None and imageio-ffmpeg is installed)."""
+    from PIL import Image
+
+    if mp4 and not ffmpeg_available():
+        raise RecordingError("MP4 output needs imageio-ffmpeg (pip install imageio-ffmpeg)")
+    frames, _speedup = render_frames(recording, robot, fps, max_frames)
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
     gif = out_dir / f"{stem}.gif"
-    movie.save(gif, writer=animation.PillowWriter(fps=fps))
-    written.append(gif)
-    ffmpeg = ffmpeg_available()
+    images = [Image.fromarray(frame) for frame in frames]
+    # A shared adaptive palette keeps the GIF small; the last frame is held for a second.
+    palette = images[len(images) // 2].quantize(colors=128)
+    images = [image.quantize(palette=palette, dither=Image.Dither.NONE) for image in images]
+    durations = [int(round(1000 / fps))] * (len(images) - 1) + [1000]
+    images[0].save(gif, save_all=True, append_images=images[1:], duration=durations, loop=0, optimize=False)
+    written = [gif]
     if mp4 is None:
-        mp4 = ffmpeg is not None
+        mp4 = ffmpeg_available()
     if mp4:
-        if ffmpeg is None:
-            plt.close(fig)
-            raise RecordingError("MP4 output needs imageio-ffmpeg (pip install imageio-ffmpeg)")
-        matplotlib.rcParams["animation.ffmpeg_path"] = ffmpeg
+        import imageio_ffmpeg
         video = out_dir / f"{stem}.mp4"
-        movie.save(video, writer=animation.FFMpegWriter(fps=fps, codec="libx264",
-                                                         extra_args=["-pix_fmt", "yuv420p"]))
+        height, width = frames[0].shape[:2]
+        writer = imageio_ffmpeg.write_frames(str(video), (width, height), fps=fps, macro_block_size=16,
+                                             ffmpeg_log_level="error")
+        writer.send(None)  # start the encoder
+        for frame in frames:
+            writer.send(np.ascontiguousarray(frame))
+        writer.close()
         written.append(video)
-    plt.close(fig)
     return written
 
 
@@ -351,7 +366,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="folder for the pictures (default: the MCAP file's folder)")
     parser.add_argument("--stem", default=None, help="file name stem of the outputs (default: the MCAP's)")
     parser.add_argument("--fps", type=_positive_float, default=10.0, help="animation frames per second")
-    parser.add_argument("--max-frames", type=_frame_count, default=60,
+    parser.add_argument("--max-frames", type=_frame_count, default=100,
                         help="most frames in the animation (longer motions play faster than real time)")
     parser.add_argument("--no-animation", action="store_true", help="write only the PNG")
     parser.add_argument("--mp4", choices=("auto", "yes", "no"), default="auto",

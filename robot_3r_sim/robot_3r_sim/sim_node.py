@@ -39,7 +39,7 @@ from robot_3r_description.model import load_robot
 
 from . import conversions as conv
 from . import execution as ex
-from ._cli import ParamDoc, init_ros, make_parser, split_ros_args
+from ._cli import ParamDoc, init_ros, make_parser, spin_until, split_ros_args
 
 DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
 
@@ -344,7 +344,7 @@ def main(args=None):
     argv = list(sys.argv[1:] if args is None else args)
     ours, ros = split_ros_args(argv)
     build_parser().parse_args(ours)
-    init_ros("robot_3r_sim", ros)
+    stop = init_ros("robot_3r_sim", ros)
     node = None
     executor = None
     code = 0
@@ -352,7 +352,7 @@ def main(args=None):
         node = KinematicArmSim()
         executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)
-        executor.spin()
+        spin_until(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SimConfigError as exc:

@@ -107,7 +107,12 @@ def in_informed_set(states, start, goal, c_best: float) -> np.ndarray:
 
 
 class InformedSampler:
-    """Uniform sampling of the space until ``c_best`` is finite, then direct PHS sampling."""
+    """Uniform sampling of the space until ``c_best`` is finite, then direct PHS sampling.
+
+    Attributes carry the manual's names in snake_case: ``c_min``, ``c_best``, ``b``, ``centre``,
+    ``r_align`` (R_align) and ``l_scale`` (L_scale); ``informed_samples`` and ``rejected`` count
+    the ellipsoid samples drawn and those that fell outside the bounds.
+    """
 
     def __init__(self, space: Space, start, goal, max_attempts: int = 100):
         if not space.is_euclidean:
@@ -119,9 +124,10 @@ class InformedSampler:
         self.max_attempts = int(max_attempts)
         self.c_min = float(np.linalg.norm(self.goal - self.start))
         self.centre = ellipsoid_centre(self.start, self.goal)
-        self.rotation = rotation_to_world_frame(self.start, self.goal)  # built once
+        self.r_align = rotation_to_world_frame(self.start, self.goal)  # R_align, built once
         self.c_best = math.inf
         self.b = math.inf
+        self.l_scale = None  # L_scale, rebuilt whenever c_best improves
         self._transform = None
         self.informed_samples = 0
         self.rejected = 0
@@ -136,7 +142,8 @@ class InformedSampler:
             return
         self.c_best = float(c_best)
         self.b = 0.5 * math.sqrt(max(self.c_best ** 2 - self.c_min ** 2, 0.0))
-        self._transform = self.rotation @ ellipsoid_transform(self.c_best, self.c_min, self.dimension)
+        self.l_scale = ellipsoid_transform(self.c_best, self.c_min, self.dimension)
+        self._transform = self.r_align @ self.l_scale
 
     def measure(self) -> float:
         """Measure of the set actually sampled: min(μ(X), λ(PHS))."""
@@ -148,6 +155,20 @@ class InformedSampler:
         """x_f = R_align · L_scale · x_ball + x_centre (no bounds check)."""
         ball = sample_unit_ball(rng, self.dimension, n)
         return ball @ self._transform.T + self.centre
+
+    def sample_many(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Up to n samples of X_f ∩ bounds in one go (those that miss are dropped, not retried)."""
+        if not self.active:
+            return self.space.sample_many(rng, n)
+        self.informed_samples += n
+        if self.space.measure < phs_measure(self.c_best, self.c_min, self.dimension):
+            q = self.space.sample_many(rng, n)
+            keep = in_informed_set(q, self.start, self.goal, self.c_best)
+        else:
+            q = self.sample_ellipsoid(rng, n)
+            keep = np.all((q >= self.space.lower) & (q <= self.space.upper), axis=1)
+        self.rejected += int(n - np.count_nonzero(keep))
+        return q[keep]
 
     def sample(self, rng: np.random.Generator) -> Optional[np.ndarray]:
         """One sample of X_f ∩ bounds, uniform; ``None`` after ``max_attempts`` failed tries."""

@@ -91,12 +91,20 @@ class RRT:
     def steer(self, i_nearest: int, q_rand) -> np.ndarray:
         return self.primitives.steer(self.tree.state(i_nearest), q_rand, self.settings.expand_dist)
 
+    def motion_valid(self, q_from, q_to) -> bool:
+        """Is the local path q_from → q_to free? (Override with :meth:`steer` for other local
+        planners, e.g. forward simulation of a car-like robot.)"""
+        return self.primitives.is_motion_valid(q_from, q_to)
+
+    def edge_cost(self, q_from, q_to) -> float:
+        return self.primitives.distance(q_from, q_to)
+
     def add(self, i_nearest: int, q_new) -> int:
         """Add q_new under q_nearest if the edge is free; -1 otherwise."""
         q_nearest = self.tree.state(i_nearest)
-        if not self.primitives.is_motion_valid(q_nearest, q_new):
+        if not self.motion_valid(q_nearest, q_new):
             return -1
-        cost = self.tree.cost[i_nearest] + self.primitives.distance(q_nearest, q_new)
+        cost = self.tree.cost[i_nearest] + self.edge_cost(q_nearest, q_new)
         return self.tree.add(q_new, i_nearest, cost)
 
     def try_connect_goal(self, i: int, max_distance: Optional[float] = None) -> bool:
@@ -106,8 +114,8 @@ class RRT:
             self.goal_vertex, self.goal_edge = i, 0.0
             return True
         limit = self.goal_connect_dist if max_distance is None else max_distance
-        if d <= limit and self.primitives.is_motion_valid(q, self.problem.goal):
-            self.goal_vertex, self.goal_edge = i, d
+        if d <= limit and self.motion_valid(q, self.problem.goal):
+            self.goal_vertex, self.goal_edge = i, self.edge_cost(q, self.problem.goal)
             return True
         return False
 

@@ -130,6 +130,11 @@ class RRTStarSettings:
     #: True (OMPL's default): check parent candidates lazily in cost order; False: check every
     #: neighbour edge in one batch (one checker call per iteration, pays off when a call is costly)
     delay_collision_checking: bool = True
+    #: draw samples ``sample_batch`` at a time, check them in one call and use only the valid ones
+    #: (q_rand from X_free, like OMPL's valid-state samplers): fewer wasted iterations when much
+    #: of the space is in collision and a checker call has a fixed overhead
+    sample_free: bool = False
+    sample_batch: int = 32
 
     def __post_init__(self):
         if not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
@@ -146,6 +151,8 @@ class RRTStarSettings:
             raise ValueError("goal_noise_sigma must be >= 0")
         if self.goal_connect_dist is not None and not self.goal_connect_dist > 0:
             raise ValueError("goal_connect_dist must be > 0")
+        if self.sample_batch < 1:
+            raise ValueError("sample_batch must be >= 1")
 
     def replace(self, **changes) -> "RRTStarSettings":
         return dataclasses.replace(self, **changes)
@@ -195,15 +202,41 @@ class RRTStar:
         self.informed = (InformedSampler(space, self.problem.start, self.goal)
                          if s.informed_sampling else None)
         self._start_checked = False
+        self._free_samples = np.empty((0, space.dimension))  # sample_free buffer, used from the end
+
+    def focus(self, c_best: float) -> None:
+        """Sample only states that can lie on a path cheaper than ``c_best`` (informed sampling).
+
+        For the lab's attempt scheme: each attempt grows a fresh tree, focused by the best cost
+        of the earlier attempts. The planner's own best cost is untouched, so this tree still
+        reports its own (possibly worse) solution.
+        """
+        if self.informed is None:
+            raise ValueError("focus() needs informed_sampling")
+        self.informed.update(float(c_best))
 
     # -- the named steps -----------------------------------------------------------------------
-    def sample(self) -> Optional[np.ndarray]:
-        """Step 1: q_rand (informed once a solution exists, else goal-biased or uniform)."""
+    def _sampler(self):
         if self.informed is not None and self.informed.active:
-            return self.informed.sample(self.rng)  # None after bounded failed attempts
-        if self.goal_biased is not None:
-            return self.goal_biased.sample(self.rng)
-        return self.uniform.sample(self.rng)
+            return self.informed
+        return self.goal_biased if self.goal_biased is not None else self.uniform
+
+    def sample(self) -> Optional[np.ndarray]:
+        """Step 1: q_rand (informed once a solution exists, else goal-biased or uniform).
+
+        ``None`` when the informed sampler gave up, or (``sample_free``) when a whole batch of
+        samples was in collision: the iteration then ends early, still counted.
+        """
+        sampler = self._sampler()
+        if not self.settings.sample_free:
+            return sampler.sample(self.rng)  # informed: None after bounded failed attempts
+        if len(self._free_samples) == 0:
+            draws = sampler.sample_many(self.rng, self.settings.sample_batch)
+            self._free_samples = draws[self.primitives.valid(draws)][::-1] if len(draws) else draws
+            if len(self._free_samples) == 0:
+                return None
+        q, self._free_samples = self._free_samples[-1], self._free_samples[:-1]
+        return q
 
     def nearest(self, q_rand: np.ndarray) -> int:
         """Step 2: index of the tree vertex nearest to q_rand."""
@@ -355,6 +388,10 @@ class RRTStar:
             self.best_cost = best
             if self.informed is not None:
                 self.informed.update(best)
+                if len(self._free_samples):  # buffered samples must lie in the new informed set
+                    keep = self.primitives.distances(self._free_samples, self.problem.start) + \
+                        self.primitives.distances(self._free_samples, self.goal) <= best
+                    self._free_samples = self._free_samples[keep]
             return True
         return False
 

@@ -29,6 +29,9 @@ class UniformSampler:
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         return self.space.sample(rng)
 
+    def sample_many(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return self.space.sample_many(rng, n)
+
 
 class GoalBiasedSampler:
     """Manual eq. (2): the goal plus Gaussian noise with probability ε, else uniform."""
@@ -50,3 +53,14 @@ class GoalBiasedSampler:
             noisy = self.goal + rng.normal(0.0, self.sigma, self.goal.shape) if self.sigma > 0 else self.goal
             return self.space.enforce_bounds(noisy)
         return self.space.sample(rng)
+
+    def sample_many(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """n draws of eq. (2) at once."""
+        pick_goal = rng.random(n) < self.rate
+        samples = self.space.sample_many(rng, n)
+        k = int(np.count_nonzero(pick_goal))
+        if k:
+            noisy = self.goal + (rng.normal(0.0, self.sigma, (k, self.goal.size)) if self.sigma > 0 else 0.0)
+            samples[pick_goal] = self.space.enforce_bounds(noisy)
+            self.goal_samples += k
+        return samples

@@ -66,7 +66,8 @@ class InformedRRTStarPlanner(PlannerNode):
             log.info(f"Informed sampling initialized: c_min={informed.c_min:.3f}, b={informed.b}")
         elif improved:
             previous = session.results[-2].cost if len(session.results) > 1 else result.cost
-            log.info(f"Updated c_best: {previous:.3f} -> {result.cost:.3f}")
+            if f"{previous:.3f}" != f"{result.cost:.3f}":  # gains below the printed precision
+                log.info(f"Updated c_best: {previous:.3f} -> {result.cost:.3f}")
         if session.attempt < session.max_attempts and not session.params.stop_if_plan_found:
             log.info(f"Current best Informed RRT* cost: {result.cost:.3f}")
 

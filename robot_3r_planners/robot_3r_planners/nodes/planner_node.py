@@ -293,7 +293,7 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------------------------ planning
     def _tick(self) -> None:
-        if self.finished.done():
+        if self.finished.done() or not self.context.ok():
             return
         if self._session is not None:
             self._run_attempt(self._session)
@@ -321,21 +321,15 @@ class PlannerNode(Node):
         primitives = arm_primitives(checker, params.rrts_path_resolution, self.robot)
         primitives.checker = checker  # kept for the "why in collision" explanations
         return primitives
-        checker = ArmCollisionChecker(self._scene, self.robot, clearance=params.clearance,
-                                      self_collision=True)
-        primitives = make_primitives(space, valid_batch=checker.valid,
-                                     resolution=params.rrts_path_resolution)
-        primitives.checker = checker
-        return primitives
 
-    def _collision_reason(self, q: np.ndarray, primitives) -> str:
+    @staticmethod
+    def _collision_report(q: np.ndarray, primitives, clearance: float) -> tuple[str, bool]:
+        """(why q is invalid, whether it is only too close: 0 <= distance < min_obs_dist)."""
         checker = getattr(primitives, "checker", None)
-        if checker is None or not hasattr(checker, "why_invalid"):
-            return ""
-        try:
-            return str(checker.why_invalid(q))
-        except Exception:  # an explanation must never break planning  # noqa: BLE001
-            return ""
+        if checker is None:
+            return "", False
+        distance = checker.clearance(q)
+        return checker.why_invalid(q), bool(0.0 <= distance < clearance)
 
     def _begin_session(self) -> None:
         params = self.params = planner_params.read_planner_params(self, self.variant.params_variant)
@@ -354,11 +348,11 @@ class PlannerNode(Node):
         for which, q in (("Start", start), ("Goal", goal)):
             if not primitives.is_valid(q):
                 log.warning(f"{which} configuration {format_vector(q, 3)} is in collision!")
-                reason = self._collision_reason(q, primitives)
+                reason, too_close = self._collision_report(q, primitives, params.clearance)
                 if reason:
                     log.warning(f"  {reason}")
                 log.error(f"Could not find a path. {which} configuration in collision.")
-                self._set_status("too close" in reason or "clearance" in reason, which.lower())
+                self._set_status(too_close, which.lower())
                 self._planning_failed(session, permanent=True)
                 return
         self._set_status(False, "")
@@ -396,6 +390,8 @@ class PlannerNode(Node):
         log.info(f"Planning attempt {session.attempt}/{session.max_attempts}")
         planner = session.planner = self.make_planner(session)
         result = planner.solve(self._termination(params))
+        if not self.context.ok():  # Ctrl+C arrived while planning: nothing more to say
+            return
         session.results.append(result)
         if params.verbose:
             log.info(f"Iteration {result.iterations}, number of nodes in tree: "

@@ -1,0 +1,17 @@
+# Dense scene (the lab's 10-post ring of radius 0.45 m). Goal G2 is on the other side, the arm bent down,
+# and the straight joint-space line from zero hits a post.
+# How the dense goals were chosen: docs/benchmarks.md ("Problems").
+name: dense_g2
+description: "dense G2: [0, 0, 0] -> [2.0, -0.75, -1.0], end effector outside the post ring, straight line blocked"
+kind: arm
+scene: dense
+start: [0.0, 0.0, 0.0]
+goal: [2.0, -0.75, -1.0]
+clearance: 0.1
+bounds: urdf
+resolution: 0.1
+best_known_cost: null   # filled in from long runs (docs/benchmarks.md)
+settings:               # our planners' dense-scene settings (bench/planners.py, issue 4)
+  rrt_star: {expand_dist: 0.5, radius_rule: gamma, use_goal_biased_sampling: true,
+             goal_sample_rate: 0.1, goal_noise_sigma: 0.05}
+  rrt: {expand_dist: 0.5}
