@@ -747,10 +747,6 @@ def densify(robot: Robot, path, resolution: float) -> np.ndarray:
 # Command line
 
 
-class UsageError(Exception):
-    """A usage error found after parsing (bad start/goal, unknown map...); reported as one line, exit 2."""
-
-
 class OneLineParser(argparse.ArgumentParser):
     """argparse with one-line errors (``prog: error: ...``, exit code 2) instead of usage + error."""
 
@@ -967,6 +963,7 @@ def animate_path(robot: Robot, obstacles, path, filename: str, max_frames: int =
     ax.plot(trace[:, 0], trace[:, 1], color="tab:green", linewidth=1)
     draw_robot(ax, robot, frames[0], color="tab:purple", alpha=0.4)
     draw_robot(ax, robot, frames[-1], color="tab:orange", alpha=0.4)
+    fig.tight_layout()
     moving = []
 
     def update(i):
@@ -978,7 +975,7 @@ def animate_path(robot: Robot, obstacles, path, filename: str, max_frames: int =
 
     animation = FuncAnimation(fig, update, frames=len(frames), blit=False)
     path_out = Path(filename).resolve()
-    animation.save(path_out, writer=PillowWriter(fps=fps), dpi=60)
+    animation.save(path_out, writer=PillowWriter(fps=fps), dpi=80)
     plt.close(fig)
     return str(path_out)
 
@@ -1067,6 +1064,8 @@ def parse_problem(command: str) -> Problem:
 
 #: Exit status when the planner ran but found no path (usage errors exit with 2).
 EXIT_NO_PATH = 1
+#: What a path length measures, per robot.
+PATH_UNITS = {"freeBody": "m + 0.5 rad metric", "arm": "rad", "car": "m driven"}
 
 
 @dataclass
@@ -1090,6 +1089,10 @@ def setup_problem(parser, args, robot: Robot | None = None) -> Setup:
     start = check_configuration(parser, checker, args.start, "start")
     goal = check_configuration(parser, checker, args.goal, "goal")
     resolution = args.resolution or robot.default_resolution
+    coarsest = 2.0 * CollisionChecker.MAX_MARGIN / robot.point_speed_bound
+    if resolution > coarsest:
+        parser.error(f"--resolution {resolution:g} is too coarse for {robot.name} (at most {coarsest:.3g}: the edge "
+                     f"check grows the robot by {robot.point_speed_bound:.3g} x resolution / 2)")
     problem = PlanningProblem(start=start, goal=goal, lower=robot.lower(), upper=robot.upper(),
                               goal_tolerance=float(getattr(args, "goal_rad", 0.0) or 0.0))
     return Setup(robot, obstacles, checker, make_primitives(checker, resolution), problem, Path(args.map).stem, resolution)
@@ -1157,7 +1160,7 @@ def report_result(setup: Setup, result: PlanResult, planner_name: str) -> int:
     print(f"Iteration: {result.iterations}, Nodes: {result.graph_states}")
     if result.solved:
         print(f"{planner_name}: path found with {len(result.path)} waypoints, length {result.cost:.3f} "
-              f"({'rad' if isinstance(setup.robot, Arm) else 'metric units'}), in {result.time:.3f} s "
+              f"({PATH_UNITS[setup.robot.name]}), in {result.time:.3f} s "
               f"({result.state_checks} configurations collision-checked)")
         for q in result.path:
             print(f"  waypoint {format_config(q)}")

@@ -33,6 +33,10 @@ from cs460 import Obstacle, polygons_overlap, scene_from_file, scene_to_file  # 
 SIZE_RANGE = (0.5, 3.0)
 #: Clearance kept around the report's start/goal poses when generating the shipped maps (metres).
 KEEP_FREE_MARGIN = 0.3
+#: Upper bound on the candidates one generate_environment call draws.
+MAX_ATTEMPTS = 100_000
+#: Largest --num_obstacles the command line accepts.
+MAX_OBSTACLES = 500
 #: Map number -> (number of obstacles, seed).  The seeds were picked once from a scan: on each map the
 #: start and goal of every report problem are connected (a fine C-space grid said so; the planner tests
 #: confirm it) and most straight-line motions of the report's arm and comparison problems are blocked,
@@ -51,9 +55,13 @@ def generate_obstacle(rng: np.random.Generator, size_range=SIZE_RANGE) -> Obstac
 
 
 def check_collision(obstacle: Obstacle, env) -> bool:
-    """True if ``obstacle`` overlaps any obstacle of ``env`` (SAT on their corners)."""
-    corners = obstacle.corners()
-    return any(polygons_overlap(corners, other.corners()) for other in env)
+    """True if ``obstacle`` overlaps any obstacle of ``env`` (a list or a :class:`cs460.ObstacleSet`):
+    SAT on the rectangles' edge normals, batched over ``env`` (:func:`cs460.boxes_overlap`)."""
+    placed = env if isinstance(env, cs460.ObstacleSet) else cs460.ObstacleSet(env)
+    if len(placed) == 0:
+        return False
+    return bool(np.any(cs460.boxes_overlap([obstacle.x, obstacle.y], obstacle.theta, [obstacle.width / 2, obstacle.height / 2],
+                                           placed.centres, placed.angles, placed.halves)))
 
 
 def inflated_footprints(poses, margin: float) -> list[np.ndarray]:
@@ -73,25 +81,27 @@ def generate_environment(n: int, rng: np.random.Generator | int | None = None, k
     """Place ``n`` random non-overlapping rectangles (rejection sampling with SAT).
 
     ``keep_free``: (robot name, configuration) poses that no obstacle may come within ``margin`` of.
-    Raises ``RuntimeError`` if ``max_attempts`` candidates (default 1000 n) do not yield n obstacles,
-    so a crowded request fails instead of looping forever.
+    Raises ``RuntimeError`` if ``max_attempts`` candidates (default 1000 n, at most MAX_ATTEMPTS) do not
+    yield n obstacles, so a crowded request fails within seconds instead of looping forever.
     """
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     forbidden = inflated_footprints(keep_free, margin)
     env: list[Obstacle] = []
+    placed = cs460.ObstacleSet(env)  # arrays of the obstacles placed so far, for the batched SAT
     attempts = 0
-    limit = max_attempts if max_attempts is not None else 1000 * max(n, 1)
+    limit = max_attempts if max_attempts is not None else min(1000 * max(n, 1), MAX_ATTEMPTS)
     while len(env) < n:
         if attempts >= limit:
             raise RuntimeError(f"placed only {len(env)} of {n} obstacles in {limit} attempts")
         attempts += 1
         candidate = generate_obstacle(rng)
-        if check_collision(candidate, env):
+        if check_collision(candidate, placed):
             continue
         corners = candidate.corners()
         if any(polygons_overlap(corners, shape) for shape in forbidden):
             continue
         env.append(candidate)
+        placed = cs460.ObstacleSet(env)
     return env
 
 
@@ -169,6 +179,8 @@ def main(argv=None) -> int:
         print(f"{name}: {len(env)} obstacles; figure saved to {png}")
         return 0
     count = args.num_obstacles if args.num_obstacles is not None else 5
+    if count > MAX_OBSTACLES:
+        parser.error(f"--num_obstacles must be at most {MAX_OBSTACLES}, got {count}")
     try:
         env = generate_environment(count, np.random.default_rng(args.seed))
     except RuntimeError as error:

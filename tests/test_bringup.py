@@ -98,3 +98,103 @@ def test_help_documents_both_forms():
     for text in ("--launch_planning_nodes", "--run_headless", "--is_dense", "--exercise",
                  "--ros-args -p is_dense:=true", "examples:"):
         assert text in proc.stdout
+
+
+# ------------------------------------------------------------------------------------------
+# Optional Foxglove live view, checked with a minimal WebSocket client (RFC 6455 framing and
+# the Foxglove WebSocket protocol (subprotocol foxglove.sdk.v1 in foxglove-sdk 0.30): JSON "advertise", client "subscribe", binary op 1
+# messages = [op][u32 subscription id][u64 log time][CDR payload]).
+# ------------------------------------------------------------------------------------------
+def _ws_connect(port: int):
+    import socket
+
+    sock = socket.create_connection(("127.0.0.1", port), timeout=10)
+    sock.sendall((f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+                  "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+                  "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: foxglove.sdk.v1"
+                  "\r\n\r\n").encode())
+    head = b""
+    while b"\r\n\r\n" not in head:
+        head += sock.recv(1)
+    assert head.startswith(b"HTTP/1.1 101"), head
+    return sock
+
+
+def _recv_exact(sock, n: int) -> bytes:
+    data = b""
+    while len(data) < n:
+        chunk = sock.recv(n - len(data))
+        assert chunk, "connection closed"
+        data += chunk
+    return data
+
+
+def _ws_recv(sock) -> tuple[int, bytes]:
+    b0, b1 = _recv_exact(sock, 2)
+    length = b1 & 0x7F
+    if length == 126:
+        length = int.from_bytes(_recv_exact(sock, 2), "big")
+    elif length == 127:
+        length = int.from_bytes(_recv_exact(sock, 8), "big")
+    return b0 & 0x0F, _recv_exact(sock, length)
+
+
+def _ws_send_text(sock, text: str) -> None:
+    payload = text.encode()
+    mask = b"\x01\x02\x03\x04"  # clients must mask; any key will do
+    header = bytes([0x81])
+    if len(payload) < 126:
+        header += bytes([0x80 | len(payload)])
+    else:
+        header += bytes([0x80 | 126]) + len(payload).to_bytes(2, "big")
+    sock.sendall(header + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload)))
+
+
+@pytest.mark.skipif(importlib.util.find_spec("foxglove") is None, reason="foxglove-sdk not installed")
+def test_foxglove_live_view_streams_joint_states_and_markers():
+    import json
+    import socket
+    import struct
+    import time
+
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import MarkerArray
+
+    with socket.socket() as probe:  # a free port on this machine
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    with NodeProcess(["robot_3r_bringup", "--is_dense", "true", "--foxglove",
+                      "--foxglove_port", str(port)]) as proc:
+        proc.wait_for(rf"Foxglove live view on ws://localhost:{port}", timeout=30)
+        proc.wait_for(READY, timeout=10)
+        sock = _ws_connect(port)
+        wanted = {"/joint_states": JointState, "/obstacle_markers": MarkerArray}
+        subscriptions, got = {}, {}
+        deadline = time.monotonic() + 30
+        while set(got) != set(wanted):
+            assert time.monotonic() < deadline, f"advertised {subscriptions}, got {list(got)}"
+            opcode, payload = _ws_recv(sock)
+            if opcode == 1:
+                message = json.loads(payload)
+                if message.get("op") == "advertise":
+                    subs = []
+                    for channel in message["channels"]:
+                        # (a channel may be advertised again; subscribing twice is an error)
+                        if channel["topic"] in wanted and channel["topic"] not in \
+                                subscriptions.values():
+                            assert channel["encoding"] == "cdr"
+                            assert channel["schemaEncoding"] == "ros2msg"
+                            sub_id = len(subscriptions) + 1
+                            subscriptions[sub_id] = channel["topic"]
+                            subs.append({"id": sub_id, "channelId": channel["id"]})
+                    if subs:
+                        _ws_send_text(sock, json.dumps({"op": "subscribe", "subscriptions": subs}))
+            elif opcode == 2 and payload[0] == 1:
+                sub_id, = struct.unpack_from("<I", payload, 1)
+                topic = subscriptions[sub_id]
+                got[topic] = deserialize_message(payload[13:], wanted[topic])
+        sock.close()
+        stop_cleanly(proc)
+    assert list(got["/joint_states"].name) == ["joint1", "joint2", "joint3"]
+    assert len(got["/obstacle_markers"].markers) == 10

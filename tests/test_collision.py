@@ -78,6 +78,9 @@ def test_distance_bounds_and_specialisations_agree():
     apart = exact > 0
     assert np.all(sat[apart] <= exact[apart] + 1e-12)  # separating-axis gap: lower bound
     assert np.all(vert[apart] >= exact[apart] - 1e-12)  # vertex distances: upper bound
+    axis = np.sqrt(boxdist.obb_axis_aabb_distance_sq(ca, ra, ha, cb, hb))
+    assert np.all(axis >= np.maximum(exact, 0) - 1e-12)  # points inside A: upper bound too
+    assert np.mean(axis[apart] < exact[apart] + 0.05) > 0.2  # and often a useful one
     aabb = np.sqrt(boxdist.aabb_gap_sq(ca, boxdist.aabb_half_extents(ra, ha), cb, hb))
     assert np.all(aabb <= np.maximum(exact, 0) + 1e-12)
     np.testing.assert_allclose(boxdist.obb_aabb_max_gap(ca, ra, ha, cb, hb), sat, atol=1e-12)

@@ -98,3 +98,15 @@ def test_big_ellipse_samples_the_box_and_keeps_points_inside():
 def test_informed_sampling_refuses_wrapped_spaces():
     with pytest.raises(ValueError, match="Euclidean"):
         InformedSampler(torus_space(2), np.zeros(2), np.ones(2))
+
+
+def test_batched_informed_samples_stay_inside_the_set_and_the_bounds():
+    space = euclidean_space([-math.pi] * 3, [math.pi] * 3)
+    sampler = InformedSampler(space, START, GOAL)
+    rng = np.random.default_rng(3)
+    assert sampler.sample_many(rng, 50).shape == (50, 3)  # uniform before a solution
+    sampler.update(5.5)  # an ellipsoid that pokes out of the box: some samples are dropped
+    x = sampler.sample_many(rng, 5000)
+    assert 0 < len(x) < 5000 and sampler.rejected == 5000 - len(x)
+    assert in_informed_set(x, START, GOAL, 5.5).all()
+    assert np.all(x >= space.lower) and np.all(x <= space.upper)

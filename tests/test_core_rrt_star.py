@@ -206,3 +206,34 @@ def test_focus_restricts_a_fresh_tree_to_the_earlier_best_cost():
     assert result.solved and result.cost < 6.0 and math.isinf(result.cost_first_solution) is False
     with pytest.raises(ValueError, match="informed"):
         RRTStar(problem, primitives).focus(6.0)
+
+
+def test_sample_free_draws_only_valid_samples_deterministically():
+    problem, primitives, exact = cluttered_world()
+
+    def run(seed):
+        planner = InformedRRTStar(problem, primitives, rng=seed, expand_dist=1.0, radius_rule="gamma",
+                                  sample_free=True, sample_batch=16)
+        return planner, planner.solve(iteration_limit(600))
+
+    planner, a = run(5)
+    _, b = run(5)
+    assert a.solved and np.array_equal(a.path, b.path) and a.cost == b.cost
+    assert free_when_rechecked(primitives, exact, a.path)
+    _tree_is_consistent(planner)
+    # the buffer holds only valid samples, and only ones inside the current informed set
+    buffered = planner._free_samples
+    assert primitives.valid(buffered).all()
+    f = np.linalg.norm(buffered - problem.start, axis=1) + np.linalg.norm(buffered - problem.goal, axis=1)
+    assert np.all(f <= a.cost + 1e-9)
+    samples = np.array([q for q in (planner.sample() for _ in range(100)) if q is not None])
+    assert len(samples) > 0 and primitives.valid(samples).all()
+
+
+def test_batched_samplers_follow_their_single_sample_laws():
+    space = euclidean_space([-3.14] * 3, [3.14] * 3)
+    goal = np.array([1.0, 0.5, -0.5])
+    rng = np.random.default_rng(8)
+    x = GoalBiasedSampler(space, goal, rate=0.25, sigma=0.05).sample_many(rng, 20000)
+    assert np.mean(np.linalg.norm(x - goal, axis=1) < 0.3) == pytest.approx(0.25, abs=0.015)
+    assert np.all(x >= -3.14) and np.all(x <= 3.14)

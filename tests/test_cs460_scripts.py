@@ -113,6 +113,8 @@ def test_angle_expressions_and_negative_values(tmp_path):
     ("rrt.py", "-robot arm -start __import__('os') 1 -goal 2 2 -map Env1.txt", "invalid angle expression"),
     ("rrt_star.py", "-robot arm -start 1 1 -goal nan 2 -map Env1.txt", "invalid angle expression"),
     ("rrt.py", "-robot arm -start 1 1 -goal 2 2", "the following arguments are required: -map/--map"),
+    ("rrt.py", "-robot arm -start 1 1 -goal 2 2 -map Env1.txt -resolution 1", "--resolution 1 is too coarse for arm"),
+    ("environments.py", "--num_obstacles 100000", "--num_obstacles must be at most 500"),
 ])
 def test_usage_errors_are_one_line_and_exit_2(tmp_path, name, args, fragment):
     assert_one_line_usage_error(script(name, *shlex.split(args), cwd=tmp_path), fragment)
@@ -194,6 +196,14 @@ def test_compare_planners_cli(tmp_path):
     assert all(row["success"] == "1" and row["path_valid"] == "1" for row in rows)
     assert all(int(row["iterations"]) == 200 for row in rows if row["planner"] == "rrt_star")
     assert (tmp_path / "compare_planners.png").stat().st_size > 5000
+
+
+def test_compare_planners_progress_bar(tmp_path):
+    result = script("compare_planners.py", "--trials", "2", "--envs", "1", "--planners", "rrt", "--progress", "always",
+                    "--no_plot", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "[" + "#" * 30 + "] 2/2" in result.stderr and "RRT Env1 seed 1" in result.stderr
+    assert not (tmp_path / "compare_planners.png").exists()
 
 
 @pytest.mark.parametrize("name", ["environments.py", "nearest_neighbors.py", "collision_checking.py", "prm.py", "rrt.py",

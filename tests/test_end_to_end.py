@@ -14,6 +14,7 @@ asserts on what the recording holds:
 """
 import numpy as np
 import pytest
+from visualization_msgs.msg import Marker
 
 from robot_3r_description.model import load_robot
 from robot_3r_planners.collision import ArmCollisionChecker
@@ -106,7 +107,8 @@ def test_default_via_points_in_the_sparse_scene(mcap_recorder):
     check_execution(messages, lab_via_points())
     # The node's via-point markers were recorded: 19 spheres at the via points' end-effector positions.
     markers = messages["/via_point_markers"][-1].msg.markers
-    spheres = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for m in markers if m.type == 2])
+    spheres = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
+                        for m in markers if m.type == Marker.SPHERE])
     np.testing.assert_allclose(spheres, load_robot().tool_positions(lab_via_points()), atol=1e-9)
 
 

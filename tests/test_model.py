@@ -136,6 +136,17 @@ def test_fk_matches_yourdfpy_on_random_configurations(robot, reference_urdf):
             np.testing.assert_allclose(boxes[i, k], ref, atol=1e-9, rtol=0)
 
 
+def test_rotation_position_form_matches_fk(robot):
+    qs = np.random.default_rng(3).uniform(-3.14, 3.14, size=(20, 3))
+    frames = robot.fk(qs)
+    for link, (rot, pos) in robot.fk_rotations_positions(qs).items():
+        assert rot.shape == (20, 3, 3) and pos.shape == (20, 3)
+        np.testing.assert_allclose(rot, frames[link][:, :3, :3], atol=1e-12)
+        np.testing.assert_allclose(pos, frames[link][:, :3, 3], atol=1e-12)
+        np.testing.assert_allclose(rot @ np.swapaxes(rot, 1, 2), np.broadcast_to(np.eye(3), rot.shape),
+                                   atol=1e-12)  # proper rotations
+
+
 def test_fk_known_pose(robot):
     # joint2 = pi/2 lays the arm along +x (rotation about +y takes z to x).
     tool = robot.tool_positions([0, np.pi / 2, 0])[0]

@@ -151,6 +151,11 @@ def test_check_value_ranges_and_choices():
     with pytest.raises(pp.ParameterError, match="not a finite number"):
         pp.check_value(specs["rrts_expand_dist"], float("nan"), LOWER, UPPER)
     assert pp.check_value(specs["rrts_goal_sample_rate"], 1, LOWER, UPPER) == 1.0
+    informed = pp.spec_by_name(pp.INFORMED)["planning_algorithm"]
+    assert pp.check_value(informed, "informed_rrt_star", LOWER, UPPER) == "informed_rrt_star"
+    with pytest.raises(pp.ParameterError, match="not one of: rrt_star, informed_rrt_star"):
+        pp.check_value(informed, "rrt", LOWER, UPPER)
+    assert pp.check_value(specs["planning_algorithm"], "rrt", LOWER, UPPER) == "rrt"
 
 
 # ----------------------------------------------------------------------------- rclpy wiring

@@ -185,6 +185,15 @@ def test_bad_goal_config_is_one_error_and_exit_2(value, words):
     assert len(errors) == 1, text
 
 
+def test_unknown_parameter_is_reported_not_silently_ignored():
+    with planner("sampling_based_planner", "use_goal_sampling:=True", "rrts_expand_dst:=0.5",
+                 "input_timeout:=0.2") as node:
+        node.wait_for(r"Parameter rrts_expand_dst given on the command line is not a parameter "
+                      r"of sampling_based_planner and is ignored", timeout=60)
+        node.wait_for(r"Parameter use_goal_sampling given on the command line", timeout=5)
+        node.wait_for(r"Still waiting", timeout=30)
+
+
 def test_out_of_range_parameter_and_stray_argument_exit_2():
     result = run(["sampling_based_planner", "--ros-args", "-p", "rrts_expand_dist:=-1.0"],
                  timeout=60)
@@ -232,6 +241,9 @@ def test_waits_for_missing_inputs_and_describes_parameters():
         node.wait_for(r"Still waiting", timeout=30, start=len(node.lines))  # still waiting
     missing = run(["robot_3r_param", "--timeout", "1", "list", "/no_such_node"], timeout=60)
     assert missing.returncode == 1 and "Node not found: /no_such_node" in missing.stderr
+    invalid = run(["robot_3r_param", "list", "bad name!"], timeout=60)
+    assert invalid.returncode == 1 and "invalid node name 'bad name!'" in invalid.stderr
+    assert "Traceback" not in invalid.stderr
 
 
 # ------------------------------------------------------------------------------ RRT*
@@ -396,7 +408,7 @@ def test_check_collision_false_warns_then_plans_through_obstacles(world):
 
 def test_runtime_goal_change_replans_from_current_state(world, listener):
     world()
-    listen = listener({"/smpb_planner/jsp_path": JointTrajectory})
+    listen = listener({"/smpb_planner/jsp_path": JointTrajectory, "/ee_path_marker": MarkerArray})
     with planner("sampling_based_planner", "goal_config:=[1, 0, 1]",  # integers
                  "use_goal_biased_sampling:=True") as node:
         node.wait_for(PLANNED, timeout=120)
@@ -420,6 +432,22 @@ def test_runtime_goal_change_replans_from_current_state(world, listener):
         np.testing.assert_allclose(second.points[0].positions, [0.0, 0.0, 0.0])
         np.testing.assert_allclose(second.points[-1].positions, [-1.0, 0.3, 0.8])
         assert node.output.count("Parameters changed") == 1  # the refused ones did nothing
+        # a display parameter redraws the current path without planning again
+        shown = run(["robot_3r_param", "set", "/sampling_based_planner", "show_ee_path", "true"],
+                    timeout=60)
+        assert shown.returncode == 0, shown.stderr
+        strip = listen.wait("/ee_path_marker").markers[-1]
+        assert strip.type == Marker.LINE_STRIP and len(strip.points) > len(second.points)
+        assert node.output.count("Planning attempt") == 2
+
+
+def test_plain_rrt_is_available_as_planning_algorithm(world):
+    world()
+    with planner("sampling_based_planner", GOAL_ARG, "planning_algorithm:=rrt",
+                 "use_goal_biased_sampling:=True") as node:
+        node.wait_for(PLANNED, timeout=120)
+        assert "Found a path on attempt 1!" in node.output, node.output
+        assert "0 rewires" in node.output  # RRT never rewires
 
 
 def test_tiny_expand_dist_fails_and_says_why(world):
@@ -497,12 +525,12 @@ def test_informed_planner_refines_and_prints_the_comparison(world, listener):
 def goal_bias_study(rates=(0.1, 0.3, 0.5, 0.7), seeds=range(10)):
     """Median waypoints and cost of the node's RRT* (lab parameters) over seeds, per epsilon.
 
-    Runs the node's own planner construction (``make_rrt_star`` with the node's parameters)
+    Runs the node's own planner construction (``make_sampling_planner`` with the node's parameters)
     without ROS, on the manual's query: sparse scene, start 0, goal [1.51, 0.61, 1.41].
     """
     from robot_3r_planners.arm_problem import arm_primitives
     from robot_3r_planners.core.termination import iteration_limit
-    from robot_3r_planners.nodes.planner_node import make_rrt_star
+    from robot_3r_planners.nodes.planner_node import make_sampling_planner
     from robot_3r_planners.params import default_params
 
     robot = load_robot()
@@ -512,7 +540,7 @@ def goal_bias_study(rates=(0.1, 0.3, 0.5, 0.7), seeds=range(10)):
         params = default_params(use_goal_biased_sampling=True, rrts_goal_sample_rate=rate)
         waypoints, costs = [], []
         for seed in seeds:
-            planner = make_rrt_star(np.zeros(3), np.array(GOAL), robot.lower, robot.upper,
+            planner = make_sampling_planner(np.zeros(3), np.array(GOAL), robot.lower, robot.upper,
                                     arm_primitives(checker, params.rrts_path_resolution, robot),
                                     params, np.random.default_rng(seed))
             result = planner.solve(iteration_limit(params.rrts_max_iter))

@@ -84,11 +84,14 @@ def test_help_lists_parameters_and_an_example():
     ("trajectory_duration:=2", "expecting type 'DOUBLE'"),
     ("points_per_segment:=1", "out of range"),
     ("marker_scale:=-0.1", "out of range"),
+    ("controller_action_topic:=bad topic", "controller_action_topic 'bad topic' is not a valid topic name"),
+    ("trajectory_duration", "invalid --ros-args: Couldn't parse parameter override rule"),
 ])
 def test_bad_parameter_is_one_line_and_exit_2(param, message):
     result = run(["via_point_trajectory", "--ros-args", "-p", param], timeout=30)
     assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
+    # (rcl itself logs "[ERROR] ... Failed to parse global arguments" before a malformed rule.)
+    lines = [line for line in result.stderr.strip().splitlines() if "[rcl]" not in line]
     assert len(lines) == 1 and message in lines[0], result.stderr
     assert "Traceback" not in result.stdout + result.stderr
 
@@ -211,3 +214,25 @@ def test_arm_away_from_the_first_via_point_gets_a_lead_in_segment():
         node.wait_for(r"Sending 172-point VIA trajectory to controller", timeout=15)
         node.wait_for(r"Goal successfully reached!", timeout=40)
         assert node.wait_exit(timeout=15) == 0
+
+
+def test_smooth_trajectory_moves_through_the_via_points(mcap_recorder):
+    rec = mcap_recorder(["/joint_states"])
+    with sim() as _simulator:
+        rec.wait_for_topic("/joint_states")
+        with via_node("smooth:=true", "time_from_limits:=true") as node:
+            node.wait_for(r"Built a smooth spline trajectory through 19 via points: 163 points over 1\d\.\d\d s",
+                          timeout=30)
+            node.wait_for(r"Goal successfully reached!", timeout=40)
+            assert node.wait_exit(timeout=15) == 0
+        messages = rec.stop()
+    robot = load_robot()
+    q = np.array([m.msg.position for m in messages["/joint_states"]])
+    speed = np.array([np.abs(m.msg.velocity).max() for m in messages["/joint_states"]])
+    executed = robot.tool_positions(q)
+    for target in robot.tool_positions(lab_via_points()[1:-1]):
+        nearest = int(np.argmin(np.linalg.norm(executed - target, axis=1)))
+        assert np.linalg.norm(executed[nearest] - target) < 0.005
+        assert speed[nearest] > 0.02  # no stop at the via point
+    np.testing.assert_allclose(q[-1], lab_via_points()[-1], atol=1e-6)
+    assert speed.max() <= 1.25 + 1e-9

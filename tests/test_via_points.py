@@ -151,3 +151,12 @@ def test_identical_consecutive_via_points_get_the_minimum_duration():
 def test_bad_input_is_a_clear_value_error(kwargs, message):
     with pytest.raises(ValueError, match=message):
         via_point_trajectory(**kwargs)
+
+
+def test_smooth_limit_timing_is_much_shorter_than_rest_to_rest():
+    v_max, a_max = robot_limits()
+    rest = via_point_trajectory(lab_via_points(), velocity_limit=v_max, acceleration_limit=a_max)
+    spline = via_point_trajectory(lab_via_points(), smooth=True, velocity_limit=v_max, acceleration_limit=a_max)
+    assert spline.duration < 0.8 * rest.duration
+    # It keeps moving through the interior via points.
+    assert np.all(np.abs(spline.via_velocities[1:-1]).max(axis=1) > 0)

@@ -92,19 +92,6 @@ def _readonly(array) -> np.ndarray:
     return out
 
 
-def _rotation_about(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rotation matrices (N, 3, 3) about a fixed unit ``axis`` by ``angles`` (N,), Rodrigues' formula.
-
-    R = I + sin(q)·K + (1 - cos(q))·K², where K = [axis]x is the cross-product matrix.
-    """
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    k2 = k @ k
-    s = np.sin(angles)[:, None, None]
-    c = np.cos(angles)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * k2
-
-
 class RobotModel:
     """Kinematic and collision description of robot_3r (read-only once built).
 

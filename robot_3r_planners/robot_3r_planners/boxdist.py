@@ -49,6 +49,7 @@ __all__ = [
     "signed_distance",
     "obb_aabb_max_gap",
     "obb_aabb_vertex_distance",
+    "obb_axis_aabb_distance_sq",
 ]
 
 # Corner sign patterns u ∈ {-1, 1}³ (8, 3) and the 12 edges as (start corner, free axis).
@@ -240,3 +241,27 @@ def obb_aabb_vertex_distance(ca, Ra, ha, cb, hb) -> np.ndarray:
     gap = np.maximum(np.abs(local) - ha[:, None, :], 0.0)
     d_ba = np.sqrt((gap * gap).sum(axis=2)).min(axis=1)
     return np.minimum(d_ab, d_ba)
+
+
+def obb_axis_aabb_distance_sq(ca, Ra, ha, cb, hb) -> np.ndarray:
+    """Squared distance from an axis-aligned box B to three points of box A's long axis, (P,).
+
+    The points are the two ends c_A ± h_l u_l of A's longest axis u_l and the point of that axis
+    segment nearest to B's centre, c_A + clamp(u_l·(c_B - c_A), -h_l, h_l) u_l. They lie inside A,
+    so each distance to B is achieved by a pair of points: an upper bound on the box distance that
+    costs a few array operations, enough to prove most collisions of thin links without the
+    separating-axis test.
+    """
+    long = np.argmax(ha, axis=1)
+    rows = np.arange(ha.shape[0])
+    u = Ra[rows, :, long]  # (P, 3) unit long axis in world
+    half = ha[rows, long]
+    t = cb - ca
+    s = np.clip((u * t).sum(axis=1), -half, half)
+    best = None
+    for k in (s, half, -half):
+        p = ca + k[:, None] * u
+        gap = np.maximum(np.abs(p - cb) - hb, 0.0)
+        d = (gap * gap).sum(axis=1)
+        best = d if best is None else np.minimum(best, d)
+    return best

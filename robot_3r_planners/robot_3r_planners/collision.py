@@ -21,6 +21,8 @@ run only on the box pairs the previous stage could not decide:
 
 1. batched forward kinematics, then world axis-aligned bounds (AABBs) of every link box; if the
    AABB distance (a lower bound on the box distance) already reaches the margin, the pair is fine;
+   if three points on the link's long axis come closer than the margin (an upper bound), it is a
+   collision;
 2. the separating-axis test (``boxdist.sat_max_gap``) gives a tighter lower bound, and proves
    overlap (gap ≤ 0), which is a collision;
 3. what is left (0 < lower bound < margin) gets an upper bound from the 16 vertex-to-box distances
@@ -276,6 +278,14 @@ class ArmCollisionChecker:
             if rows.size:
                 a = fa[pairs]
                 boxes = (mc[rows, a], mr[rows, a], self._moving_half[a], cb[pairs], hb[pairs])
+                # Stage 1b: points on the link's long axis closer than the margin prove a hit.
+                m = margin[pairs]
+                hit = boxdist.obb_axis_aabb_distance_sq(*boxes) < m * m
+                ok[rows[hit]] = False
+                keep = ~hit & ok[rows]
+                rows, pairs = rows[keep], pairs[keep]
+                boxes = tuple(x[keep] for x in boxes)
+            if rows.size:
                 self._decide(ok, rows, margin[pairs], boxes, boxdist.obb_aabb_max_gap,
                              boxdist.obb_aabb_vertex_distance, self._aabb_exact)
         if self._general.size and np.any(ok):

@@ -47,6 +47,7 @@ __all__ = [
     "validate_goal_config",
     "declare_planner_parameters",
     "default_params",
+    "unknown_overrides",
     "read_planner_params",
     "validate_parameter_change",
     "format_vector",
@@ -91,6 +92,7 @@ class ParamSpec:
     choices: tuple[str, ...] = ()
     constraints: str = ""
     informed_default: Any = None
+    informed_choices: tuple[str, ...] | None = None
     variants: tuple[str, ...] = (SAMPLING, INFORMED)
 
     def default_for(self, variant: str) -> Any:
@@ -133,9 +135,9 @@ _SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "planning_algorithm", "rrt_star",
         "Planner run by the node: rrt_star (RRT* with rewiring, the lab's planner) or rrt (plain "
-        "RRT, no rewiring). The Informed RRT* node always runs RRT* with informed sampling and "
-        "accepts rrt_star or informed_rrt_star here.",
-        choices=("rrt_star", "rrt", "informed_rrt_star")),
+        "RRT: first path, no rewiring). The Informed RRT* node always runs RRT* with informed "
+        "sampling and accepts rrt_star or informed_rrt_star (same meaning) here.",
+        choices=("rrt_star", "rrt"), informed_choices=("rrt_star", "informed_rrt_star")),
     ParamSpec(
         "stop_if_plan_found", True,
         "Stop planning as soon as one attempt finds a valid path (the node keeps running and its "
@@ -300,8 +302,16 @@ def param_specs(variant: str = SAMPLING) -> tuple[ParamSpec, ...]:
     """The parameter table of one node, with that node's defaults filled in."""
     if variant not in (SAMPLING, INFORMED):
         raise ValueError(f"unknown planner variant {variant!r}")
-    return tuple(dataclasses.replace(spec, default=spec.default_for(variant), informed_default=None)
-                 for spec in _SPECS if variant in spec.variants)
+    out = []
+    for spec in _SPECS:
+        if variant not in spec.variants:
+            continue
+        choices = spec.choices
+        if variant == INFORMED and spec.informed_choices is not None:
+            choices = spec.informed_choices
+        out.append(dataclasses.replace(spec, default=spec.default_for(variant), choices=choices,
+                                       informed_default=None, informed_choices=None))
+    return tuple(out)
 
 
 def spec_by_name(variant: str = SAMPLING) -> dict[str, ParamSpec]:
@@ -491,6 +501,12 @@ def check_value(spec: ParamSpec, value: Any, lower: Sequence[float],
 def _overrides(node) -> Mapping[str, Parameter]:
     """Values given with ``--ros-args -p`` or a params file (rclpy keeps them on the node)."""
     return getattr(node, "_parameter_overrides", {}) or {}
+
+
+def unknown_overrides(node) -> list[str]:
+    """Names given with ``-p`` (or a params file) that the node has not declared (typos, or
+    ``use_goal_sampling`` on the RRT* node): rclpy would ignore them silently."""
+    return [name for name in _overrides(node) if not node.has_parameter(name)]
 
 
 def declare_planner_parameters(node, variant: str, lower: Sequence[float],

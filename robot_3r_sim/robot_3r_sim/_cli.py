@@ -95,3 +95,18 @@ def spin_until(executor, stop, period: float = 0.1) -> None:
     """Spin ``executor`` until ``stop`` is set (checked at least every ``period`` s)."""
     while not stop.is_set():
         executor.spin_once(timeout_sec=period)
+
+
+def stop_executor(executor, nodes, timeout: float = 1.0) -> None:
+    """Detach ``nodes`` from ``executor`` and let callbacks in flight finish (≤ ``timeout`` s)
+    before the caller destroys the nodes; otherwise a worker thread may touch a destroyed node.
+
+    rclpy 7.1's ``Executor.shutdown(timeout_sec)`` does not actually wait for running callbacks,
+    hence the wait on its work tracker when it exists.
+    """
+    for node in nodes:
+        executor.remove_node(node)
+    tracker = getattr(executor, "_work_tracker", None)
+    if tracker is not None:
+        tracker.wait(timeout)
+    executor.shutdown(timeout_sec=0)

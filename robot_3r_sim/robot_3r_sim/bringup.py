@@ -31,7 +31,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
-from ._cli import init_ros, parse_bool, spin_until, split_ros_args
+from ._cli import init_ros, parse_bool, spin_until, split_ros_args, stop_executor
 
 ARGUMENTS = {  # name: (default, help) — the launch file's DeclareLaunchArgument set
     "launch_planning_nodes": (True, "start simple_obstacle_publisher and robot_geom_publisher"),
@@ -189,8 +189,11 @@ def main(args=None) -> int:
         code = 2
     finally:
         children.stop()
+        for node in nodes:
+            if isinstance(node, KinematicArmSim):
+                node.end_goals()  # execute callbacks waiting for an outcome return now
         if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
+            stop_executor(executor, nodes)
         for node in reversed(nodes):
             node.destroy_node()
         if bridge is not None:

@@ -39,7 +39,7 @@ from robot_3r_description.model import load_robot
 
 from . import conversions as conv
 from . import execution as ex
-from ._cli import ParamDoc, init_ros, make_parser, spin_until, split_ros_args
+from ._cli import ParamDoc, init_ros, make_parser, spin_until, split_ros_args, stop_executor
 
 DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
 
@@ -184,13 +184,9 @@ class KinematicArmSim(Node):
             "enforce_velocity_limits").value)
         return trajectory
 
-    def _on_goal(self, goal_request) -> GoalResponse:
-        self.get_logger().info("Received new action goal")
-        try:
-            trajectory = self._check(goal_request.trajectory)
-        except ex.GoalRejected as exc:
-            self.get_logger().error(f"Rejected goal: {exc}")
-            return GoalResponse.REJECT
+    def _prepare(self, goal_request) -> tuple[ex.Trajectory, ex.Tolerances]:
+        """Validate a goal (GoalRejected) and resolve its tolerances (JTC only logs bad ones)."""
+        trajectory = self._check(goal_request.trajectory)
         tolerances, problem = ex.resolve_tolerances(
             self._default_tolerances(), self._joints,
             conv.tolerance_entries(goal_request.path_tolerance),
@@ -198,13 +194,37 @@ class KinematicArmSim(Node):
             conv.duration_to_ns(goal_request.goal_time_tolerance) * 1e-9)
         if problem:
             self.get_logger().warning(problem)
-        self._prepared[id(goal_request)] = (trajectory, tolerances)
+        return trajectory, tolerances
+
+    def _on_goal(self, goal_request) -> GoalResponse:
+        self.get_logger().info("Received new action goal")
+        try:
+            prepared = self._prepare(goal_request)
+        except ex.GoalRejected as exc:
+            self.get_logger().error(f"Rejected goal: {exc}")
+            return GoalResponse.REJECT
+        with self._lock:
+            self._prepared[id(goal_request)] = prepared
         self.get_logger().info("Accepted new action goal")
         return GoalResponse.ACCEPT
 
     def _on_accepted(self, goal_handle) -> None:
-        trajectory, tolerances = self._prepared.pop(id(goal_handle.request))
-        goal = _Goal(goal_handle, trajectory, tolerances)
+        with self._lock:
+            prepared = self._prepared.pop(id(goal_handle.request), None)
+        outcome = None
+        if prepared is None:  # rclpy passed another request object: validate again
+            try:
+                prepared = self._prepare(goal_handle.request)
+            except ex.GoalRejected as exc:
+                prepared = (None, None)
+                outcome = ex.Outcome("aborted", ex.INVALID_GOAL, str(exc))
+        goal = _Goal(goal_handle, *prepared, outcome=outcome)
+        if outcome is not None:
+            goal.done.set()
+            with self._lock:
+                self._goals[bytes(goal_handle.goal_id.uuid)] = goal
+            goal_handle.execute()
+            return
         with self._lock:
             old = self._active
             self._active = goal
@@ -321,13 +341,17 @@ class KinematicArmSim(Node):
         except Exception:  # the goal ended between the lock and here; nothing to report
             pass
 
-    def destroy_node(self):
+    def end_goals(self) -> None:
+        """Abort every goal still open (at shutdown), so their execute callbacks return."""
         self._closing = True
         with self._lock:
             for goal in list(self._goals.values()):
                 if goal.outcome is None:
                     self._finish(goal, ex.Outcome("aborted", ex.INVALID_GOAL,
                                                   "Simulator shutting down."))
+
+    def destroy_node(self):
+        self.end_goals()
         self._server.destroy()
         return super().destroy_node()
 
@@ -363,9 +387,10 @@ def main(args=None):
         code = 2
     finally:
         if node is not None:
-            node.destroy_node()  # ends waiting goals first, so the executor threads can finish
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
+            node.end_goals()  # execute callbacks waiting for an outcome return now
+            if executor is not None:
+                stop_executor(executor, [node])
+            node.destroy_node()
         rclpy.try_shutdown()
     return code
 

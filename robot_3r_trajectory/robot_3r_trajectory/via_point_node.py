@@ -43,12 +43,15 @@ from rclpy.action import ActionClient
 from rclpy.exceptions import InvalidTopicNameException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.validate_topic_name import validate_topic_name
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.model import JOINT_NAMES, load_robot
+from robot_3r_planners.collision import ArmCollisionChecker
+from robot_3r_planners.markers import scene_from_marker_array
 from robot_3r_trajectory.conversions import (
     joint_trajectory_to_via_points, samples_to_joint_trajectory, via_point_marker_array)
 from robot_3r_trajectory.via_points import lab_via_points, via_point_trajectory
@@ -94,6 +97,8 @@ class ViaPointTrajectoryNode(Node):
         self.planned_via_points: np.ndarray | None = None
         self.scene = None
         self.plan = None                     # ViaPointTrajectory, built once the via points are known
+        self.dense_times = np.zeros(0)       # the trajectory sampled finely: markers, clearance check
+        self.dense_q = np.zeros((0, 3))
         self.markers: MarkerArray | None = None
         self.goal_sent = False
         self.result_succeeded = False
@@ -159,12 +164,16 @@ class ViaPointTrajectoryNode(Node):
             "after a success until Ctrl-C")).value
         if self.source not in SOURCES:
             raise ParameterValueError(f"via_points_source must be one of {list(SOURCES)}, got {self.source!r}")
-        if not self.action_topic.strip():
-            raise ParameterValueError("controller_action_topic must not be empty")
+        for name in ("controller_action_topic", "planner_path_topic", "obstacle_topic"):
+            value = self.get_parameter(name).value
+            try:
+                validate_topic_name(value)
+            except InvalidTopicNameException as exc:
+                first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else "invalid"
+                reason = first_line.split(":", 1)[-1].strip().rstrip(":")
+                raise ParameterValueError(f"{name} {value!r} is not a valid topic name ({reason})") from None
         if not self.marker_frame.strip():
             raise ParameterValueError("marker_frame must not be empty")
-        if not self.planner_path_topic.strip():
-            raise ParameterValueError("planner_path_topic must not be empty")
 
     # ---------------------------------------------------------------- inputs
     def joint_state_callback(self, msg: JointState) -> None:
@@ -190,7 +199,6 @@ class ViaPointTrajectoryNode(Node):
         self.get_logger().info(f"Received a planned path with {len(points)} waypoints")
 
     def obstacle_callback(self, msg: MarkerArray) -> None:
-        from robot_3r_planners.markers import scene_from_marker_array
         try:
             scene = scene_from_marker_array(msg)
         except ValueError as exc:
@@ -231,10 +239,9 @@ class ViaPointTrajectoryNode(Node):
                                              velocity_limit=limits[0], acceleration_limit=limits[1])
         except ValueError as exc:
             return self._fail(f"Cannot build a trajectory through the via points: {exc}")
-        dense_times = np.concatenate([np.linspace(s.t0, s.tf, DENSE_POINTS_PER_SEGMENT)
-                                      for s in self.plan.trajectory.segments])
-        self.dense_times = dense_times
-        self.dense_q = self.plan.trajectory.position(dense_times)
+        self.dense_times = np.concatenate([np.linspace(s.t0, s.tf, DENSE_POINTS_PER_SEGMENT)
+                                           for s in self.plan.trajectory.segments])
+        self.dense_q = self.plan.trajectory.position(self.dense_times)
         ee_path = self.robot.tool_positions(self.dense_q)
         via_ee = self.robot.tool_positions(points)
         self.markers = via_point_marker_array(ee_path, via_ee, self.marker_frame, self.marker_scale)
@@ -257,7 +264,6 @@ class ViaPointTrajectoryNode(Node):
         (q_i + s(t)·Δq), so they sweep the same configurations a planner checked; a smooth spline
         leaves those edges, which is why the check runs on the trajectory itself, densely sampled.
         """
-        from robot_3r_planners.collision import ArmCollisionChecker
         checker = ArmCollisionChecker(self.scene, robot=self.robot, clearance=0.0)
         self.clearance_checked = True
         self.clearance_ok = False
@@ -383,7 +389,13 @@ def main(args=None) -> int:
         print(__doc__.strip())
         print(_parameter_help())
         return EXIT_SUCCESS
-    rclpy.init(args=argv)
+    try:
+        rclpy.init(args=argv)
+    except RuntimeError as exc:  # rclpy's RCLError: malformed --ros-args
+        text = str(exc).replace("\n", " ")
+        text = text[text.index("Couldn't parse"):].split(", at ")[0] if "Couldn't parse" in text else text
+        print(f"via_point_trajectory: error: invalid --ros-args: {text}", file=sys.stderr)
+        return EXIT_USAGE
     node = None
     try:
         node = ViaPointTrajectoryNode()

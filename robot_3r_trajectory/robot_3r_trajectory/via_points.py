@@ -40,6 +40,7 @@ __all__ = [
     "build_segments",
     "sample_segments",
     "peak_rates",
+    "smooth_durations_from_limits",
     "ViaPointTrajectory",
     "via_point_trajectory",
 ]
@@ -223,6 +224,47 @@ def peak_rates(trajectory: PiecewiseTrajectory, resolution: int = 200) -> tuple[
     return velocity_peak, acceleration_peak
 
 
+def _segment_limit_ratios(trajectory: PiecewiseTrajectory, v_max, a_max, resolution: int = 100) -> np.ndarray:
+    """Per segment: max(|v| / v_max, sqrt(|a| / a_max)) over joints and samples (1 = at a limit).
+
+    Scaling a segment's time by s divides its velocities by s and accelerations by s², so this is
+    the factor by which the segment alone would have to be stretched to just meet its limits.
+    """
+    ratios = []
+    for segment in trajectory.segments:
+        t = np.linspace(segment.t0, segment.tf, resolution)
+        v = np.max(np.abs(segment.velocity(t)) / v_max)
+        a = np.max(np.abs(segment.acceleration(t)) / a_max)
+        ratios.append(max(float(v), float(np.sqrt(a))))
+    return np.array(ratios)
+
+
+def smooth_durations_from_limits(via_points, velocity_limit, acceleration_limit, method: str = "spline",
+                                 iterations: int = 40, min_duration: float = 0.1) -> np.ndarray:
+    """Short segment durations for a smooth (spline or heuristic) trajectory within the joint limits.
+
+    The via velocities of a smooth trajectory couple neighbouring segments, so there is no closed
+    form like :func:`durations_from_limits`. Starting from the rest-to-rest durations, each
+    iteration stretches or shrinks every segment by the square root of its own limit ratio
+    (:func:`_segment_limit_ratios`; the square root damps the coupling), then re-solves the via
+    velocities. A final common scale factor makes the largest ratio exactly 1, so the result
+    respects every limit whatever the iteration reached.
+    """
+    points = as_via_points(via_points)
+    n = points.shape[1]
+    v_max = np.broadcast_to(np.asarray(velocity_limit, dtype=float), (n,))
+    a_max = np.broadcast_to(np.asarray(acceleration_limit, dtype=float), (n,))
+    velocities_for = spline_via_velocities if method == "spline" else heuristic_via_velocities
+    durations = durations_from_limits(points, v_max, a_max, min_duration)
+    for _ in range(int(iterations)):
+        trajectory = build_segments(points, durations, velocities_for(points, durations))
+        ratios = _segment_limit_ratios(trajectory, v_max, a_max)
+        durations = np.maximum(durations * np.sqrt(ratios), min_duration)
+    trajectory = build_segments(points, durations, velocities_for(points, durations))
+    scale = float(np.max(_segment_limit_ratios(trajectory, v_max, a_max)))
+    return durations * scale if scale > 0 else durations
+
+
 @dataclass(frozen=True)
 class ViaPointTrajectory:
     """A via-point trajectory and the points sampled from it for a JointTrajectory message.
@@ -258,10 +300,8 @@ def via_point_trajectory(via_points, duration=2.0, points_per_segment: int = 10,
     smooth: None / False for rest-to-rest segments (the lab), ``"spline"`` (or True) for the
         clamped cubic spline, ``"heuristic"`` for heuristic via velocities.
     velocity_limit, acceleration_limit: per-joint limits (e.g. ``load_robot().velocity_limit``).
-        When given, segment durations are the shortest that respect them: for rest-to-rest
-        segments exactly :func:`durations_from_limits`; for smooth ones those durations scaled
-        by one common factor s so that the largest velocity or acceleration just meets its
-        limit (scaling time by s scales velocities by 1/s and accelerations by 1/s^2).
+        When given, segment durations come from them: for rest-to-rest segments the shortest
+        ones, :func:`durations_from_limits`; for smooth ones :func:`smooth_durations_from_limits`.
     """
     points = as_via_points(via_points)
     if smooth is None or smooth is False:
@@ -273,28 +313,18 @@ def via_point_trajectory(via_points, duration=2.0, points_per_segment: int = 10,
     if method is not None and method not in SMOOTH_METHODS:
         raise ValueError(f"smooth must be one of {SMOOTH_METHODS} (or True/False), got {smooth!r}")
     limited = velocity_limit is not None and acceleration_limit is not None
-    if limited:
+    if limited and method is None:
         durations = durations_from_limits(points, velocity_limit, acceleration_limit)
+    elif limited:
+        durations = smooth_durations_from_limits(points, velocity_limit, acceleration_limit, method)
     else:
         durations = _as_durations(duration, points.shape[0] - 1)
-
-    def velocities_for(h):
-        if method == "spline":
-            return spline_via_velocities(points, h)
-        if method == "heuristic":
-            return heuristic_via_velocities(points, h)
-        return np.zeros_like(points)
-
-    velocities = velocities_for(durations)
+    if method == "spline":
+        velocities = spline_via_velocities(points, durations)
+    elif method == "heuristic":
+        velocities = heuristic_via_velocities(points, durations)
+    else:
+        velocities = np.zeros_like(points)
     trajectory = build_segments(points, durations, velocities)
-    if limited and method is not None:
-        v_peak, a_peak = peak_rates(trajectory)
-        v_max = np.broadcast_to(np.asarray(velocity_limit, dtype=float), v_peak.shape)
-        a_max = np.broadcast_to(np.asarray(acceleration_limit, dtype=float), a_peak.shape)
-        scale = max(float(np.max(v_peak / v_max)), float(np.sqrt(np.max(a_peak / a_max))))
-        if scale > 0:
-            durations = durations * scale
-            velocities = velocities_for(durations)
-            trajectory = build_segments(points, durations, velocities)
     samples, via_indices = sample_segments(trajectory, points_per_segment)
     return ViaPointTrajectory(points, trajectory.breakpoints, velocities, trajectory, samples, via_indices, method)

@@ -14,11 +14,16 @@ DENSE dense scene (10 posts on a 0.45 m ring), start [0, 0, 0] and three goals w
         G1 [-1.5, 1.5, 0.0]    reaching out between posts, away from the goal of the lab
         G2 [2.0, -0.75, -1.0]  the other side, arm bent down
         G3 [-3.0, -1.25, -0.5] joint 1 almost half a turn, over the back
-      Target: at a 1 s budget ≥ 9/10 seeds solved. Costs at 0.25 s, 1 s and 5 s are reported.
+      Target: at a 1 s budget ≥ 9/10 seeds solved, median cost ≤ OMPL's. Costs at 0.25 s, 1 s and
+      5 s are reported, with OMPL's RRTstar / InformedRRTstar side by side when ``ompl`` imports.
 
 Planner settings: the lab's defaults for P1 (η = rrts_expand_dist 0.3, r = min(20 (ln n/n)^(1/3), η),
-uniform sampling); for DENSE η = 0.5 rad, the γ radius rule and goal-biased sampling ε = 0.1,
-σ = 0.05 (the lab's settings solve few dense seeds in 1 s, see the 'lab' rows).
+uniform sampling); for DENSE η = 0.5 rad, the γ radius rule, goal-biased sampling ε = 0.1,
+σ = 0.05, and samples drawn 64 at a time with only the collision-free ones used (``sample_free``).
+The lab's settings solve few dense seeds in 1 s: see the 'lab' rows.
+
+Timings are wall-clock on a shared machine: the load average is printed with the results, and
+the iteration counts show how much work fitted into each budget.
 
 One JSON line per run can be written with ``--jsonl`` (OMPL benchmark property names).
 """
@@ -27,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -37,7 +43,7 @@ import numpy as np
 P1_OPTIMUM = 2.1497
 DENSE_GOALS = {"G1": (-1.5, 1.5, 0.0), "G2": (2.0, -0.75, -1.0), "G3": (-3.0, -1.25, -0.5)}
 DENSE_SETTINGS = dict(expand_dist=0.5, radius_rule="gamma", use_goal_biased_sampling=True,
-                      goal_sample_rate=0.1, goal_noise_sigma=0.05)
+                      goal_sample_rate=0.1, goal_noise_sigma=0.05, sample_free=True, sample_batch=64)
 
 EPILOG = """examples:
   bench_planners                         everything, 10 seeds (about 7 minutes)
@@ -117,13 +123,79 @@ def bench_p1(seeds: List[int], recorder: Recorder) -> None:
         print(f"  within 1 % of c* after 0.2 s: {sum(c <= P1_OPTIMUM * 1.01 for c in costs)}/{len(seeds)} seeds")
 
 
-def bench_dense(seeds: List[int], budgets: List[float], recorder: Recorder, goals: Dict[str, tuple]) -> None:
+class OmplRunner:
+    """OMPL's RRTstar / InformedRRTstar (PyPI ``ompl``) on the same problem, with OUR checker as the
+    state validity checker (one Python call per state, as OMPL asks) and a motion resolution of
+    0.1 rad (longest valid segment, Euclidean). OMPL seeds one global RNG per process
+    (``RNG.setSeed``), so its runs are reproducible only as a whole sequence."""
+
+    def __init__(self, setup, seed: int):
+        import ompl.base as ob
+        import ompl.geometric as og
+        import ompl.util as ou
+
+        ou.setLogLevel(ou.LOG_WARN)
+        ou.RNG.setSeed(int(seed) + 1)  # OMPL rejects seed 0
+        self.ob, self.og = ob, og
+        problem = setup.problem
+        space = ob.RealVectorStateSpace(3)
+        bounds = ob.RealVectorBounds(3)
+        for i in range(3):
+            bounds.setLow(i, float(problem.lower[i]))
+            bounds.setHigh(i, float(problem.upper[i]))
+        space.setBounds(bounds)
+        self.space = space
+        self.checker = setup.checker
+        self.start = self._state(problem.start)
+        self.goal = self._state(problem.goal)
+
+    def _state(self, q):
+        state = self.space.allocState()
+        for i, v in enumerate(q):
+            state[i] = float(v)
+        return state
+
+    def solve(self, planner_name: str, budget: float):
+        ob, og = self.ob, self.og
+        setup = og.SimpleSetup(self.space)
+        checker = self.checker
+
+        def is_valid(state) -> bool:
+            return bool(checker.is_valid((state[0], state[1], state[2])))
+
+        setup.setStateValidityChecker(is_valid)
+        info = setup.getSpaceInformation()
+        info.setStateValidityCheckingResolution(0.1 / self.space.getMaximumExtent())
+        setup.setStartAndGoalStates(self.start, self.goal)
+        setup.setOptimizationObjective(ob.PathLengthOptimizationObjective(info))
+        setup.setPlanner(getattr(og, planner_name)(info))
+        started = time.perf_counter()
+        setup.solve(budget)
+        elapsed = time.perf_counter() - started
+        solved = bool(setup.haveExactSolutionPath())
+        cost = float(setup.getSolutionPath().length()) if solved else math.inf
+        return solved, cost, elapsed
+
+
+def _ompl_available() -> bool:
+    try:
+        import ompl.geometric  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def bench_dense(seeds: List[int], budgets: List[float], recorder: Recorder, goals: Dict[str, tuple],
+                with_ompl: bool = False) -> None:
     from ..arm_problem import make_arm_setup
     from ..core import InformedRRTStar, RRTStar, time_limit
 
-    print(f"\nDENSE: start [0, 0, 0], settings {DENSE_SETTINGS}")
+    print(f"\nDENSE: start [0, 0, 0], settings {DENSE_SETTINGS}, {_load()}")
+    if with_ompl:
+        print("OMPL: RRTstar and InformedRRTstar (default settings, path length objective) with our checker; "
+              "'÷OMPL' = our median cost / OMPL's (same planner kind, same budget)")
     print(f"{'goal':<5}{'planner':<18}{'budget s':>9}{'solved':>8}{'median cost':>13}{'first s':>9}"
-          f"{'iters':>8}{'informed÷RRT*':>15}")
+          f"{'iters':>8}{'informed÷RRT*':>15}{'÷OMPL':>8}")
     for name, goal in goals.items():
         setup = make_arm_setup("dense", start=(0.0, 0.0, 0.0), goal=goal, clearance=0.1, resolution=0.1)
         blocked = not setup.primitives.is_motion_valid(setup.problem.start, setup.problem.goal)
@@ -132,8 +204,18 @@ def bench_dense(seeds: List[int], budgets: List[float], recorder: Recorder, goal
         print(f"{name} {list(goal)}: straight line blocked: {blocked}, c_min {c_min:.3f}")
         variants = [("RRT*", RRTStar, DENSE_SETTINGS), ("Informed RRT*", InformedRRTStar, DENSE_SETTINGS),
                     ("RRT* lab", RRTStar, {}), ("Informed lab", InformedRRTStar, {})]
+        ompl = OmplRunner(setup, seeds[0]) if with_ompl else None
         for budget in budgets:
             medians = {}
+            ompl_medians = {}
+            if ompl is not None:
+                for label, planner_name, ours in (("OMPL RRTstar", "RRTstar", "RRT*"),
+                                                  ("OMPL Informed", "InformedRRTstar", "Informed RRT*")):
+                    runs = [ompl.solve(planner_name, budget) for _ in seeds]
+                    cost = _median([c for _, c, _ in runs])
+                    ompl_medians[ours] = cost
+                    print(f"{name:<5}{label:<18}{budget:>9.2f}{sum(ok for ok, _, _ in runs):>5}/{len(seeds):<2}"
+                          f"{cost:>13.3f}{'':>9}{'':>8}{'':>15}", flush=True)
             for label, planner_class, settings in variants:
                 if label.endswith("lab") and budget != 1.0:
                     continue  # the lab's settings only at the 1 s target budget
@@ -149,9 +231,21 @@ def bench_dense(seeds: List[int], budgets: List[float], recorder: Recorder, goal
                 ratio = ""
                 if label == "Informed RRT*" and math.isfinite(cost) and math.isfinite(medians.get("RRT*", math.inf)):
                     ratio = f"{cost / medians['RRT*']:.3f}"
+                vs_ompl = ""
+                if label in ompl_medians:
+                    theirs = ompl_medians[label]
+                    vs_ompl = f"{cost / theirs:.3f}" if math.isfinite(theirs) and math.isfinite(cost) else (
+                        "ours" if math.isfinite(cost) else "-")
                 print(f"{name:<5}{label:<18}{budget:>9.2f}{solved:>5}/{len(seeds):<2}{cost:>13.3f}"
                       f"{_median([r.time_first_solution for r in results]):>9.3f}"
-                      f"{_median([r.iterations for r in results]):>8.0f}{ratio:>15}", flush=True)
+                      f"{_median([r.iterations for r in results]):>8.0f}{ratio:>15}{vs_ompl:>8}", flush=True)
+
+
+def _load() -> str:
+    try:
+        return "load average %.2f %.2f %.2f" % os.getloadavg()
+    except OSError:
+        return "load average unknown"
 
 
 def _budget(text: str) -> float:
@@ -186,6 +280,8 @@ def main(argv=None) -> int:
     parser.add_argument("--goals", nargs="+", choices=sorted(DENSE_GOALS), default=sorted(DENSE_GOALS),
                         help="dense-scene goals to run (default all)")
     parser.add_argument("--jsonl", metavar="FILE", help="write one JSON line per run (OMPL property names)")
+    parser.add_argument("--no-ompl", action="store_true",
+                        help="skip OMPL's RRTstar/InformedRRTstar (run only when the ompl package imports)")
     args = parser.parse_args(argv)
     seeds = list(range(args.seed, args.seed + args.seeds))
     try:
@@ -193,12 +289,15 @@ def main(argv=None) -> int:
     except OSError as error:
         parser.exit(2, f"bench_planners: cannot write {args.jsonl}: {error.strerror}\n")
     print(f"bench_planners: {len(seeds)} seeds from {args.seed}, python {platform.python_version()}, "
-          f"numpy {np.__version__}, {time.strftime('%Y-%m-%d %H:%M:%S')}")
+          f"numpy {np.__version__}, {time.strftime('%Y-%m-%d %H:%M:%S')}, {_load()}")
     try:
         if args.only in (None, "p1"):
             bench_p1(seeds, recorder)
         if args.only in (None, "dense"):
-            bench_dense(seeds, args.budgets, recorder, {g: DENSE_GOALS[g] for g in args.goals})
+            with_ompl = not args.no_ompl and _ompl_available()
+            if not args.no_ompl and not with_ompl:
+                print("(ompl does not import: OMPL comparison skipped; pip install ompl)")
+            bench_dense(seeds, args.budgets, recorder, {g: DENSE_GOALS[g] for g in args.goals}, with_ompl)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -179,9 +179,17 @@ class BenchSetup:
     fine_motions_valid: Callable
     euclidean: bool
     check_count: Callable[[], int]
+    #: the same fine re-check with clearance 0 (touching/overlap only): tells a real collision from
+    #: a path that only dips under the clearance margin between the planner's checked states
+    contact_valid: Optional[Callable] = None
+    contact_motions_valid: Optional[Callable] = None
 
-    def recheck(self, path, fine: bool = True):
-        if fine:
+    def recheck(self, path, fine: bool = True, contact: bool = False):
+        if contact:
+            if self.contact_valid is None:
+                return None, "no contact-only checker for this problem"
+            valid, motions = self.contact_valid, self.contact_motions_valid
+        elif fine:
             valid, motions = self.fine_valid, self.fine_motions_valid
         else:
             valid, motions = self.primitives.valid, self.primitives.motions_valid
@@ -241,13 +249,17 @@ def build_setup(spec: ProblemSpec) -> BenchSetup:
         primitives.space = euclidean_space(lower, upper)
     fine = arm_primitives(checker, spec.resolution / 10.0, robot)
     fine.space = primitives.space
+    contact = arm_primitives(ArmCollisionChecker(checker.scene, robot=robot, clearance=0.0),
+                             spec.resolution / 10.0, robot)
+    contact.space = primitives.space
     for which, q in (("start", start), ("goal", goal)):
         if not primitives.is_valid(q):
             reason = checker.why_invalid(q) or "outside the bounds"
             raise ProblemError(f"{spec.path}: {which} {np.round(q, 4).tolist()} is invalid: {reason}")
     return BenchSetup(spec=spec, problem=problem, primitives=primitives, checker=checker,
                       fine_valid=fine.valid, fine_motions_valid=fine.motions_valid, euclidean=True,
-                      check_count=lambda: checker.checks)
+                      check_count=lambda: checker.checks, contact_valid=contact.valid,
+                      contact_motions_valid=contact.motions_valid)
 
 
 def _build_cs460(spec: ProblemSpec) -> BenchSetup:
@@ -398,10 +410,13 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
     path = outcome.get("path")
     correct = strict = False
     reason = ""
+    contact_free = None
     if path is not None and outcome.get("solved"):
         correct, reason_coarse = setup.recheck(path, fine=False)
         strict, reason = setup.recheck(path, fine=True)
         reason = reason or reason_coarse
+        if not strict:
+            contact_free = setup.recheck(path, contact=True)[0]
     solved = bool(outcome.get("solved")) and path is not None
     valid = solved and strict
     cost = setup.primitives.space.distance  # path cost in the problem's metric
@@ -412,7 +427,9 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
                 else None)
     message = outcome.get("message", "")
     if solved and not strict:
-        message = f"INVALID: path fails the re-check at 10x finer resolution: {reason}"
+        kind = ("dips under the clearance margin, no contact" if contact_free
+                else "collides (contact)" if contact_free is False else "fails")
+        message = f"INVALID: path fails the re-check at 10x finer resolution: {reason}; {kind}"
     best_known = setup.spec.best_known_cost
     status = outcome.get("status", "Unknown status")
     return make_record(
@@ -431,6 +448,7 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
         solution_segments=(len(path) - 1) if path is not None else None,
         solution_difference=outcome.get("solution_difference", 0.0 if solved else None),
         correct_solution=correct, correct_solution_strict=strict, valid_segment_fraction=fraction,
+        contact_free_strict=(True if strict else contact_free) if solved else None,
         progress=[[float(t), float(c)] for t, c in outcome.get("progress", []) if math.isfinite(c)],
         path=None if path is None else np.round(np.asarray(path, float), 6).tolist(),
         settings=outcome.get("settings", {}), message=message, rewires=outcome.get("rewires"),
@@ -496,3 +514,37 @@ def run_tasks(tasks: Sequence[Task], jobs: int, on_record: Callable[[dict], None
         raise
     finally:
         pool.join()
+
+
+def checking_speed(setup: BenchSetup, edges: int = 400, edge_length: float = 0.5, seed: int = 0) -> dict:
+    """Configurations/s of our checker fed edge by edge (one batched call per edge) vs state by state.
+
+    The per-state path is what a per-state validity checker (OMPL's StateValidityChecker +
+    DiscreteMotionValidator) does: one ``valid`` call per configuration; the batched path is what our
+    planners and the ``edge`` OMPL variant do: one call per edge. Same edges, same configurations.
+    """
+    rng = np.random.default_rng(seed)
+    primitives = setup.primitives
+    starts, ends = [], []
+    while len(starts) < edges:
+        a = primitives.sample(rng)
+        direction = rng.normal(size=a.shape)
+        b = np.clip(a + edge_length * direction / np.linalg.norm(direction), primitives.space.lower,
+                    primitives.space.upper)
+        if primitives.is_valid(a):
+            starts.append(a)
+            ends.append(b)
+    edge_states = [primitives.edge_states(a, b) for a, b in zip(starts, ends)]
+    total = sum(len(e) for e in edge_states)
+    valid = setup.checker.valid
+    began = time.perf_counter()
+    for states in edge_states:
+        valid(states)
+    batched = time.perf_counter() - began
+    began = time.perf_counter()
+    for states in edge_states:
+        for q in states:
+            valid(q[None, :])
+    per_state = time.perf_counter() - began
+    return dict(edges=edges, edge_length=edge_length, states_per_edge=total / edges,
+                batched=total / batched, per_state=total / per_state)

@@ -25,6 +25,11 @@ One iteration of :class:`RRTStar` runs the named steps of the lab manual / OMPL:
 The best cost is recomputed from all goal parents every iteration, so improvements that a rewire
 makes to an existing goal path shrink c_best at once (PythonRobotics only looked at new vertices).
 
+Collision checking dominates the run time, and each call of the arm's checker has a fixed
+overhead, so the edges of steps 4, 6 and 7 are handed to the checker together (see
+``choose_parent``), and with ``sample_free`` step 1 checks a batch of samples in one call and
+uses only the free ones.
+
 :class:`InformedRRTStar` is a preset of :class:`RRTStar` (informed sampling + pruning switched on),
 in the way OMPL's ``InformedRRTstar`` only configures ``RRTstar``.
 """

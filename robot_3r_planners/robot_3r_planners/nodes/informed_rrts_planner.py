@@ -33,7 +33,7 @@ import sys
 
 from robot_3r_planners.core.result import PlanResult
 from robot_3r_planners.nodes.planner_node import (INFORMED_VARIANT, PlannerNode, PlanSession,
-                                                  make_rrt_star, run_planner_node)
+                                                  make_sampling_planner, run_planner_node)
 from robot_3r_planners.params import format_vector
 
 DESCRIPTION = ("Informed RRT* joint-space path planner for the 3R arm (lab 5, Exercise 1): finds a "
@@ -53,7 +53,7 @@ class InformedRRTStarPlanner(PlannerNode):
     def make_planner(self, session: PlanSession):
         """One Informed RRT* search for the whole session: later attempts continue it."""
         if session.planner is None:
-            session.planner = make_rrt_star(session.start, session.goal, self.robot.lower,
+            session.planner = make_sampling_planner(session.start, session.goal, self.robot.lower,
                                             self.robot.upper, session.primitives, session.params,
                                             session.rng, informed=True)
         return session.planner
@@ -95,8 +95,7 @@ class InformedRRTStarPlanner(PlannerNode):
 
 
 def main(args=None) -> int:
-    return run_planner_node(InformedRRTStarPlanner, INFORMED_VARIANT, "informed_rrts_planner",
-                            DESCRIPTION, args)
+    return run_planner_node(InformedRRTStarPlanner, INFORMED_VARIANT, DESCRIPTION, args)
 
 
 if __name__ == "__main__":

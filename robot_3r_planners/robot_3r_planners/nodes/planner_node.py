@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import sys
+import textwrap
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 
@@ -50,6 +51,7 @@ from robot_3r_planners.collision import ArmCollisionChecker
 from robot_3r_planners.arm_problem import arm_primitives
 from robot_3r_planners.core.problem import PlanningProblem
 from robot_3r_planners.core.result import PlanResult
+from robot_3r_planners.core.rrt import RRT, RRTSettings
 from robot_3r_planners.core.rrt_star import InformedRRTStar, RRTStar, RRTStarSettings
 from robot_3r_planners.core.termination import any_of, iteration_limit, time_limit
 from robot_3r_planners.params import ParameterError, PlannerParams, format_vector
@@ -62,7 +64,7 @@ __all__ = [
     "PlannerNode",
     "explain_no_path",
     "rrt_star_settings",
-    "make_rrt_star",
+    "make_sampling_planner",
     "run_planner_node",
     "EXIT_OK",
     "EXIT_PLANNING_FAILED",
@@ -92,15 +94,17 @@ class PlannerVariant:
 
     params_variant: str
     node_name: str
+    executable: str
     topic_ns: str
     label: str
     ee_color: tuple
 
 
 SAMPLING_VARIANT = PlannerVariant(planner_params.SAMPLING, "sampling_based_planner",
-                                  "smpb_planner", "RRT*", path_markers.RRT_STAR_EE_COLOR)
+                                  "sampling_based_planner", "smpb_planner", "RRT*",
+                                  path_markers.RRT_STAR_EE_COLOR)
 INFORMED_VARIANT = PlannerVariant(planner_params.INFORMED, "informed_rrt_star",
-                                  "inf_smpb_planner", "Informed RRT*",
+                                  "informed_rrts_planner", "inf_smpb_planner", "Informed RRT*",
                                   path_markers.INFORMED_EE_COLOR)
 
 
@@ -145,16 +149,23 @@ def rrt_star_settings(params: PlannerParams) -> RRTStarSettings:
     )
 
 
-def make_rrt_star(start, goal, lower, upper, primitives, params: PlannerParams,
-                  rng: np.random.Generator, informed: bool = False) -> RRTStar:
-    """RRT* for one start/goal query, or with ``informed`` the core's Informed RRT* preset
-    (RRT* + direct ellipsoid sampling + pruning)."""
+def make_sampling_planner(start, goal, lower, upper, primitives, params: PlannerParams,
+                          rng: np.random.Generator, informed: bool = False):
+    """The planner for one start/goal query: RRT* (``planning_algorithm`` rrt_star), plain RRT
+    (rrt), or with ``informed`` the core's Informed RRT* preset (RRT* + direct ellipsoid sampling
+    + pruning)."""
     problem = PlanningProblem(start=start, goal=goal, lower=lower, upper=upper)
-    settings = rrt_star_settings(params)
     if informed:
-        return InformedRRTStar(problem, primitives, settings, rng=rng,
+        return InformedRRTStar(problem, primitives, rrt_star_settings(params), rng=rng,
                                search_until_max_iter=params.rrts_search_until_max_iter)
-    return RRTStar(problem, primitives, settings, rng=rng)
+    if params.planning_algorithm == "rrt":
+        settings = RRTSettings(expand_dist=params.rrts_expand_dist,
+                               use_goal_biased_sampling=params.use_goal_biased_sampling,
+                               goal_sample_rate=params.rrts_goal_sample_rate,
+                               goal_noise_sigma=params.goal_noise_sigma,
+                               connect_start_to_goal=False)
+        return RRT(problem, primitives, settings, rng=rng)
+    return RRTStar(problem, primitives, rrt_star_settings(params), rng=rng)
 
 
 @dataclass
@@ -193,6 +204,10 @@ class PlannerNode(Node):
         self.params = planner_params.declare_planner_parameters(
             self, variant.params_variant, self.robot.lower, self.robot.upper,
             self.robot.named_states)
+        for name in sorted(planner_params.unknown_overrides(self)):
+            self.get_logger().warning(
+                f"Parameter {name} given on the command line is not a parameter of "
+                f"{variant.node_name} and is ignored (see {variant.executable} --help).")
         self.add_pre_set_parameters_callback(
             planner_params.make_pre_set_callback(variant.params_variant))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -372,13 +387,18 @@ class PlannerNode(Node):
                         f"rrts_path_resolution {params.rrts_path_resolution:g} rad: the tree "
                         "grows in tiny steps and a path is unlikely to be found.")
 
-    def make_planner(self, session: PlanSession) -> RRTStar:
-        """The planner of the next attempt (here: a fresh RRT* tree for every attempt)."""
-        return make_rrt_star(session.start, session.goal, self.robot.lower, self.robot.upper,
-                             session.primitives, session.params, session.rng, informed=False)
+    def make_planner(self, session: PlanSession):
+        """The planner of the next attempt (here: a fresh tree for every attempt)."""
+        return make_sampling_planner(session.start, session.goal, self.robot.lower,
+                                     self.robot.upper, session.primitives, session.params,
+                                     session.rng, informed=False)
 
     def _termination(self, params: PlannerParams):
-        conditions = [iteration_limit(params.rrts_max_iter)]
+        """rrts_max_iter iterations, or planning_time seconds, or Ctrl+C, whichever comes first."""
+        def shutting_down() -> bool:
+            return not self.context.ok()
+
+        conditions = [iteration_limit(params.rrts_max_iter), shutting_down]
         if params.planning_time > 0:
             conditions.append(time_limit(params.planning_time))
         return any_of(*conditions)
@@ -513,12 +533,13 @@ def _usage(executable: str, variant: PlannerVariant, description: str) -> str:
     lines = [
         f"usage: {executable} [-h] [--ros-args -p NAME:=VALUE ...]",
         "",
-        description,
+        textwrap.fill(description, width=100),
         "",
-        f"ROS node name: {variant.node_name}. Publishes {variant.topic_ns}/jsp_path "
-        f"(trajectory_msgs/JointTrajectory), {variant.topic_ns}/ee_path (nav_msgs/Path), "
-        "planned_jsp_path_markers and ee_path_marker (visualization_msgs/MarkerArray), all "
-        "latched; subscribes /joint_states and /obstacle_markers.",
+        textwrap.fill(
+            f"ROS node name: {variant.node_name}. Publishes {variant.topic_ns}/jsp_path "
+            f"(trajectory_msgs/JointTrajectory), {variant.topic_ns}/ee_path (nav_msgs/Path), "
+            "planned_jsp_path_markers and ee_path_marker (visualization_msgs/MarkerArray), all "
+            "latched; subscribes /joint_states and /obstacle_markers.", width=100),
         "",
         "parameters (name, default):",
     ]
@@ -526,9 +547,9 @@ def _usage(executable: str, variant: PlannerVariant, description: str) -> str:
         default = spec.default
         if isinstance(default, bool):
             default = str(default).lower()
-        first_line = spec.description.split("\n")[0]
         lines.append(f"  {spec.name} (default {default})")
-        lines.append(f"      {first_line}")
+        lines.append(textwrap.fill(" ".join(spec.description.split()), width=96,
+                                   initial_indent="      ", subsequent_indent="      "))
     lines += [
         "",
         "example:",
@@ -560,9 +581,10 @@ def _rcl_error_line(exc: Exception) -> str:
 
 
 def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVariant,
-                     executable: str, description: str, args: Sequence[str] | None = None) -> int:
+                     description: str, args: Sequence[str] | None = None) -> int:
     """main() of a planner node: init, spin until finished or Ctrl+C, shut down; the exit code."""
     argv = list(sys.argv if args is None else args)
+    executable = variant.executable
     if _wants_help(argv):
         print(_usage(executable, variant, description))
         return EXIT_OK

@@ -30,8 +30,7 @@ class SamplingBasedPlanner(PlannerNode):
 
 
 def main(args=None) -> int:
-    return run_planner_node(SamplingBasedPlanner, SAMPLING_VARIANT, "sampling_based_planner",
-                            DESCRIPTION, args)
+    return run_planner_node(SamplingBasedPlanner, SAMPLING_VARIANT, DESCRIPTION, args)
 
 
 if __name__ == "__main__":

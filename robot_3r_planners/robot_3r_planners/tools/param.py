@@ -132,8 +132,14 @@ class ParamTool:
         self._rclpy = rclpy
         self.remote = absolute_node_name(remote)
         self.timeout = timeout
+        from rclpy.exceptions import InvalidServiceNameException
         self.node = rclpy.create_node(f"_robot_3r_param_{os.getpid()}")
-        self.client = AsyncParameterClient(self.node, self.remote)
+        try:
+            self.client = AsyncParameterClient(self.node, self.remote)
+        except InvalidServiceNameException:
+            self.node.destroy_node()
+            raise ToolError(f"invalid node name {remote!r}: use letters, digits, '_' and '/' "
+                            "(e.g. /sampling_based_planner)") from None
 
     def close(self) -> None:
         self.node.destroy_node()

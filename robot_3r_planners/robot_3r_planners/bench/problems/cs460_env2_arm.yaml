@@ -10,7 +10,7 @@ start: [0.0, 0.0]
 goal: [2.0, 2.0]
 goal_rad: 0.1
 resolution: 0.02        # rad, the CS460 arm's default
-best_known_cost: null
+best_known_cost: 3.2985  # best valid path of the 30 s runs (ours.RRTstar, seed 0); docs/benchmarks.md
 settings:               # as concepts/rrt_star.py: step 0.5 rad, γ rule, goal bias 0.05 (exact goal)
   rrt_star: {expand_dist: 0.5, radius_rule: gamma, use_goal_biased_sampling: true,
              goal_sample_rate: 0.05, goal_noise_sigma: 0.0}

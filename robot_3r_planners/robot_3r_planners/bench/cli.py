@@ -1,0 +1,315 @@
+"""robot_3r_bench: our planners against OMPL's on one collision checker (problems × planners × budgets × seeds).
+
+Writes into --out (default out/bench): runs.jsonl (one JSON record per run, OMPL property names in
+snake_case), summary.md (tables), cost_vs_time_<problem>.png (median/quartiles of the best cost over
+time and the success rate over time, per planner), and with --export-ompl-log FILE OMPL benchmark
+logs for ompl_benchmark_statistics.py / Planner Arena. Every returned path is re-checked at 10× the
+problem's resolution; a failing path marks the run invalid. See docs/benchmarks.md.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+EPILOG = """modes:
+  (default)  full mode: lab P1 problems at 0.2/1 s, the dense problems at 0.25/1/5 s (OMPL's
+             per-state-checker variants at 0.25/1 s only), the CS460 arm problems at 1 s;
+             10 seeds; about 15-20 min on 2 cores
+  --quick    2 seeds, 0.25 s, problems lab_p1, dense_g1, cs460_env4_arm: under 2 min on 2 cores
+
+planners: ours.RRT ours.RRTstar ours.InformedRRTstar ours.PRMstar, ompl.<RRTConnect|RRTstar|
+  InformedRRTstar|BITstar|PRMstar>[/state|/edge] (no suffix: both checker modes), 'ours', 'ompl'
+
+examples:
+  robot_3r_bench --quick
+  robot_3r_bench                                              # the full mode of docs/benchmarks.md
+  robot_3r_bench --problems dense_g2 --planners ours.InformedRRTstar ompl.BITstar/edge \\
+                 --budgets 1 5 --seeds 10 --out out/bench_g2 --export-ompl-log out/bench_g2/g2.log
+  robot_3r_bench --problem my_problem.yaml --planners ours ompl.RRTstar --budgets 1 --seeds 5
+  robot_3r_bench --list
+"""
+
+SPARSE = ["lab_p1", "lab_p1_manual_goal"]
+DENSE = ["dense_g1", "dense_g2", "dense_g3"]
+CS460 = ["cs460_env2_arm", "cs460_env4_arm"]
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def make_parser() -> OneLineParser:
+    parser = OneLineParser(prog="robot_3r_bench", description=__doc__.split("\n\n")[0], epilog=EPILOG,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="few seeds, short budgets (< 2 min on 2 cores)")
+    parser.add_argument("--out", metavar="DIR", default="out/bench", help="output folder (default out/bench)")
+    parser.add_argument("--problems", nargs="+", metavar="NAME",
+                        help="shipped problems to run (default: those of the mode; see --list)")
+    parser.add_argument("--problem", action="append", default=[], metavar="FILE.yaml",
+                        help="add your own problem file (repeatable; format in docs/benchmarks.md)")
+    parser.add_argument("--planners", nargs="+", metavar="NAME", help="planners to run (default: all)")
+    parser.add_argument("--ompl-checkers", nargs="+", choices=("state", "edge"), default=["state", "edge"],
+                        help="how OMPL gets our checker when a planner has no /state or /edge suffix")
+    parser.add_argument("--budgets", nargs="+", type=_positive_float, metavar="S",
+                        help="time limits per run in seconds (default: those of the mode)")
+    parser.add_argument("--seeds", type=_positive_int, metavar="N", help="runs per planner and budget (seeds "
+                        "first-seed .. first-seed+N-1; default 10, --quick 2)")
+    parser.add_argument("--first-seed", type=_non_negative_int, default=0, metavar="K", help="first seed (default 0)")
+    parser.add_argument("--jobs", type=_positive_int, metavar="N",
+                        help="worker processes (default: the cores available to this process)")
+    parser.add_argument("--export-ompl-log", metavar="FILE",
+                        help="also write OMPL benchmark logs (one per problem and budget when several)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--list", action="store_true", help="list the shipped problems and the planners, then exit")
+    return parser
+
+
+def _groups(args, shipped):
+    """Experiment groups (problems, planners, budgets, seeds) of the mode, with the flags applied."""
+    seeds = list(range(args.first_seed, args.first_seed + (args.seeds or (2 if args.quick else 10))))
+    if args.quick:
+        groups = [dict(problems=["lab_p1", "dense_g1", "cs460_env4_arm"], planners=["ours", "ompl"], budgets=[0.25])]
+    else:
+        groups = [dict(problems=SPARSE, planners=["ours", "ompl"], budgets=[0.2, 1.0]),
+                  dict(problems=DENSE, planners=["ours", "ompl"], budgets=[0.25, 1.0]),
+                  dict(problems=DENSE, planners=["ours", "ompl.RRTConnect", "ompl.RRTstar/edge",
+                                                 "ompl.InformedRRTstar/edge", "ompl.BITstar/edge",
+                                                 "ompl.PRMstar/edge"], budgets=[5.0]),
+                  dict(problems=CS460, planners=["ours"], budgets=[1.0])]
+    requested = list(args.problems or [])
+    if requested or args.problem:
+        wanted = requested + list(args.problem)
+        kept = []
+        for group in groups:
+            problems = [p for p in group["problems"] if p in requested]
+            if problems:
+                kept.append(dict(group, problems=problems))
+        leftover = [p for p in wanted if not any(p in g["problems"] for g in kept)]
+        if leftover:
+            template = dict(groups[0]) if not kept else dict(kept[0])
+            kept.append(dict(template, problems=leftover,
+                             budgets=sorted({b for g in groups for b in g["budgets"]}) if not args.quick else [0.25]))
+        groups = kept
+    for group in groups:
+        if args.planners:
+            group["planners"] = list(args.planners)
+        if args.budgets:
+            group["budgets"] = list(args.budgets)
+        group["seeds"] = seeds
+    return groups
+
+
+def _cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def main(argv=None) -> int:
+    # one numpy/BLAS thread per process (set before numpy is imported): the pool uses the cores
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
+    parser = make_parser()
+    args = parser.parse_args(argv)
+
+    from . import runner
+
+    shipped = runner.builtin_problems()
+    if args.list:
+        print("problems (robot_3r_planners/bench/problems):")
+        for name in shipped:
+            spec = runner.load_problem(name)
+            print(f"  {name:<22} {spec.description}")
+        print("planners: " + " ".join(runner.planner_names()))
+        return 0
+    for name in args.problems or []:
+        if name not in shipped:
+            parser.error(f"unknown problem {name!r} (known: {', '.join(shipped)}; a file goes with --problem)")
+    try:
+        planners_check = runner.expand_planner_names(args.planners or ["ours"], args.ompl_checkers)
+    except ValueError as error:
+        parser.error(str(error))
+    del planners_check
+    groups = _groups(args, shipped)
+
+    # problems: load and build every one up front (a bad file is one line + exit 2, before any run)
+    specs, setups = {}, {}
+    for name in dict.fromkeys(p for g in groups for p in g["problems"]):
+        try:
+            spec = runner.load_problem(name)
+            if spec.name in specs and specs[spec.name].path != spec.path:
+                parser.error(f"two problems are named {spec.name!r}: {specs[spec.name].path} and {spec.path}")
+            specs[spec.name] = spec
+            setups[spec.name] = runner.build_setup(spec)
+        except runner.ProblemError as error:
+            parser.error(str(error))
+        for group in groups:
+            group["problems"] = [spec.name if p == name else p for p in group["problems"]]
+    has_ompl = runner.ompl_available()
+    tasks, skipped = [], {}
+    for group in groups:
+        planners = runner.expand_planner_names(group["planners"], args.ompl_checkers)
+        for problem in group["problems"]:
+            for planner in planners:
+                reason = runner.applicable(planner, setups[problem])
+                if reason is None and planner.startswith("ompl.") and not has_ompl:
+                    reason = "the 'ompl' Python package is not installed (pip install ompl, the 'bench' extra)"
+                if reason:
+                    skipped[(problem, planner)] = reason
+                    continue
+                for budget in group["budgets"]:
+                    for seed in group["seeds"]:
+                        tasks.append(runner.Task(problem, planner, budget, seed))
+    tasks = list(dict.fromkeys(tasks))
+    if not tasks:
+        parser.error("nothing to run: every requested planner is skipped on these problems")
+    jobs = args.jobs or _cores()
+    out = os.path.abspath(args.out)
+    try:
+        os.makedirs(out, exist_ok=True)
+        runs_path = os.path.join(out, "runs.jsonl")
+        stream = open(runs_path, "w", encoding="utf-8")
+    except OSError as error:
+        print(f"robot_3r_bench: cannot write into {out}: {error.strerror}", file=sys.stderr)
+        return 1
+    if not has_ompl:
+        print("robot_3r_bench: 'ompl' is not installed: OMPL planners skipped (pip install ompl)", file=sys.stderr)
+    total_budget = sum(t.time_limit for t in tasks)
+    print(f"robot_3r_bench: {len(tasks)} runs ({len(specs)} problems), {total_budget:.0f} s of planning on "
+          f"{jobs} worker(s): about {total_budget / jobs / 60:.1f} min; writing {runs_path}", flush=True)
+
+    import json
+
+    from . import plots
+    from .records import write_jsonl
+
+    runner.register_setups(setups)
+    records = []
+    load_before = os.getloadavg()
+    started = time.perf_counter()
+
+    def keep(record):
+        records.append(record)
+        stream.write(json.dumps(record, allow_nan=False) + "\n")
+        stream.flush()  # a record on disk as soon as its run ends: nothing lost on Ctrl-C
+
+    try:
+        runner.run_tasks(tasks, jobs, keep, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        stream.close()
+        print(f"\nrobot_3r_bench: interrupted; {len(records)} finished runs are in {runs_path}", file=sys.stderr)
+        return 130
+    stream.close()
+    elapsed = time.perf_counter() - started
+    load_after = os.getloadavg()
+    # the runs finish out of order: write them back sorted, so files diff well
+    order = {t: i for i, t in enumerate(tasks)}
+    records.sort(key=lambda r: order.get(runner.Task(r["problem"], r["planner"], r["time_limit"], r["seed"]), 0))
+    write_jsonl(runs_path, records)
+
+    speed = []
+    for name, setup in setups.items():
+        if setup.spec.kind == "arm" and setup.spec.scene == "dense":
+            # 0.5 rad: our dense-scene steer range; 2.0 rad: about OMPL's default range (0.2 x extent)
+            speed = [dict(runner.checking_speed(setup, edge_length=length), problem=name) for length in (0.5, 2.0)]
+            break
+    header = _summary_header(args, tasks, jobs, elapsed, load_before, load_after, skipped, speed, records)
+    summary = plots.summary_markdown(records, header)
+    dense = [p for p in specs if p in DENSE or (specs[p].kind == "arm" and specs[p].scene == "dense")]
+    if dense:
+        summary += "\n## Ours vs OMPL's best planner (dense problems, same checker)\n\n" + plots.target_table(records, dense)
+    with open(os.path.join(out, "summary.md"), "w", encoding="utf-8") as handle:
+        handle.write(summary)
+    if not args.no_plots:
+        for problem in specs:
+            plots.plot_cost_vs_time(records, problem, os.path.join(out, f"cost_vs_time_{problem}.png"))
+    if args.export_ompl_log:
+        from .ompl_log import write_ompl_logs
+
+        try:
+            written = write_ompl_logs(records, args.export_ompl_log, total_time=elapsed)
+        except OSError as error:
+            print(f"robot_3r_bench: cannot write the OMPL log: {error}", file=sys.stderr)
+            return 1
+        print(f"robot_3r_bench: OMPL logs: {', '.join(map(str, written))}")
+    invalid = sum(1 for r in records if r["solved"] and not r["valid"])
+    print(f"robot_3r_bench: {len(records)} runs in {elapsed:.0f} s, {sum(r['valid'] for r in records)} solved "
+          f"with a valid path, {invalid} invalid paths; tables in {os.path.join(out, 'summary.md')}")
+    return 0
+
+
+def _summary_header(args, tasks, jobs, elapsed, load_before, load_after, skipped, speed, records) -> str:
+    import platform
+
+    lines = ["# robot_3r_bench summary", "",
+             f"{len(tasks)} runs on {jobs} worker process(es), {elapsed:.0f} s wall clock, "
+             f"{time.strftime('%Y-%m-%d %H:%M')}; python {platform.python_version()}"
+             + (f", ompl {records[0]['versions'].get('ompl')}" if records and records[0].get("versions", {}).get("ompl")
+                else ""),
+             f"load average (1 min) before/after: {load_before[0]:.1f} / {load_after[0]:.1f} "
+             "(timings are wall clock: other processes on the machine slow every planner alike)",
+             "",
+             "Command: `robot_3r_bench " + " ".join(sys.argv[1:] if args is not None else []) + "`", ""]
+    if speed:
+        lines += ["## Collision checking speed (configurations/s, one core, same edges both ways)", "",
+                  f"problem {speed[0]['problem']}, {speed[0]['edges']} random edges from valid states; the per-state "
+                  "path makes one valid(q) call per configuration (what a per-state validity checker does), "
+                  "the batched path one valid(Q) call per edge:", "",
+                  "| edge length rad | states per edge | batched edge check | per-state check | ratio |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {s['edge_length']:g} | {s['states_per_edge']:.1f} | {s['batched']:.0f} | {s['per_state']:.0f} | "
+                  f"{s['batched'] / s['per_state']:.1f} |" for s in speed]
+        lines.append("")
+    if skipped:
+        lines += ["## Skipped", ""]
+        lines += [f"- {planner} on {problem}: {reason}" for (problem, planner), reason in sorted(skipped.items())]
+        lines.append("")
+    lines += ["## Tables", "",
+              "solved = a path that passed the re-check at 10× finer resolution; invalid = a path that failed it "
+              "(in brackets: of those, paths that really touch an obstacle, re-checked with clearance 0; the rest "
+              "only dip under the clearance margin between the planner's checked states); "
+              "medians/quartiles over all seeds with unsolved = ∞ (— when fewer than half solved). "
+              "checks/s = collision checks ÷ run time."]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

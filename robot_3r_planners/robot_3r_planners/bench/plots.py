@@ -1,0 +1,196 @@
+"""Tables (summary.md) and plots (cost_vs_time_<problem>.png) from run records.
+
+Statistics over the seeds of one (problem, planner, time limit):
+
+* success = runs with a path that also passed the strict re-check (``valid``); invalid paths are
+  counted separately and never as solved;
+* medians and quartiles of time to first solution, first cost and best cost are taken over ALL
+  runs, an unsolved run counting as +inf (so a median is finite only if at least half the seeds
+  solved; "—" otherwise). That is stricter than Planner Arena, which drops the NULLs.
+"""
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .records import best_cost_at
+
+__all__ = ["group_runs", "quartiles", "summary_markdown", "plot_cost_vs_time", "target_table"]
+
+
+def group_runs(records: Sequence[dict]) -> Dict[tuple, List[dict]]:
+    """(problem, time_limit, planner) → records, in first-seen order."""
+    groups: Dict[tuple, List[dict]] = OrderedDict()
+    for record in records:
+        groups.setdefault((record["problem"], record["time_limit"], record["planner"]), []).append(record)
+    return groups
+
+
+def quartiles(values: Sequence[Optional[float]]) -> tuple:
+    """(q1, median, q3) with None/nan read as +inf (unsolved)."""
+    data = np.array([math.inf if v is None or (isinstance(v, float) and math.isnan(v)) else float(v) for v in values])
+    if data.size == 0:
+        return (math.inf, math.inf, math.inf)
+    # 'inverted_cdf' keeps the values real run values (no averaging with inf)
+    return tuple(float(np.quantile(data, q, method="inverted_cdf")) for q in (0.25, 0.5, 0.75))
+
+
+def _fmt(value: float, digits: int = 3) -> str:
+    return "—" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
+
+
+def _solved_values(runs, key):
+    return [r.get(key) if r.get("valid") else None for r in runs]
+
+
+def planner_stats(runs: Sequence[dict]) -> dict:
+    n = len(runs)
+    solved = sum(1 for r in runs if r.get("valid"))
+    invalid = sum(1 for r in runs if r.get("solved") and not r.get("valid"))
+    contact = sum(1 for r in runs if r.get("solved") and not r.get("valid") and r.get("contact_free_strict") is False)
+    first_t = quartiles(_solved_values(runs, "time_first_solution"))
+    first_c = quartiles(_solved_values(runs, "cost_first_solution"))
+    best_c = quartiles(_solved_values(runs, "best_cost"))
+
+    def median(key):  # None (not reported by the planner) is left out
+        values = [r[key] for r in runs if r.get(key) is not None]
+        return float(np.median(values)) if values else math.nan
+    checks_per_s = float(np.median([(r.get("collision_checks") or 0) / r["time"] for r in runs if r.get("time")]))
+    return dict(n=n, solved=solved, invalid=invalid, contact=contact, first_t=first_t, first_c=first_c, best_c=best_c,
+                iterations=median("iterations"), graph_states=median("graph_states"),
+                collision_checks=median("collision_checks"), checks_per_s=checks_per_s)
+
+
+def summary_markdown(records: Sequence[dict], header: str = "") -> str:
+    """The tables of summary.md: one per (problem, time limit), one row per planner."""
+    lines = [header] if header else []
+    by_problem: Dict[str, Dict[float, Dict[str, List[dict]]]] = OrderedDict()
+    for (problem, budget, planner), runs in group_runs(records).items():
+        by_problem.setdefault(problem, OrderedDict()).setdefault(budget, OrderedDict())[planner] = runs
+    for problem, budgets in by_problem.items():
+        any_run = next(iter(next(iter(budgets.values())).values()))[0]
+        best_known = any_run.get("best_known_cost")
+        lines.append(f"\n### {problem}\n")
+        lines.append(f"best-known cost: {_fmt(best_known, 4)}" + ("" if best_known else " (none stored)"))
+        for budget in sorted(budgets):
+            lines.append(f"\n**time limit {budget:g} s**\n")
+            lines.append("| planner | solved | invalid (contact) | t first s (q1–q3) | first cost | best cost (q1–q3) | "
+                         "best ÷ best-known | iterations | graph states | collision checks | checks/s |")
+            lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
+            for planner, runs in budgets[budget].items():
+                s = planner_stats(runs)
+                ratio = (_fmt(s["best_c"][1] / best_known, 3) if best_known and math.isfinite(s["best_c"][1])
+                         else "—")
+                lines.append(
+                    f"| {planner} | {s['solved']}/{s['n']} | {s['invalid']} ({s['contact']}) | "
+                    f"{_fmt(s['first_t'][1])} ({_fmt(s['first_t'][0])}–{_fmt(s['first_t'][2])}) | "
+                    f"{_fmt(s['first_c'][1])} | {_fmt(s['best_c'][1])} ({_fmt(s['best_c'][0])}–{_fmt(s['best_c'][2])}) | "
+                    f"{ratio} | {_fmt(s['iterations'], 0)} | {_fmt(s['graph_states'], 0)} | {_fmt(s['collision_checks'], 0)} | "
+                    f"{s['checks_per_s']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def target_table(records: Sequence[dict], problems: Sequence[str]) -> str:
+    """Ours vs OMPL's best planner per (problem, budget): median best costs and their ratio.
+
+    "ours" = the better of ours.RRTstar / ours.InformedRRTstar / ours.PRMstar by median best cost;
+    "OMPL best" = the best OMPL planner with the same (our) checker, over both checker modes.
+    """
+    groups = group_runs(records)
+    lines = ["| problem | time limit s | ours best planner | solved | median best cost | ÷ best-known | "
+             "OMPL best planner | solved | median best cost | ours ÷ OMPL |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    keys = sorted({(p, b) for p, b, _ in groups if p in problems}, key=lambda k: (problems.index(k[0]), k[1]))
+    for problem, budget in keys:
+        entries = {planner: planner_stats(runs) for (p, b, planner), runs in groups.items()
+                   if p == problem and b == budget}
+        best_known = next(r for (p, b, _), runs in groups.items() if p == problem for r in runs).get("best_known_cost")
+
+        def pick(prefix):
+            candidates = [(s["best_c"][1], -s["solved"], name) for name, s in entries.items()
+                          if name.startswith(prefix) and name != "ours.RRT"]
+            return min(candidates) if candidates else None
+
+        ours, ompl = pick("ours."), pick("ompl.")
+        if ours is None:
+            continue
+        ours_s = entries[ours[2]]
+        row = [problem, f"{budget:g}", ours[2], f"{ours_s['solved']}/{ours_s['n']}", _fmt(ours[0]),
+               _fmt(ours[0] / best_known) if best_known and math.isfinite(ours[0]) else "—"]
+        if ompl is not None:
+            ompl_s = entries[ompl[2]]
+            ratio = _fmt(ours[0] / ompl[0]) if math.isfinite(ours[0]) and math.isfinite(ompl[0]) else "—"
+            row += [ompl[2], f"{ompl_s['solved']}/{ompl_s['n']}", _fmt(ompl[0]), ratio]
+        else:
+            row += ["—", "—", "—", "—"]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_cost_vs_time(records: Sequence[dict], problem: str, path, dpi: int = 80) -> Optional[Path]:
+    """Median and quartiles of the best cost over time per planner (top), success rate over time (bottom).
+
+    Uses the runs of the largest time limit of the problem. Returns the file, or None without runs.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = [r for r in records if r["problem"] == problem]
+    if not runs:
+        return None
+    budget = max(r["time_limit"] for r in runs)
+    runs = [r for r in runs if r["time_limit"] == budget]
+    planners = list(OrderedDict.fromkeys(r["planner"] for r in runs))
+    times = np.geomspace(min(1e-3, budget / 100), budget, 160)
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.4), sharex=True,
+                                         gridspec_kw={"height_ratios": [2.2, 1]})
+    palette = plt.get_cmap("tab10")
+    # one colour per algorithm: OMPL's two checker variants share it (dashed: edge, dotted: state)
+    bases = list(OrderedDict.fromkeys(name.split("/")[0] for name in planners))
+    best_known = runs[0].get("best_known_cost")
+    highest = 0.0
+    for index, planner in enumerate(planners):
+        mine = [r for r in runs if r["planner"] == planner]
+        costs = np.array([[best_cost_at(r["progress"], t) if r.get("valid") else math.inf for t in times]
+                          for r in mine])
+        q1, q2, q3 = (np.quantile(costs, q, axis=0, method="inverted_cdf") for q in (0.25, 0.5, 0.75))
+        style = "-" if planner.startswith("ours.") else ("--" if planner.endswith("/edge") else ":")
+        colour = palette(bases.index(planner.split("/")[0]) % 10)
+        shown = np.isfinite(q2)
+        if shown.any():
+            highest = max(highest, float(np.max(q2[shown])))
+            top.plot(times[shown], q2[shown], style, color=colour, label=planner, linewidth=1.6)
+            band = np.isfinite(q3)
+            top.fill_between(times[band], q1[band], q3[band], color=colour, alpha=0.12, linewidth=0)
+        else:
+            top.plot([], [], style, color=colour, label=f"{planner} (median unsolved)")
+        success = np.mean(np.isfinite(costs), axis=0)
+        bottom.plot(times, 100 * success, style, color=colour, linewidth=1.4)
+    if best_known:
+        top.axhline(best_known, color="black", linewidth=0.8, alpha=0.6)
+        top.text(times[0], best_known, " best known", va="bottom", fontsize=7)
+        if highest > 0:  # a far-off first path must not squash the interesting range
+            top.set_ylim(0.98 * best_known, min(highest * 1.02, 1.6 * best_known))
+    top.set_ylabel("best cost (rad), median & IQR")
+    top.set_title(f"{problem}: {len(runs) // max(1, len(planners))} seeds, time limit {budget:g} s\n"
+                  "solid: ours; dashed: OMPL + our batched edge check; dotted: OMPL + our per-state check",
+                  fontsize=8)
+    top.grid(True, alpha=0.3)
+    top.legend(fontsize=6.5, loc="center left", bbox_to_anchor=(1.01, 0.4))
+    bottom.set_xscale("log")
+    bottom.set_xlabel("time (s)")
+    bottom.set_ylabel("solved (%)")
+    bottom.set_ylim(-5, 105)
+    bottom.grid(True, alpha=0.3)
+    figure.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=dpi)
+    plt.close(figure)
+    return path

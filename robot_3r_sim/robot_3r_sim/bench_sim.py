@@ -1,0 +1,172 @@
+"""Benchmark of the kinematic simulator over real DDS (run via ``scripts/bench_sim``).
+
+Starts ``robot_3r_sim`` as its own process on a private ROS domain and measures, from a client
+process (this one):
+
+1. the /joint_states rate over ``--duration`` seconds, from the message stamps and from the
+   arrival times, as a ratio to the configured ``publish_rate`` (target: within 2 %);
+2. the action round trip for ``--goals`` short goals: goal sent → goal accepted, and last point
+   time (trajectory start + last time_from_start, the start read from the feedback) → result
+   received. The simulator's clock is the system clock, so both ends share one time base.
+
+Prints a small table; nothing is asserted (tests never assert timings).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="bench_sim",
+        description="Measure robot_3r_sim: /joint_states rate and FollowJointTrajectory latency.",
+        epilog="example:\n  scripts/bench_sim --duration 10 --goals 20",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=10.0, help="seconds of /joint_states to count "
+                   "(default 10)")
+    p.add_argument("--goals", type=int, default=10, help="number of goals to time (default 10)")
+    p.add_argument("--rate", type=float, default=100.0, help="publish_rate given to the simulator "
+                   "(default 100)")
+    p.add_argument("--domain-id", type=int, default=None,
+                   help="ROS_DOMAIN_ID to use (default: 1 + pid %% 100, i.e. a private one)")
+    return p
+
+
+def _percentiles(values_ms) -> str:
+    a = np.asarray(values_ms, float)
+    return (f"median {np.median(a):7.2f} ms   p90 {np.percentile(a, 90):7.2f} ms   "
+            f"max {a.max():7.2f} ms   (n={a.size})")
+
+
+def main(args=None) -> int:
+    opts = _parser().parse_args(args)
+    if opts.duration <= 0 or opts.goals < 1 or opts.rate <= 0:
+        _parser().error("--duration and --rate must be > 0 and --goals >= 1")
+    domain = opts.domain_id if opts.domain_id is not None else 1 + os.getpid() % 100
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+    import rclpy
+    from control_msgs.action import FollowJointTrajectory
+    from rclpy.action import ActionClient
+    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from .conversions import duration_to_ns, time_to_ns, trajectory_to_msg
+
+    exe = os.path.join(os.path.dirname(sys.executable), "robot_3r_sim")
+    argv = [exe] if os.path.exists(exe) else [sys.executable, "-P", "-m", "robot_3r_sim.sim_node"]
+    sim = subprocess.Popen(argv + ["--ros-args", "-p", f"publish_rate:={opts.rate}"],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    ready = threading.Event()
+
+    def read():
+        for line in sim.stdout:
+            lines.append(line.rstrip())
+            if "robot_3r_sim ready" in line:
+                ready.set()
+
+    threading.Thread(target=read, daemon=True).start()
+    rclpy.init()
+    node = Node("bench_sim_client")
+    stamps, arrivals = [], []
+    lock = threading.Lock()
+
+    def on_state(msg):
+        with lock:
+            stamps.append(time_to_ns(msg.header.stamp))
+            arrivals.append(time.time_ns())
+            latest[0] = msg
+
+    latest = [None]
+    node.create_subscription(JointState, "/joint_states", on_state, 100)
+    client = ActionClient(node, FollowJointTrajectory,
+                          "/threedofbot_joint_trajectory_controller/follow_joint_trajectory")
+    executor = MultiThreadedExecutor(num_threads=3)
+    executor.add_node(node)
+    spin = threading.Thread(target=executor.spin, daemon=True)
+    spin.start()
+    try:
+        if not ready.wait(30):
+            print("bench_sim: robot_3r_sim did not start:\n" + "\n".join(lines), file=sys.stderr)
+            return 1
+        if not client.wait_for_server(timeout_sec=30):
+            print("bench_sim: action server not found", file=sys.stderr)
+            return 1
+        while latest[0] is None:
+            time.sleep(0.05)
+        # 1. rate
+        with lock:
+            stamps.clear()
+            arrivals.clear()
+        time.sleep(opts.duration)  # the benchmark's measuring window
+        with lock:
+            s = np.array(stamps, np.int64)
+            r = np.array(arrivals, np.int64)
+        by_stamp = (len(s) - 1) / ((s[-1] - s[0]) * 1e-9)
+        by_arrival = (len(r) - 1) / ((r[-1] - r[0]) * 1e-9)
+        gaps = np.diff(s) * 1e-6
+        print(f"robot_3r_sim benchmark (ROS_DOMAIN_ID={domain}, publish_rate {opts.rate:g} Hz)")
+        print(f"/joint_states over {opts.duration:g} s: {len(s)} messages")
+        print(f"  rate from stamps   {by_stamp:8.3f} Hz   ratio {by_stamp / opts.rate:.4f}")
+        print(f"  rate from arrivals {by_arrival:8.3f} Hz   ratio {by_arrival / opts.rate:.4f}")
+        print(f"  stamp gaps: median {np.median(gaps):.2f} ms, max {gaps.max():.2f} ms")
+        # 2. action latency
+        accept_ms, result_ms = [], []
+        names = ["joint1", "joint2", "joint3"]
+        for k in range(opts.goals):
+            q = np.array(latest[0].position)
+            step = np.array([0.1, -0.1, 0.05]) * (1 if k % 2 == 0 else -1)
+            msg = trajectory_to_msg(names, [0.3], [q + step], [[0.0, 0.0, 0.0]])
+            feedback = []
+            goal = FollowJointTrajectory.Goal(trajectory=msg)
+            done = threading.Event()
+            sent = time.time_ns()
+            future = client.send_goal_async(goal, feedback_callback=feedback.append)
+            future.add_done_callback(lambda _: done.set())
+            done.wait(10)
+            accepted = time.time_ns()
+            handle = future.result()
+            if not handle.accepted:
+                print(f"bench_sim: goal {k} rejected: " + "\n".join(lines[-3:]), file=sys.stderr)
+                return 1
+            accept_ms.append((accepted - sent) * 1e-6)
+            got = threading.Event()
+            rfuture = handle.get_result_async()
+            rfuture.add_done_callback(lambda _: got.set())
+            got.wait(10)
+            arrived = time.time_ns()
+            if not feedback:
+                continue  # too short for a feedback message: no start time to measure against
+            fb = feedback[0].feedback
+            start = time_to_ns(fb.header.stamp) - duration_to_ns(fb.desired.time_from_start)
+            last_point = start + duration_to_ns(msg.points[-1].time_from_start)
+            result_ms.append((arrived - last_point) * 1e-6)
+        print(f"FollowJointTrajectory, {opts.goals} goals of 0.3 s:")
+        print(f"  goal sent -> accepted:       {_percentiles(accept_ms)}")
+        if result_ms:
+            print(f"  last point time -> result:   {_percentiles(result_ms)}")
+        return 0
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        sim.send_signal(2)
+        try:
+            sim.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            sim.kill()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,233 @@
+"""robot_3r_bench: a tiny real run (records, summary, plots, OMPL log), the path re-check, bad input.
+
+The OMPL parts need the optional ``ompl`` package (the ``bench`` extra); without it they are skipped
+with that reason and everything about our own planners still runs. No timing is asserted.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+
+import numpy as np
+import pytest
+
+from robot_3r_planners.bench import runner
+from robot_3r_planners.bench.ompl_log import RUN_PROPERTIES, read_log, write_ompl_logs
+from robot_3r_planners.bench.records import RECORD_FIELDS, read_jsonl
+from rosutil import run
+
+HAS_OMPL = importlib.util.find_spec("ompl") is not None
+OMPL_REASON = "the optional 'ompl' package (pip install ompl, extra 'bench') is not installed"
+
+# a user problem: the dense scene, a goal outside the post ring whose straight line is blocked
+USER_PROBLEM = """\
+name: my_dense
+description: "test problem: dense scene, straight line blocked"
+scene: dense
+start: [0.0, 0.0, 0.0]
+goal: [-1.5, "pi/2 - 0.0708", 0.0]
+clearance: 0.1
+resolution: 0.1
+best_known_cost: 2.33
+settings:
+  rrt_star: {expand_dist: 0.5, radius_rule: gamma, use_goal_biased_sampling: true,
+             goal_sample_rate: 0.1, goal_noise_sigma: 0.05}
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    problem = out / "my_dense.yaml"
+    problem.write_text(USER_PROBLEM)
+    planners = ["ours.InformedRRTstar", "ours.RRT"] + (["ompl.RRTConnect/edge"] if HAS_OMPL else [])
+    completed = run(["robot_3r_bench", "--problem", str(problem), "--planners", *planners, "--budgets", "0.3",
+                     "--seeds", "2", "--jobs", "2", "--out", str(out), "--export-ompl-log", str(out / "my.log"),
+                     "--no-progress"], timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    return out, planners, completed
+
+
+def test_tiny_run_writes_one_record_per_run_with_the_schema(tiny_run):
+    out, planners, _ = tiny_run
+    records = read_jsonl(out / "runs.jsonl")
+    assert sorted((r["planner"], r["seed"]) for r in records) == sorted((p, s) for p in planners for s in (0, 1))
+    for record in records:
+        assert set(RECORD_FIELDS) <= set(record), set(RECORD_FIELDS) - set(record)
+        assert record["problem"] == "my_dense" and record["time_limit"] == 0.3
+        assert record["best_known_cost"] == 2.33
+        assert record["collision_checks"] > 0
+        assert record["status"] in ("Exact solution", "Timeout", "Approximate solution")
+        assert record["solved"] == (record["status"] == "Exact solution")
+        times = [t for t, _ in record["progress"]]
+        costs = [c for _, c in record["progress"]]
+        assert times == sorted(times)
+        assert all(a >= b - 1e-12 for a, b in zip(costs, costs[1:])), "best cost increased"
+        if record["solved"]:
+            path = np.array(record["path"])
+            assert path.shape[1] == 3
+            assert np.allclose(path[0], [0, 0, 0]) and np.allclose(path[-1], [-1.5, math.pi / 2 - 0.0708, 0.0])
+            length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+            assert record["solution_length"] == pytest.approx(length, rel=1e-5)
+            assert record["best_cost"] == pytest.approx(length, rel=1e-5)
+            assert record["best_cost"] <= record["cost_first_solution"] + 1e-9
+            assert record["solution_segments"] == len(path) - 1
+            assert record["valid"] == record["correct_solution_strict"]
+            # the straight line is blocked here, so a solution is longer than it
+            assert record["best_cost"] > 2.12
+        else:
+            assert record["path"] is None and record["best_cost"] is None and not record["valid"]
+
+
+def test_tiny_run_summary_and_plot(tiny_run):
+    out, planners, _ = tiny_run
+    summary = (out / "summary.md").read_text()
+    assert "### my_dense" in summary and "**time limit 0.3 s**" in summary
+    for planner in planners:
+        assert f"| {planner} | " in summary
+    assert "configurations/s" in summary  # the batched vs per-state checking ratio
+    png = out / "cost_vs_time_my_dense.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_ompl_log_export_parses(tiny_run):
+    out, planners, _ = tiny_run
+    log = read_log(out / "my.log")
+    assert log["experiment"] == "my_dense_0.3s" and log["time_limit"] == 0.3
+    assert log["enums"]["status"][6] == "Exact solution"
+    assert list(log["planners"]) == planners
+    records = read_jsonl(out / "runs.jsonl")
+    for name, planner in log["planners"].items():
+        assert [p for p, _ in planner["properties"]] == [label.replace(" ", "_") for _, label, _ in RUN_PROPERTIES]
+        assert len(planner["runs"]) == 2 and len(planner["progress"]) == 2
+        column = {p: i for i, (p, _) in enumerate(planner["properties"])}
+        mine = sorted((r for r in records if r["planner"] == name), key=lambda r: r["seed"])
+        for run_values, record, progress in zip(planner["runs"], mine, planner["progress"]):
+            assert run_values[column["solved"]] == float(record["solved"])
+            assert run_values[column["seed"]] == record["seed"]
+            if record["solved"]:
+                assert run_values[column["solution_length"]] == pytest.approx(record["solution_length"])
+                assert progress[-1][1] == pytest.approx(record["best_cost"])
+            else:
+                assert run_values[column["solution_length"]] is None  # NULL, as the statistics script reads it
+
+
+def test_ompl_log_one_file_per_experiment(tmp_path, tiny_run):
+    out, _, _ = tiny_run
+    records = read_jsonl(out / "runs.jsonl")
+    other = [dict(r, time_limit=1.0) for r in records]
+    written = write_ompl_logs(records + other, tmp_path / "all.log")
+    assert sorted(p.name for p in written) == ["all_my_dense_0.3s.log", "all_my_dense_1s.log"]
+    assert read_log(written[1])["time_limit"] == 1.0
+
+
+@pytest.mark.skipif(not HAS_OMPL, reason=OMPL_REASON)
+def test_ompl_planner_used_our_checker(tiny_run):
+    out, _, _ = tiny_run
+    for record in read_jsonl(out / "runs.jsonl"):
+        if record["planner"] == "ompl.RRTConnect/edge":
+            assert record["library"] == "ompl" and record["checker"] == "edge"
+            assert record["collision_checks"] > 0  # every check went through our ArmCollisionChecker
+            assert record["ompl_seed"] == record["seed"] + 1
+            assert record["settings"]["checker"] == "edge"
+
+
+def test_recheck_detects_a_colliding_path():
+    setup = runner.build_setup(runner.load_problem("dense_g1"))
+    start, goal = setup.problem.start, setup.problem.goal
+    # the straight line start → goal is blocked by a post
+    ok, reason = setup.recheck(np.vstack([start, goal]))
+    assert not ok and reason == "edge 0 -> 1 collides"
+    # ... and really touches a post (the re-check with clearance 0 fails too)
+    ok, reason = setup.recheck(np.vstack([start, goal]), contact=True)
+    assert ok is False and reason == "edge 0 -> 1 collides"
+    # a waypoint inside an obstacle (the first blocked state on the straight line)
+    blocked = next(q for q in np.linspace(start, goal, 60) if not setup.primitives.is_valid(q))
+    ok, reason = setup.recheck(np.vstack([start, blocked, goal]))
+    assert not ok and reason == "waypoint 1 is in collision"
+    # a path that does not end at the goal
+    ok, reason = setup.recheck(np.vstack([start, start + 0.05]))
+    assert not ok and "not at the goal" in reason
+
+
+#: a PRM* path of a long dense_g3 run: free when checked every 0.1 rad (the planner's resolution), but
+#: its edge 4 -> 5 comes closer than the 0.1 m margin to a post between those checked states
+GRAZING_G3_PATH = [[0.0, 0.0, 0.0], [-1.7807, -0.536, -0.2309], [-2.13, -0.6336, -0.2981], [-2.6394, -0.7464, -0.3189],
+                   [-2.7223, -0.7521, -0.3149], [-2.844, -1.0046, -0.3279], [-3.0, -1.25, -0.5]]
+
+
+def test_recheck_at_10x_finer_resolution_catches_what_the_planner_resolution_misses():
+    setup = runner.build_setup(runner.load_problem("dense_g3"))
+    path = np.array(GRAZING_G3_PATH)
+    assert setup.recheck(path, fine=False) == (True, "")
+    assert setup.recheck(path, fine=True) == (False, "edge 4 -> 5 collides")
+
+
+def test_recheck_accepts_a_planned_path_and_run_task_records_it():
+    setup = runner.build_setup(runner.load_problem("lab_p1"))
+    record = runner.run_task(runner.Task("lab_p1", "ours.RRTstar", 0.2, 3), setup)
+    assert record["solved"] and record["valid"] and record["correct_solution"] and record["correct_solution_strict"]
+    assert record["best_cost"] == pytest.approx(2.1497, abs=1e-4)  # the straight line is free on P1
+    assert setup.recheck(np.array(record["path"]))[0]
+    json.dumps(record, allow_nan=False)  # JSON-safe
+
+
+def test_problem_files_and_planner_names():
+    shipped = runner.builtin_problems()
+    assert {"lab_p1", "lab_p1_manual_goal", "dense_g1", "dense_g2", "dense_g3"} <= set(shipped)
+    for name in ("dense_g1", "dense_g2", "dense_g3"):
+        setup = runner.build_setup(runner.load_problem(name))
+        assert not setup.primitives.is_motion_valid(setup.problem.start, setup.problem.goal)
+        assert setup.spec.best_known_cost is not None and setup.spec.best_known_cost > \
+            setup.primitives.distance(setup.problem.start, setup.problem.goal)
+    manual = runner.load_problem("lab_p1_manual_goal")
+    assert manual.goal == [1.51, 0.61, 1.41]
+    assert runner.expand_planner_names(["ompl.BITstar"]) == ["ompl.BITstar/state", "ompl.BITstar/edge"]
+    with pytest.raises(ValueError, match="unknown planner"):
+        runner.expand_planner_names(["RRTfoo"])
+
+
+def _main_exit(argv, capsys):
+    """Run the CLI in this process (argparse errors raise SystemExit); returns (code, stderr lines)."""
+    from robot_3r_planners.bench.cli import main
+
+    with pytest.raises(SystemExit) as raised:
+        main(argv)
+    return raised.value.code, capsys.readouterr().err.strip().splitlines()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--budgets", "-1"], "must be a positive number of seconds"),
+    (["--seeds", "zero"], "not an integer"),
+    (["--planners", "ours.Dijkstra"], "unknown planner 'ours.Dijkstra'"),
+    (["--planners", "ompl.RRTstar/grid"], "unknown OMPL checker mode 'grid'"),
+    (["--problems", "nope"], "unknown problem 'nope'"),
+    (["--problem", "/nonexistent/p.yaml"], "unknown problem '/nonexistent/p.yaml'"),
+    (["--frobnicate"], "unrecognized arguments: --frobnicate"),
+])
+def test_bad_flags_are_one_line_and_exit_2(argv, message, tmp_path, capsys):
+    code, lines = _main_exit(["--out", str(tmp_path), *argv], capsys)
+    assert code == 2
+    assert len(lines) == 1 and message in lines[0], lines
+
+
+def test_bad_flags_from_the_console_script(tmp_path):
+    completed = run(["robot_3r_bench", "--out", str(tmp_path), "--budgets", "0"], timeout=60)
+    assert completed.returncode == 2
+    assert completed.stderr.strip() == ("robot_3r_bench: error: argument --budgets: must be a positive number of "
+                                        "seconds, got '0' (see --help)")
+
+
+def test_bad_problem_file_is_one_line(tmp_path, capsys):
+    problem = tmp_path / "bad.yaml"
+    problem.write_text(USER_PROBLEM.replace('goal: [-1.5, "pi/2 - 0.0708", 0.0]', "goal: [0.0, 0.0, 3.5]"))
+    code, lines = _main_exit(["--problem", str(problem), "--planners", "ours.RRT", "--out", str(tmp_path)], capsys)
+    assert code == 2 and len(lines) == 1
+    assert "bad.yaml" in lines[0] and "goal [0.0, 0.0, 3.5] is invalid" in lines[0]
+    problem.write_text(USER_PROBLEM.replace("resolution: 0.1", "resolution: 0.1\nspeed: fast"))
+    code, lines = _main_exit(["--problem", str(problem), "--out", str(tmp_path)], capsys)
+    assert code == 2 and len(lines) == 1 and "unknown key(s) speed" in lines[0]
+    problem.write_text("goal: [1, 2\n")
+    code, lines = _main_exit(["--problem", str(problem), "--out", str(tmp_path)], capsys)
+    assert code == 2 and len(lines) == 1 and "cannot read the problem" in lines[0]

@@ -1,0 +1,72 @@
+"""scripts/demo: the README's first command."""
+import re
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from robot_3r_sim import render
+from rosutil import run
+
+
+def demo(repo_root, *args, timeout=60):
+    return run(["bash", str(repo_root / "scripts" / "demo"), *args], timeout=timeout, cwd=str(repo_root))
+
+
+def test_help_explains_the_flags_with_examples(repo_root):
+    result = demo(repo_root, "--help")
+    assert result.returncode == 0
+    for flag in ("--dense", "--goal", "--seed", "--out"):
+        assert flag in result.stdout
+    assert "scripts/demo --goal" in result.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--goal", "a", "b", "c"], "--goal: invalid angle expression 'a'"),
+    (["--goal", "__import__('os')", "0", "0"], "--goal: invalid angle expression"),
+    (["--goal", "1", "2"], "--goal: expected 3 arguments"),
+    (["--goal", "4", "0", "0"], "goal [4.0, 0.0, 0.0] is outside the joint limits"),
+    (["--goal", "1.5093", "0.6072", "1.4052", "--dense"],
+     "goal [1.5093, 0.6072, 1.4052] is not valid in the dense scene: link3 is 0.022 m inside obstacle 4"),
+    (["--seed", "-1"], "--seed must be >= 0"),
+    (["--frobnicate"], "unrecognized arguments: --frobnicate"),
+])
+def test_bad_input_is_one_line_and_exit_2(repo_root, tmp_path, args, message):
+    result = demo(repo_root, *args, "--out", str(tmp_path))
+    assert result.returncode == 2, result.stdout + result.stderr
+    error_lines = [line for line in result.stderr.splitlines() if "error:" in line]
+    assert len(error_lines) == 1 and message in error_lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "demo.mcap").exists()
+
+
+def test_negative_angle_expressions_need_no_quoting(repo_root, tmp_path):
+    # -pi/2 would be an unknown option to argparse; the demo shields it. Out of the dense ring's
+    # free space, so it stops at the goal check without starting any node.
+    result = demo(repo_root, "--goal", "-pi/2", "-pi", "0", "--dense", "--out", str(tmp_path))
+    assert result.returncode == 2
+    assert "goal [-1.5708, -3.1416, 0.0]" in result.stderr
+
+
+@pytest.mark.slow
+def test_demo_plans_executes_records_and_draws(repo_root, tmp_path):
+    result = demo(repo_root, "--out", str(tmp_path), "--seed", "42", "--max-frames", "20", timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    out = result.stdout
+    assert "planner:          informed_rrts_planner (Informed RRT*, seed 42)" in out
+    cost = float(re.search(r"path cost: +([0-9.]+) rad", out).group(1))
+    waypoints = int(re.search(r"waypoints: +(\d+)", out).group(1))
+    assert re.search(r"planning time: +[0-9.]+ s \(10 attempts\)", out)
+    assert "execution:        Goal successfully reached!" in out
+    assert re.search(r"final joint error: 0\.00e\+00 rad|final joint error: [0-9.]+e-(0[7-9]|[1-9][0-9]) rad", out)
+    assert re.search(r"wall time: +[0-9.]+ s", out)
+    for name in ("demo.mcap", "demo.png", "demo.gif"):
+        assert (tmp_path / name).stat().st_size > 1000
+    assert (tmp_path / "demo.mp4").exists() == render.ffmpeg_available()
+    recording = render.load_recording(tmp_path / "demo.mcap")
+    assert recording.planned_path.shape == (waypoints, 3)
+    segment_lengths = np.linalg.norm(np.diff(recording.planned_path, axis=0), axis=1)
+    assert segment_lengths.sum() == pytest.approx(cost, abs=1e-3)
+    np.testing.assert_allclose(recording.end, [1.5093, 0.6072, 1.4052], atol=1e-6)  # arm_ready
+    assert len(recording.obstacles) == 2
+    assert Image.open(tmp_path / "demo.gif").n_frames == 20
