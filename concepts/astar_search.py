@@ -51,8 +51,8 @@ def build_parser():
                         help="start cell indices (default 20 50)")
     parser.add_argument("--goal_idxs", type=int, nargs=2, default=[78, 50], metavar=("I", "J"),
                         help="goal cell indices (default 78 50)")
-    parser.add_argument("--M", type=lab2r.int_at_least(2), default=lab2r.M_GRID,
-                        help="grid cells per joint (default 100)")
+    parser.add_argument("--M", type=lab2r.int_at_least(2, 1000), default=lab2r.M_GRID,
+                        help="grid cells per joint, 2..1000 (default 100)")
     lab2r.add_obstacle_flags(parser, lab2r.RECT_OBS_ASTAR)
     parser.add_argument("--connectivity", type=int, choices=(4, 8), default=4,
                         help="4: moves along one joint, cost 1, Manhattan heuristic (the manual's); "

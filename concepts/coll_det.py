@@ -36,7 +36,7 @@ def build_parser():
     lab2r.add_arm_flags(parser)
     parser.add_argument("--config", type=angle_type, nargs=2, default=[np.pi / 6, np.pi / 4],
                         metavar=("THETA1", "THETA2"), help="configuration to check in rad (default np.pi/6 np.pi/4)")
-    parser.add_argument("--M", type=lab2r.int_at_least(2), default=lab2r.M_GRID,
+    parser.add_argument("--M", type=lab2r.int_at_least(2, 100000), default=lab2r.M_GRID,
                         help="samples per joint for the --remediate scan (default 100)")
     lab2r.add_obstacle_flags(parser, lab2r.RECT_OBS)
     lab2r.bool_flag(parser, "--verbose", True, "also print each link's distance and the margin used")

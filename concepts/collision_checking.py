@@ -55,11 +55,7 @@ def plot_poses(robot, obstacles, poses, hits, filename, title, show=False):
     ax.plot([], [], "s", color="tab:green", label="free")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    saved = cs460.save_figure(fig, filename)
-    if show:
-        plt.show()
-    plt.close(fig)
-    return saved
+    return cs460.finish_figure(fig, filename, show)
 
 
 def main(argv=None) -> int:
@@ -76,7 +72,7 @@ def main(argv=None) -> int:
     cs460.add_flag(parser, "map", nargs="+", default=None, metavar="FILE",
                    help="map file(s) (default: the shipped Env1.txt..Env5.txt)")
     cs460.add_flag(parser, "num_poses", type=cs460.positive_int, default=10, metavar="N", help="poses per run (default 10)")
-    cs460.add_flag(parser, "seed", type=int, default=0, help="seed of the random poses (default 0)")
+    cs460.add_flag(parser, "seed", type=cs460.nonnegative_int, default=0, help="seed of the random poses (default 0)")
     cs460.add_flag(parser, "show", action="store_true", help="also open the figures in windows")
     args = parser.parse_args(cs460.normalise_argv(argv))
     cs460.use_backend(args.show)

@@ -136,9 +136,7 @@ def bar_plot(rows, filename: str, planners, envs) -> str:
             ax.set_ylim(0, 1.05)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    saved = cs460.save_figure(fig, filename)
-    plt.close(fig)
-    return saved
+    return cs460.finish_figure(fig, filename)
 
 
 def main(argv=None) -> int:
@@ -152,7 +150,7 @@ def main(argv=None) -> int:
         "  python compare_planners.py --trials 3 --envs 2 4 --planners rrt rrt_star --csv small.csv",
     )
     cs460.add_flag(parser, "trials", type=cs460.positive_int, default=10, metavar="N", help="trials per planner and problem (default 10)")
-    cs460.add_flag(parser, "seed", type=int, default=0, help="seed of the first trial; trial i uses seed + i (default 0)")
+    cs460.add_flag(parser, "seed", type=cs460.nonnegative_int, default=0, help="seed of the first trial; trial i uses seed + i (default 0)")
     cs460.add_flag(parser, "planners", nargs="+", choices=PLANNERS, default=list(PLANNERS), help="planners to run (default all)")
     cs460.add_flag(parser, "envs", nargs="+", type=int, choices=range(1, 6), default=[1, 2, 3, 4, 5], metavar="K",
                    help="comparison problems to run, by environment number 1..5 (default all)")

@@ -34,8 +34,8 @@ def build_parser():
     parser.add_argument("--thetas", type=angle_type, nargs=2, default=[np.pi / 6, np.pi / 4],
                         metavar=("THETA1", "THETA2"),
                         help="configuration to draw and mark, rad (default np.pi/6 np.pi/4)")
-    parser.add_argument("--M", type=lab2r.int_at_least(2), default=lab2r.M_GRID,
-                        help="grid resolution: configurations per joint (default 100)")
+    parser.add_argument("--M", type=lab2r.int_at_least(2, 2000), default=lab2r.M_GRID,
+                        help="grid resolution: configurations per joint, 2..2000 (default 100)")
     lab2r.add_obstacle_flags(parser, lab2r.RECT_OBS)
     lab2r.add_figure_flags(parser, save_default=True, show_default=True)
     return parser

@@ -811,6 +811,17 @@ def positive_int(text: str) -> int:
     return value
 
 
+def nonnegative_int(text: str) -> int:
+    """Seeds and counts where 0 is meaningful (numpy's generators reject negative seeds)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
 def probability(text: str) -> float:
     try:
         value = float(text)
@@ -834,7 +845,7 @@ def add_problem_flags(parser, robots=ROBOT_NAMES, goal_rad: float | None = 0.1):
     if goal_rad is not None:
         add_flag(parser, "goal_rad", type=non_negative_float, default=goal_rad, metavar="R",
                  help=f"goal radius in the robot's metric (default {goal_rad})")
-    add_flag(parser, "seed", type=int, default=0, help="seed of the random generator (default 0)")
+    add_flag(parser, "seed", type=nonnegative_int, default=0, help="seed of the random generator (default 0)")
     add_flag(parser, "resolution", type=positive_float, default=None, metavar="RES",
              help="edge collision-check resolution in metric units (default: freeBody/car 0.05, arm 0.02)")
     add_output_flags(parser)
@@ -944,6 +955,18 @@ def save_figure(fig, filename: str) -> str:
     path = Path(filename).resolve()
     fig.savefig(path, dpi=100)
     return str(path)
+
+
+def finish_figure(fig, filename: str | None, show: bool = False) -> str | None:
+    """Save ``fig`` (when ``filename`` is given), open it in a window when ``show``, then close it so
+    that long runs do not pile up figures.  Returns the absolute file name, or None when not saved."""
+    import matplotlib.pyplot as plt
+
+    saved = save_figure(fig, filename) if filename else None
+    if show:
+        plt.show()
+    plt.close(fig)
+    return saved
 
 
 def animate_path(robot: Robot, obstacles, path, filename: str, max_frames: int = 60, title: str = "",
@@ -1234,11 +1257,7 @@ def plot_search(setup: Setup, edges, path, filename: str, title: str, nodes=None
         draw_robot(ax, robot, setup.problem.start, color="tab:purple", alpha=0.9)
         draw_robot(ax, robot, setup.problem.goal, color="tab:orange", alpha=0.9)
     fig.tight_layout()
-    saved = save_figure(fig, filename)
-    if show:
-        plt.show()
-    plt.close(fig)
-    return saved
+    return finish_figure(fig, filename, show)
 
 
 def tree_edges(tree) -> np.ndarray:

@@ -60,14 +60,14 @@ def build_parser():
                         help="longest tree edge a steer step makes, rad (default 0.3)")
     parser.add_argument("--path_resolution", type=lab2r.positive_float, default=0.1,
                         help="edges are collision-checked every this many rad (default 0.1)")
-    parser.add_argument("--max_iter", type=lab2r.int_at_least(0), default=100,
+    parser.add_argument("--max_iter", type=lab2r.int_at_least(0, 1000000), default=100,
                         help="number of iterations (default 100)")
     parser.add_argument("--connect_circle_dist", type=lab2r.positive_float, default=20.0,
                         help="gamma of the neighbour radius r(n) = min(gamma (ln n/n)^(1/2), expand_dist) (default 20)")
     parser.add_argument("--goal_sample_rate", type=lab2r.finite_float, default=0.3,
                         help="probability of sampling the goal itself, in [0, 1] (default 0.3)")
-    parser.add_argument("--seed", type=int, default=lab2r.SEED, help="random seed (default 42)")
-    parser.add_argument("--M", type=lab2r.int_at_least(2), default=lab2r.M_WKSP,
+    parser.add_argument("--seed", type=lab2r.int_at_least(0), default=lab2r.SEED, help="random seed (default 42)")
+    parser.add_argument("--M", type=lab2r.int_at_least(2, 1000), default=lab2r.M_WKSP,
                         help="C-obstacle grid cells per joint in the plot (default 50)")
     parser.add_argument("--show_costs", action="store_true", help="print the tree costs and label the nodes")
     parser.add_argument("--generate_path", action="store_true", help="stop at the first path to the goal and print it")

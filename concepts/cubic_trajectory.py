@@ -42,7 +42,7 @@ def peak_velocities(segment):
 
 def main(argv=None) -> int:
     parser = lab2r.LabArgumentParser(prog="cubic_trajectory.py", description=__doc__, epilog=EXAMPLES)
-    parser.add_argument("--numpoints", type=lab2r.int_at_least(2), default=100,
+    parser.add_argument("--numpoints", type=lab2r.int_at_least(2, 1000000), default=100,
                         help="number of points sampled on [0, tf] (default 100)")
     parser.add_argument("--tf", type=lab2r.positive_float, default=8.0, help="final time in s (default 8.0)")
     parser.add_argument("--q0", type=lab2r.angle_type, nargs=3, default=[0.0, 0.5, 1.0], metavar="Q",

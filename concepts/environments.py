@@ -137,11 +137,7 @@ def visualize_scene(env, filename=None, title: str = "", show: bool = False):
     cs460.setup_workspace_axes(ax, title)
     cs460.draw_obstacles(ax, env)
     fig.tight_layout()
-    saved = cs460.save_figure(fig, filename) if filename else None
-    if show:
-        plt.show()
-    plt.close(fig)
-    return saved
+    return cs460.finish_figure(fig, filename, show)
 
 
 def main(argv=None) -> int:
@@ -159,7 +155,7 @@ def main(argv=None) -> int:
                    help="generate a map with N obstacles (written to --out, drawn to the same name .png)")
     cs460.add_flag(mode, "show_map", metavar="FILE", default=None, help="draw an existing map (a path or a name in concepts/maps/)")
     cs460.add_flag(mode, "make_maps", action="store_true", help="regenerate Env1.txt..Env5.txt with the fixed seeds")
-    cs460.add_flag(parser, "seed", type=int, default=0, help="seed for --num_obstacles (default 0)")
+    cs460.add_flag(parser, "seed", type=cs460.nonnegative_int, default=0, help="seed for --num_obstacles (default 0)")
     cs460.add_flag(parser, "out", default="environment.txt", metavar="FILE", help="map file written by --num_obstacles")
     cs460.add_flag(parser, "out_dir", default=".", metavar="DIR", help="folder for --make_maps (default: working directory)")
     cs460.add_flag(parser, "show", action="store_true", help="also open the figure in a window")

@@ -289,7 +289,9 @@ def finite_float(text) -> float:
     return value
 
 
-def int_at_least(minimum):
+def int_at_least(minimum, maximum=None):
+    """argparse type for an integer in [minimum, maximum]; the upper bound keeps a typo such as
+    ``--M 100000000`` from asking numpy for petabytes instead of giving a usage error."""
     def parse(text) -> int:
         try:
             value = int(text)
@@ -297,9 +299,11 @@ def int_at_least(minimum):
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {text!r}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be <= {maximum}, got {text!r}")
         return value
 
-    parse.__name__ = f"integer >= {minimum}"
+    parse.__name__ = f"integer >= {minimum}" if maximum is None else f"integer in [{minimum}, {maximum}]"
     return parse
 
 

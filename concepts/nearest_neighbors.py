@@ -105,11 +105,7 @@ def plot_neighbors(robot, target, configs, neighbours, filename, show=False):
     cs460.draw_robot(ax, robot, target, color="tab:red", alpha=0.9)
     ax.set_title(f"query {cs460.format_config(target)}: red; {len(neighbours)} nearest: green", fontsize=9)
     fig.tight_layout()
-    saved = cs460.save_figure(fig, filename)
-    if show:
-        plt.show()
-    plt.close(fig)
-    return saved
+    return cs460.finish_figure(fig, filename, show)
 
 
 def main(argv=None) -> int:

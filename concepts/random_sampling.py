@@ -46,13 +46,13 @@ def sample_config(rng, n=2, joint_limits=lab2r.JOINT_LIMITS, max_attempts=1000, 
 
 def main(argv=None) -> int:
     parser = lab2r.LabArgumentParser(prog="random_sampling.py", description=__doc__, epilog=EXAMPLES)
-    parser.add_argument("--n", type=lab2r.int_at_least(1), default=2, help="number of joints (default 2)")
+    parser.add_argument("--n", type=lab2r.int_at_least(1, 1000), default=2, help="number of joints (default 2)")
     parser.add_argument("--joint_limits", type=lab2r.angle_type, nargs=2, default=list(lab2r.JOINT_LIMITS),
                         metavar=("LOW", "HIGH"),
                         help='limits in rad, the same for every joint (default " -np.pi/2" np.pi/2)')
-    parser.add_argument("--num_samples", type=lab2r.int_at_least(1), default=5,
+    parser.add_argument("--num_samples", type=lab2r.int_at_least(1, 1000000), default=5,
                         help="how many configurations to draw (default 5)")
-    parser.add_argument("--seed", type=int, default=lab2r.SEED, help="random seed (default 42)")
+    parser.add_argument("--seed", type=lab2r.int_at_least(0), default=lab2r.SEED, help="random seed (default 42)")
     args = parser.parse_lab_args(argv)
     lab2r.check_common(parser, args)
     low, high = args.joint_limits

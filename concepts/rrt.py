@@ -180,7 +180,7 @@ def main(argv=None) -> int:
                    help="longest tree edge: freeBody 2.0 m, arm 0.5 rad, car metres driven per extension 1.0 (defaults)")
     cs460.add_flag(parser, "goal_bias", type=cs460.probability, default=0.05, metavar="P",
                    help="probability of sampling the goal (default 0.05)")
-    cs460.add_flag(parser, "progress_every", type=int, default=50, metavar="N",
+    cs460.add_flag(parser, "progress_every", type=cs460.nonnegative_int, default=50, metavar="N",
                    help="print progress every N iterations (0: never; default 50)")
     car = parser.add_argument_group("car-like robot")
     cs460.add_flag(car, "max_steering", type=cs460.positive_float, default=0.6, metavar="RAD",

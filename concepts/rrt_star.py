@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     cs460.add_flag(parser, "gamma", type=cs460.positive_float, default=None,
                    help="radius constant: r(n) = min(gamma (ln n / n)^(1/d), step) (default: from the C-space measure)")
     cs460.add_flag(parser, "first_solution", action="store_true", help="stop at the first path (plain RRT behaviour)")
-    cs460.add_flag(parser, "progress_every", type=int, default=100, metavar="N",
+    cs460.add_flag(parser, "progress_every", type=cs460.nonnegative_int, default=100, metavar="N",
                    help="print progress every N iterations (0: never; default 100)")
     args = parser.parse_args(cs460.normalise_argv(argv))
     cs460.use_backend(args.show)

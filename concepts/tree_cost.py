@@ -8,8 +8,9 @@ The cost of moving from q_1 to q_2 is their Euclidean distance in C-space::
 The manual's snippet computes ``np.linalg.norm([q_1, q_2])`` instead.  That stacks the two samples
 into a 2 × n array and returns its Frobenius norm, sqrt(||q_1||² + ||q_2||²): how far *both*
 samples are from q = 0, not from each other.  It is not a distance: it is not zero when
-q_1 == q_2, it changes when both samples are shifted by the same amount, and it does not obey the
-triangle inequality between samples.  This script prints both so the difference is visible.
+q_1 == q_2 (the first axiom of a metric fails), and it changes when both samples are shifted by
+the same amount, so it says nothing about how far apart they are.  This script prints both so the
+difference is visible.
 """
 
 from __future__ import annotations
@@ -40,12 +41,12 @@ def stacked_norm(q_1, q_2) -> float:
 
 def main(argv=None) -> int:
     parser = lab2r.LabArgumentParser(prog="tree_cost.py", description=__doc__, epilog=EXAMPLES)
-    parser.add_argument("--n", type=lab2r.int_at_least(1), default=2, help="number of joints (default 2)")
+    parser.add_argument("--n", type=lab2r.int_at_least(1, 1000), default=2, help="number of joints (default 2)")
     parser.add_argument("--joint_limits", type=lab2r.angle_type, nargs=2, default=list(lab2r.JOINT_LIMITS),
                         metavar=("LOW", "HIGH"), help='limits in rad (default " -np.pi/2" np.pi/2)')
-    parser.add_argument("--num_pairs", type=lab2r.int_at_least(1), default=3,
+    parser.add_argument("--num_pairs", type=lab2r.int_at_least(1, 1000000), default=3,
                         help="how many pairs of samples to draw (default 3)")
-    parser.add_argument("--seed", type=int, default=lab2r.SEED, help="random seed (default 42)")
+    parser.add_argument("--seed", type=lab2r.int_at_least(0), default=lab2r.SEED, help="random seed (default 42)")
     args = parser.parse_lab_args(argv)
     lab2r.check_common(parser, args)
     rng = np.random.default_rng(args.seed)

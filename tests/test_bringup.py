@@ -121,12 +121,12 @@ def _ws_connect(port: int):
 
 
 def _recv_exact(sock, n: int) -> bytes:
-    data = b""
+    data = bytearray()
     while len(data) < n:
         chunk = sock.recv(n - len(data))
         assert chunk, "connection closed"
         data += chunk
-    return data
+    return bytes(data)
 
 
 def _ws_recv(sock) -> tuple[int, bytes]:
@@ -169,31 +169,33 @@ def test_foxglove_live_view_streams_joint_states_and_markers():
         proc.wait_for(rf"Foxglove live view on ws://localhost:{port}", timeout=30)
         proc.wait_for(READY, timeout=10)
         sock = _ws_connect(port)
-        wanted = {"/joint_states": JointState, "/obstacle_markers": MarkerArray}
-        subscriptions, got = {}, {}
+        wanted = {"/obstacle_markers": MarkerArray, "/joint_states": JointState}
+        channels, subscriptions, got = {}, {}, {}
         deadline = time.monotonic() + 30
+        # One topic at a time (the latched scene first): a slow reader behind a 100 Hz stream
+        # would otherwise see the server drop the 1 Hz scene re-sends from its backlog.
         while set(got) != set(wanted):
-            assert time.monotonic() < deadline, f"advertised {subscriptions}, got {list(got)}"
+            assert time.monotonic() < deadline, \
+                f"advertised {sorted(channels)}, got {list(got)}; bringup said:\n{proc.output}"
+            next_topic = next(t for t in wanted if t not in got)
+            if next_topic in channels and next_topic not in subscriptions.values():
+                sub_id = len(subscriptions) + 1
+                subscriptions[sub_id] = next_topic
+                _ws_send_text(sock, json.dumps({"op": "subscribe", "subscriptions": [
+                    {"id": sub_id, "channelId": channels[next_topic]["id"]}]}))
             opcode, payload = _ws_recv(sock)
             if opcode == 1:
                 message = json.loads(payload)
                 if message.get("op") == "advertise":
-                    subs = []
                     for channel in message["channels"]:
-                        # (a channel may be advertised again; subscribing twice is an error)
-                        if channel["topic"] in wanted and channel["topic"] not in \
-                                subscriptions.values():
-                            assert channel["encoding"] == "cdr"
-                            assert channel["schemaEncoding"] == "ros2msg"
-                            sub_id = len(subscriptions) + 1
-                            subscriptions[sub_id] = channel["topic"]
-                            subs.append({"id": sub_id, "channelId": channel["id"]})
-                    if subs:
-                        _ws_send_text(sock, json.dumps({"op": "subscribe", "subscriptions": subs}))
+                        channels[channel["topic"]] = channel
             elif opcode == 2 and payload[0] == 1:
                 sub_id, = struct.unpack_from("<I", payload, 1)
                 topic = subscriptions[sub_id]
-                got[topic] = deserialize_message(payload[13:], wanted[topic])
+                got.setdefault(topic, deserialize_message(payload[13:], wanted[topic]))
+        for topic in wanted:
+            assert channels[topic]["encoding"] == "cdr"
+            assert channels[topic]["schemaEncoding"] == "ros2msg"
         sock.close()
         stop_cleanly(proc)
     assert list(got["/joint_states"].name) == ["joint1", "joint2", "joint3"]

@@ -115,6 +115,10 @@ def test_angle_expressions_and_negative_values(tmp_path):
     ("rrt.py", "-robot arm -start 1 1 -goal 2 2", "the following arguments are required: -map/--map"),
     ("rrt.py", "-robot arm -start 1 1 -goal 2 2 -map Env1.txt -resolution 1", "--resolution 1 is too coarse for arm"),
     ("environments.py", "--num_obstacles 100000", "--num_obstacles must be at most 500"),
+    ("rrt.py", "-robot arm -start 1.5 0 -goal 1.7 1 -map Env3.txt -seed -1", "expected an integer >= 0"),
+    ("rrt.py", "-robot arm -start 1.5 0 -goal 1.7 1 -map Env3.txt -progress_every -5", "expected an integer >= 0"),
+    ("compare_planners.py", "--seed -2", "expected an integer >= 0"),
+    ("collision_checking.py", "--seed -2", "expected an integer >= 0"),
 ])
 def test_usage_errors_are_one_line_and_exit_2(tmp_path, name, args, fragment):
     assert_one_line_usage_error(script(name, *shlex.split(args), cwd=tmp_path), fragment)

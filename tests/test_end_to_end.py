@@ -112,6 +112,7 @@ def test_default_via_points_in_the_sparse_scene(mcap_recorder):
     np.testing.assert_allclose(spheres, load_robot().tool_positions(lab_via_points()), atol=1e-9)
 
 
+@pytest.mark.slow  # the lab's timing: 18 segments × 2 s of motion
 def test_exercise_2_sequence_as_printed_in_the_manual(mcap_recorder):
     """bringup is_dense:=true exercise:=true, then `via_point_trajectory` with no arguments."""
     rec = mcap_recorder()

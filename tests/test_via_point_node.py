@@ -137,6 +137,9 @@ def test_default_via_points_one_goal_success_and_markers(ros_node):
 
 def test_rejected_goal_exits_1():
     with sim() as _simulator, via_node("trajectory_duration:=0.2") as node:
+        # Peak 1.5·0.47/0.2 = 3.525 rad/s on joint2 (via points 14 → 15).
+        node.wait_for(r"\[WARN\].*The trajectory needs 3\.525 rad/s on joint2, above the URDF velocity limit "
+                      r"1\.25 rad/s", timeout=30)
         node.wait_for(r"Sending 163-point VIA trajectory", timeout=30)
         node.wait_for(r"Trajectory goal rejected by controller", timeout=15)
         assert node.wait_exit(timeout=15) == 1

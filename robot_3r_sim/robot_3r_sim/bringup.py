@@ -22,10 +22,12 @@ obstacle publisher). Ctrl+C (or SIGTERM) stops every node and child within about
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import signal
 import subprocess
 import sys
+import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -201,7 +203,22 @@ def main(args=None) -> int:
         rclpy.try_shutdown()
     if code == 0:
         print("robot_3r_bringup: stopped", flush=True)
+    _exit_watchdog(code)
     return code
+
+
+def _exit_watchdog(code: int, delay: float = 1.0) -> None:
+    """Make sure the process ends within ``delay`` s after cleanup.
+
+    Everything is already stopped and flushed here; what can remain are idle executor worker
+    threads and, with --foxglove, the SDK's runtime threads, which were seen (rarely) to keep
+    the interpreter from finishing its exit. A daemon timer then ends the process with ``code``.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    timer = threading.Timer(delay, os._exit, args=(code,))
+    timer.daemon = True
+    timer.start()
 
 
 if __name__ == "__main__":

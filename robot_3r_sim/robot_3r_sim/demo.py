@@ -139,6 +139,18 @@ class Child:
         return self.proc.returncode
 
 
+def stop_all(children: list[Child]) -> None:
+    """Stop every child at the same time (each one takes up to a second to shut down)."""
+    for child in children:
+        if child.proc.poll() is None:
+            try:
+                os.killpg(child.proc.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    for child in children:
+        child.stop()
+
+
 def _check_goal(goal: np.ndarray, dense: bool) -> None:
     """The goal must be within the joint limits and collision-free with the planners' 0.1 m clearance."""
     from robot_3r_planners.collision import ArmCollisionChecker
@@ -206,17 +218,18 @@ def run_demo(args, goal: np.ndarray | None) -> int:
 
     result_line, via_code = "not run", None
     try:
+        # Everything starts at once: each node waits for what it needs (joint states, obstacles,
+        # the planned path), and the recorder picks up latched topics whenever it subscribes.
         bringup = start("bringup", ["robot_3r_bringup", "--is_dense", "true" if args.dense else "false",
                                     "--run_headless", "true"])
         recorder = start("recorder", ["robot_3r_record", "-o", str(mcap_path), "--discovery-period", "0.05"])
-        recorder.wait_for(r"^Recording to ", deadline)
-        bringup.wait_for(r"robot_3r_sim ready", deadline)
         planner = start("planner", ["informed_rrts_planner", "--ros-args",
                                     "-p", f"goal_config:={_float_list(goal)}",
                                     "-p", f"random_seed:={int(args.seed)}"])
         via = start("via_point_trajectory", ["via_point_trajectory", "--ros-args",
                                              "-p", "via_points_source:=planner",
                                              "-p", "time_from_limits:=true"])
+        recorder.wait_for(r"^Recording /joint_states ", deadline)
         print("[demo] planning with Informed RRT* ...")
         while via.proc.poll() is None:
             if planner.proc.poll() is not None and "Publishing final path" not in planner.output():
@@ -236,8 +249,7 @@ def run_demo(args, goal: np.ndarray | None) -> int:
         if not recorder.output().count("Wrote "):
             raise DemoError(f"the recorder did not close {mcap_path}; see {recorder.log_path}")
     finally:
-        for child in reversed(children):
-            child.stop()
+        stop_all(children)
     executed_at = time.monotonic()
 
     planner_info = _planner_summary((logs / "planner.log").read_text(errors="replace"))

@@ -61,7 +61,6 @@ class FoxgloveBridge(Node):
                 qos = subscription_qos(offered)
                 latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
                 self.get_logger().debug(f"Streaming {topic} [{type_name}], latched: {latched}")
-                print(f"DEBUG Streaming {topic} latched={latched} offered={[(q.durability, q.reliability) for q in offered]}", flush=True)
                 self._bridged[topic] = self.create_subscription(
                     message_class(type_name), topic,
                     lambda data, t=topic, keep=latched: self._forward(t, bytes(data), keep),

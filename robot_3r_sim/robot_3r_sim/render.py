@@ -152,6 +152,10 @@ def load_recording(path, joint_names=None) -> Recording:
 
 
 # -------------------------------------------------------------------------------- drawing
+#: Links that never move (their boxes are drawn with the obstacles and cut to the view like them).
+STATIC_LINKS = ("base_link", "link0")
+
+
 def _box_faces(pose: np.ndarray, size) -> list[np.ndarray]:
     """The six faces (4×3 vertex arrays) of a box of ``size`` at the 4×4 ``pose``."""
     corners = _CORNER_SIGNS * (np.asarray(size, dtype=float) / 2.0)
@@ -159,29 +163,51 @@ def _box_faces(pose: np.ndarray, size) -> list[np.ndarray]:
     return [world[list(face)] for face in _FACES]
 
 
-def _obstacle_faces(box) -> list[np.ndarray]:
+def _clipped_aabb_faces(center, size, bounds) -> list[np.ndarray]:
+    """Faces of an axis-aligned box cut to the view box ``bounds`` (none if it lies outside).
+
+    mplot3d does not clip polygons to the axes, so a tall post or the 1 m base box would spill
+    out of a zoomed-in view; cutting the box itself keeps every face inside.
+    """
+    lo = np.maximum(np.asarray(center) - np.asarray(size) / 2.0, bounds[0])
+    hi = np.minimum(np.asarray(center) + np.asarray(size) / 2.0, bounds[1])
+    if np.any(hi <= lo):
+        return []
     pose = np.eye(4)
-    pose[:3, 3] = box.center
-    return _box_faces(pose, box.size)
+    pose[:3, 3] = (lo + hi) / 2.0
+    return _box_faces(pose, hi - lo)
+
+
+def _link_rgb(link: str) -> tuple:
+    from robot_3r_planners.markers import LINK_COLORS
+    return tuple(LINK_COLORS.get(link, (0.5, 0.5, 0.5, 1.0))[:3])
 
 
 def _arm_faces(robot, q, alpha: float = 1.0) -> tuple[list[np.ndarray], list]:
-    """Faces and RGBA face colours of every link box of the arm at configuration ``q``."""
-    from robot_3r_planners.markers import LINK_COLORS
+    """Faces and RGBA colours of the moving link boxes (link1..link3) at configuration ``q``."""
     poses = robot.link_box_poses(np.asarray(q, dtype=float))[0]
     faces, colors = [], []
     for box, pose in zip(robot.link_boxes, poses):
+        if box.link in STATIC_LINKS:
+            continue
         box_faces = _box_faces(pose, box.size)
         faces += box_faces
-        colors += [tuple(LINK_COLORS.get(box.link, (0.5, 0.5, 0.5, 1.0))[:3]) + (alpha,)] * len(box_faces)
+        colors += [_link_rgb(box.link) + (alpha,)] * len(box_faces)
     return faces, colors
 
 
-def _obstacle_faces_and_colors(recording: Recording) -> tuple[list[np.ndarray], list]:
+def _static_faces(recording: Recording, robot, bounds) -> tuple[list[np.ndarray], list]:
+    """Obstacles and the fixed robot boxes (base, pedestal), cut to the view."""
     faces, colors = [], []
+    poses = robot.link_box_poses(np.zeros(len(robot.joint_names)))[0]
+    for box, pose in zip(robot.link_boxes, poses):
+        if box.link in STATIC_LINKS:
+            box_faces = _clipped_aabb_faces(pose[:3, 3], box.size, bounds)
+            faces += box_faces
+            colors += [_link_rgb(box.link) + (1.0,)] * len(box_faces)
     for box in recording.obstacles:
         rgb = tuple(box.color[:3]) if box.color is not None else (1.0, 0.64, 0.0)
-        box_faces = _obstacle_faces(box)
+        box_faces = _clipped_aabb_faces(box.center, box.size, bounds)
         faces += box_faces
         colors += [rgb + (0.85,)] * len(box_faces)
     return faces, colors
@@ -193,13 +219,32 @@ def _planned_ee_path(robot, waypoints: np.ndarray, step: float = 0.02) -> np.nda
     return robot.tool_positions(densify_path(waypoints, step))
 
 
-def _setup_axes(fig, title: str):
+def _view_bounds(recording: Recording, robot, extra=(), margin: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+    """The view box: moving links at start and end, every end-effector point and the obstacles'
+    top faces, plus a margin; z never below 0 (the floor). Whatever lies below is cut off.
+    """
+    chunks = [robot.tool_positions(recording.joint_positions)]
+    for box in recording.obstacles:
+        top = np.asarray(box.center) + np.asarray(box.size) / 2.0
+        bottom = np.asarray(box.center) - np.asarray(box.size) / 2.0
+        chunks.append(np.array([[bottom[0], bottom[1], top[2]], top]))
+    for q in (recording.start, recording.end):
+        chunks.append(np.vstack(_arm_faces(robot, q)[0]))
+    chunks += [np.asarray(e) for e in extra if e is not None and len(e)]
+    points = np.vstack(chunks)
+    lo, hi = points.min(axis=0) - margin, points.max(axis=0) + margin
+    lo[2] = max(0.0, lo[2])
+    return lo, hi
+
+
+def _setup_axes(fig, title: str, bounds):
+    lo, hi = bounds
     ax = fig.add_subplot(111, projection="3d")
-    ax.set_xlim(-1.0, 1.0)
-    ax.set_ylim(-1.0, 1.0)
-    ax.set_zlim(0.0, 2.2)
-    ax.set_box_aspect((2.0, 2.0, 2.2), zoom=1.0)
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(hi - lo), zoom=1.0)
+    fig.subplots_adjust(left=0.0, right=0.97, bottom=0.06, top=0.95)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -215,18 +260,19 @@ def render_png(recording: Recording, robot, out_path, title: str | None = None) 
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    fig = plt.figure(figsize=(7.0, 6.0), dpi=100)
-    ax = _setup_axes(fig, title or f"robot_3r: {recording.path.name}")
     goal = recording.planned_path[-1] if recording.planned_path is not None else recording.end
+    planned = _planned_ee_path(robot, recording.planned_path) if recording.planned_path is not None else None
+    fig = plt.figure(figsize=(7.0, 6.0), dpi=100)
+    bounds = _view_bounds(recording, robot, (planned, recording.via_ee_points))
+    ax = _setup_axes(fig, title or f"robot_3r: {recording.path.name}", bounds)
     # One collection for every box face: mplot3d sorts faces by depth only within a collection.
-    faces, colors = _obstacle_faces_and_colors(recording)
+    faces, colors = _static_faces(recording, robot, bounds)
     for q, alpha in ((recording.start, 0.3), (goal, 0.95)):
         arm_faces, arm_colors = _arm_faces(robot, q, alpha)
         faces += arm_faces
         colors += arm_colors
     ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors=(0, 0, 0, 0.35), linewidths=0.2))
-    if recording.planned_path is not None:
-        planned = _planned_ee_path(robot, recording.planned_path)
+    if planned is not None:
         ax.plot(*planned.T, color=PLANNED_COLOR, linestyle="--", linewidth=1.6, label="planned EE path")
         waypoints = robot.tool_positions(recording.planned_path)
         ax.scatter(*waypoints.T, color=PLANNED_COLOR, s=10, depthshade=False)
@@ -272,12 +318,13 @@ def render_frames(recording: Recording, robot, fps: float = 10.0, max_frames: in
     ee_trail = robot.tool_positions(configurations)
     speedup = (end - start) / max((count - 1) / fps, 1e-9)
 
+    planned = _planned_ee_path(robot, recording.planned_path) if recording.planned_path is not None else None
     fig = plt.figure(figsize=(5.6, 4.8), dpi=80)
-    ax = _setup_axes(fig, "")
-    if recording.planned_path is not None:
-        ax.plot(*_planned_ee_path(robot, recording.planned_path).T, color=PLANNED_COLOR, linestyle="--",
-                linewidth=1.2)
-    static_faces, static_colors = _obstacle_faces_and_colors(recording)
+    bounds = _view_bounds(recording, robot, (planned,))
+    ax = _setup_axes(fig, "", bounds)
+    if planned is not None:
+        ax.plot(*planned.T, color=PLANNED_COLOR, linestyle="--", linewidth=1.2)
+    static_faces, static_colors = _static_faces(recording, robot, bounds)
     arm_faces, arm_colors = _arm_faces(robot, configurations[0])
     # One collection for obstacles and arm, so that mplot3d sorts all faces by depth together.
     boxes = Poly3DCollection(static_faces + arm_faces, facecolors=static_colors + arm_colors,

@@ -230,9 +230,10 @@ class KinematicArmSim(Node):
             self._active = goal
             self._goals[bytes(goal_handle.goal_id.uuid)] = goal
             if old is not None and old.outcome is None:
+                # The arm keeps moving along the old trajectory until the new one is taken up
+                # at the next update, which then starts from the current state (JTC: replaced
+                # outright, no deceleration for the old goal).
                 self._finish(old, ex.PREEMPTED)
-                self._plan = None  # hold where we are until the new goal is taken up
-                self._state = ex.hold(self._state.positions)
         if old is not None:
             self.get_logger().warning(ex.PREEMPTED_STRING)
             old.finished.wait(2.0)  # JTC delivers the preempted result before starting the new goal

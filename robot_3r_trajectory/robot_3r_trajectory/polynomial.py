@@ -32,14 +32,14 @@ Two ways in:
 * :func:`cubic_coefficients` / :func:`quintic_coefficients` solve the manual's system exactly as
   printed, arguments in the order of its right-hand side (q0, v0, [α0,] qf, vf, [αf,] tf, t0 = 0);
   the coefficients multiply powers of the absolute time t, for teaching and checking by hand.
-  With t0 = 0 (the default) ``tf`` is simply the segment duration.
+  With t0 = 0 (the default) ``tf`` is simply the segment duration; that is how the simulator's
+  JTC-style spline interpolation (robot_3r_sim.execution) calls them, once per trajectory gap.
 * :class:`PolynomialSegment` (``PolynomialSegment.cubic(q0, qf, t0, tf, v0=0, vf=0)``) solves the
   same system written in the local time τ = t − t0 (the matrix above with t0 = 0 and tf replaced
-  by the duration T = tf − t0). The two give the same
-  polynomial, but the local form stays well conditioned when a segment starts late in a long
-  trajectory (t0 = 30 s makes the absolute matrix hold 30^5 ≈ 2.4e7 next to 1). Segments are what
-  the via-point trajectories (:mod:`robot_3r_trajectory.via_points`) and the simulator's
-  JTC-style spline interpolation are built from.
+  by the duration T = tf − t0). Both give the same polynomial, but the local form stays well
+  conditioned when a segment starts late in a long trajectory (t0 = 30 s puts 30^5 ≈ 2.4e7 next
+  to 1 in the absolute matrix). The via-point trajectories (:mod:`robot_3r_trajectory.via_points`)
+  are built from segments, joined by :class:`PiecewiseTrajectory`.
 
 No rclpy here: plain numpy in, plain numpy out.
 """

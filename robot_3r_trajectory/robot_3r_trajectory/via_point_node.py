@@ -54,7 +54,7 @@ from robot_3r_planners.collision import ArmCollisionChecker
 from robot_3r_planners.markers import scene_from_marker_array
 from robot_3r_trajectory.conversions import (
     joint_trajectory_to_via_points, samples_to_joint_trajectory, via_point_marker_array)
-from robot_3r_trajectory.via_points import lab_via_points, via_point_trajectory
+from robot_3r_trajectory.via_points import lab_via_points, peak_rates, via_point_trajectory
 
 NODE_NAME = "via_point_trajectory_node"
 SOURCES = ("default", "planner")
@@ -251,6 +251,14 @@ class ViaPointTrajectoryNode(Node):
         pose.pose.orientation.w = 1.0
         self.ee_pose_pub.publish(pose)
         self.publish_markers()
+        v_peak, _ = peak_rates(self.plan.trajectory)
+        too_fast = np.nonzero(v_peak > self.robot.velocity_limit + 1e-9)[0]
+        if too_fast.size:
+            j = int(too_fast[np.argmax(v_peak[too_fast])])
+            self.get_logger().warn(
+                f"The trajectory needs {v_peak[j]:.3f} rad/s on {self.joint_names[j]}, above the URDF velocity "
+                f"limit {self.robot.velocity_limit[j]:.2f} rad/s; the controller may reject it (use a longer "
+                "trajectory_duration or time_from_limits:=true)")
         kind = "smooth spline" if self.smooth else "rest-to-rest cubic"
         self.get_logger().info(
             f"Built a {kind} trajectory through {len(points)} via points: {self.plan.num_points} points "

@@ -3,16 +3,22 @@
 Given via points M = {q_0, ..., q_K} (K segments) this module builds a time-parameterised
 trajectory through all of them, in one of two ways:
 
-* ``rest_to_rest`` (the lab's Exercise 2): every segment i is the point-to-point cubic
+* rest to rest (``smooth=None``, the lab's Exercise 2): every segment i is the point-to-point cubic
   f_cubic(q_i, q_{i+1}, 0, T_i, N) of the manual's equation (8), starting and ending at rest.
   The arm stops at each via point.
-* ``smooth``: a clamped cubic spline. The arm is at rest at the first and last via point only;
+* smooth (``smooth="spline"``): a clamped cubic spline. The arm is at rest at the first and last via point only;
   the velocities v_1..v_{K-1} at the interior via points are chosen so that velocity and
   acceleration are continuous there (see :func:`spline_via_velocities`). A cheaper
   ``heuristic`` choice (continuous velocity only) is also offered.
 
 Segment durations come either from one fixed ``duration`` per segment (the lab's
-``trajectory_duration``) or from joint limits (:func:`durations_from_limits`).
+``trajectory_duration``) or from the joint velocity and acceleration limits: the shortest
+rest-to-rest durations in closed form (:func:`durations_from_limits`), or an iterative fit for
+the smooth options (:func:`smooth_durations_from_limits`).
+
+Why rest-to-rest is the safe default after a planner: a rest-to-rest cubic moves along the
+straight joint-space edge q_i + s(t)(q_{i+1} − q_i), exactly the edge the planner collision-checked.
+A smooth spline leaves those edges between via points, so its clearance must be checked again.
 
 Sampling follows the lab: ``points_per_segment`` points per segment including both ends, with
 the first point of every segment after the first left out because it repeats the previous

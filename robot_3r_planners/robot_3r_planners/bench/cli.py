@@ -97,6 +97,8 @@ def make_parser() -> OneLineParser:
                         help="also write OMPL benchmark logs (one per problem and budget when several)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--from-runs", metavar="FILE.jsonl",
+                        help="run nothing: rebuild summary.md, plots (and --export-ompl-log) in --out from a runs.jsonl")
     parser.add_argument("--list", action="store_true", help="list the shipped problems and the planners, then exit")
     return parser
 
@@ -160,6 +162,8 @@ def main(argv=None) -> int:
             print(f"  {name:<22} {spec.description}")
         print("planners: " + " ".join(runner.planner_names()))
         return 0
+    if args.from_runs:
+        return _from_runs(parser, args, runner, shipped)
     for name in args.problems or []:
         if name not in shipped:
             parser.error(f"unknown problem {name!r} (known: {', '.join(shipped)}; a file goes with --problem)")
@@ -218,7 +222,6 @@ def main(argv=None) -> int:
 
     import json
 
-    from . import plots
     from .records import write_jsonl
 
     runner.register_setups(setups)
@@ -245,49 +248,83 @@ def main(argv=None) -> int:
     records.sort(key=lambda r: order.get(runner.Task(r["problem"], r["planner"], r["time_limit"], r["seed"]), 0))
     write_jsonl(runs_path, records)
 
+    info = dict(runs=len(tasks), jobs=jobs, elapsed=elapsed, load=(load_before[0], load_after[0]), source=None)
+    dense = [p for p in specs if specs[p].kind == "arm" and specs[p].scene == "dense"]
+    return _write_outputs(args, records, out, list(specs), setups.get(dense[0]) if dense else None, skipped, info)
+
+
+def _write_outputs(args, records, out, problems, speed_setup, skipped, info) -> int:
+    """summary.md, the plots and the OMPL logs from the records."""
+    from . import plots, runner
+
     speed = []
-    for name, setup in setups.items():
-        if setup.spec.kind == "arm" and setup.spec.scene == "dense":
-            # 0.5 rad: our dense-scene steer range; 2.0 rad: about OMPL's default range (0.2 x extent)
-            speed = [dict(runner.checking_speed(setup, edge_length=length), problem=name) for length in (0.5, 2.0)]
-            break
-    header = _summary_header(args, tasks, jobs, elapsed, load_before, load_after, skipped, speed, records)
+    if speed_setup is not None:
+        # 0.5 rad: our dense-scene steer range; 2.0 rad: about OMPL's default range (0.2 x extent)
+        speed = [dict(runner.checking_speed(speed_setup, edge_length=length), problem=speed_setup.spec.name)
+                 for length in (0.5, 2.0)]
+    header = _summary_header(args, info, skipped, speed, records)
     summary = plots.summary_markdown(records, header)
-    dense = [p for p in specs if p in DENSE or (specs[p].kind == "arm" and specs[p].scene == "dense")]
+    dense_scene = {r["problem"] for r in records if r.get("scene") == "dense"}
+    dense = [p for p in problems if p in DENSE or p in dense_scene]
     if dense:
         summary += "\n## Ours vs OMPL's best planner (dense problems, same checker)\n\n" + plots.target_table(records, dense)
     with open(os.path.join(out, "summary.md"), "w", encoding="utf-8") as handle:
         handle.write(summary)
     if not args.no_plots:
-        for problem in specs:
+        for problem in problems:
             plots.plot_cost_vs_time(records, problem, os.path.join(out, f"cost_vs_time_{problem}.png"))
     if args.export_ompl_log:
         from .ompl_log import write_ompl_logs
 
         try:
-            written = write_ompl_logs(records, args.export_ompl_log, total_time=elapsed)
+            written = write_ompl_logs(records, args.export_ompl_log, total_time=info["elapsed"] or 0.0)
         except OSError as error:
             print(f"robot_3r_bench: cannot write the OMPL log: {error}", file=sys.stderr)
             return 1
         print(f"robot_3r_bench: OMPL logs: {', '.join(map(str, written))}")
     invalid = sum(1 for r in records if r["solved"] and not r["valid"])
-    print(f"robot_3r_bench: {len(records)} runs in {elapsed:.0f} s, {sum(r['valid'] for r in records)} solved "
-          f"with a valid path, {invalid} invalid paths; tables in {os.path.join(out, 'summary.md')}")
+    print(f"robot_3r_bench: {len(records)} runs, {sum(r['valid'] for r in records)} solved with a valid path, "
+          f"{invalid} invalid paths; tables in {os.path.join(out, 'summary.md')}")
     return 0
 
 
-def _summary_header(args, tasks, jobs, elapsed, load_before, load_after, skipped, speed, records) -> str:
+def _from_runs(parser, args, runner, shipped) -> int:
+    from .records import read_jsonl
+
+    try:
+        records = read_jsonl(args.from_runs)
+    except (OSError, ValueError) as error:
+        parser.error(f"--from-runs: {getattr(error, 'strerror', None) or error}")
+    if not records or not all(isinstance(r, dict) and "problem" in r and "planner" in r for r in records):
+        parser.error(f"--from-runs: {args.from_runs} holds no benchmark records")
+    out = os.path.abspath(args.out)
+    os.makedirs(out, exist_ok=True)
+    problems = list(dict.fromkeys(r["problem"] for r in records))
+    speed_setup = None
+    for name in problems:
+        if name in DENSE and name in shipped:
+            speed_setup = runner.build_setup(runner.load_problem(name))
+            break
+    info = dict(runs=len(records), jobs=None, elapsed=None, load=None, source=args.from_runs)
+    return _write_outputs(args, records, out, problems, speed_setup, {}, info)
+
+
+def _summary_header(args, info, skipped, speed, records) -> str:
     import platform
 
-    lines = ["# robot_3r_bench summary", "",
-             f"{len(tasks)} runs on {jobs} worker process(es), {elapsed:.0f} s wall clock, "
-             f"{time.strftime('%Y-%m-%d %H:%M')}; python {platform.python_version()}"
-             + (f", ompl {records[0]['versions'].get('ompl')}" if records and records[0].get("versions", {}).get("ompl")
-                else ""),
-             f"load average (1 min) before/after: {load_before[0]:.1f} / {load_after[0]:.1f} "
-             "(timings are wall clock: other processes on the machine slow every planner alike)",
-             "",
-             "Command: `robot_3r_bench " + " ".join(sys.argv[1:] if args is not None else []) + "`", ""]
+    dates = sorted(r.get("date") or "" for r in records)
+    versions = records[0].get("versions") or {} if records else {}
+    lines = ["# robot_3r_bench summary", ""]
+    if info["source"]:
+        lines.append(f"{info['runs']} runs read from {info['source']} (run {dates[0]} .. {dates[-1]})")
+    else:
+        lines += [f"{info['runs']} runs on {info['jobs']} worker process(es), {info['elapsed']:.0f} s wall clock, "
+                  f"{dates[0] if dates else ''} .. {dates[-1] if dates else ''}",
+                  f"load average (1 min) before/after: {info['load'][0]:.1f} / {info['load'][1]:.1f} "
+                  "(timings are wall clock: other processes on the machine slow every planner alike)"]
+    lines += ["", f"python {versions.get('python', platform.python_version())}, numpy {versions.get('numpy', '?')}"
+              + (f", ompl {versions['ompl']}" if versions.get("ompl") else ""), "",
+              "Command: `robot_3r_bench " + " ".join(sys.argv[1:]) + "`", ""]
     if speed:
         lines += ["## Collision checking speed (configurations/s, one core, same edges both ways)", "",
                   f"problem {speed[0]['problem']}, {speed[0]['edges']} random edges from valid states; the per-state "

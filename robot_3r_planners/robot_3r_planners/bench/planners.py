@@ -18,7 +18,7 @@ DENSE dense scene (10 posts on a 0.45 m ring), start [0, 0, 0] and three goals w
       5 s are reported, with OMPL's RRTstar / InformedRRTstar side by side when ``ompl`` imports.
 
 Planner settings: the lab's defaults for P1 (η = rrts_expand_dist 0.3, r = min(20 (ln n/n)^(1/3), η),
-uniform sampling); for DENSE η = 0.5 rad, the γ radius rule, goal-biased sampling ε = 0.1,
+uniform sampling); for DENSE η = 1.5 rad, the γ radius rule, goal-biased sampling ε = 0.1,
 σ = 0.05, and samples drawn 64 at a time with only the collision-free ones used (``sample_free``).
 The lab's settings solve few dense seeds in 1 s: see the 'lab' rows.
 
@@ -42,11 +42,11 @@ import numpy as np
 
 P1_OPTIMUM = 2.1497
 DENSE_GOALS = {"G1": (-1.5, 1.5, 0.0), "G2": (2.0, -0.75, -1.0), "G3": (-3.0, -1.25, -0.5)}
-DENSE_SETTINGS = dict(expand_dist=0.5, radius_rule="gamma", use_goal_biased_sampling=True,
+DENSE_SETTINGS = dict(expand_dist=1.5, radius_rule="gamma", use_goal_biased_sampling=True,
                       goal_sample_rate=0.1, goal_noise_sigma=0.05, sample_free=True, sample_batch=64)
 
 EPILOG = """examples:
-  bench_planners                         everything, 10 seeds (about 7 minutes)
+  bench_planners                         everything, 10 seeds (about 15 minutes with OMPL)
   bench_planners --only p1 --seeds 10    the lab problem P1 only (seconds)
   bench_planners --only dense --budgets 1 --seeds 10 --jsonl runs.jsonl
 """
@@ -129,13 +129,17 @@ class OmplRunner:
     0.1 rad (longest valid segment, Euclidean). OMPL seeds one global RNG per process
     (``RNG.setSeed``), so its runs are reproducible only as a whole sequence."""
 
+    seeded = False
+
     def __init__(self, setup, seed: int):
         import ompl.base as ob
         import ompl.geometric as og
         import ompl.util as ou
 
         ou.setLogLevel(ou.LOG_WARN)
-        ou.RNG.setSeed(int(seed) + 1)  # OMPL rejects seed 0
+        if not OmplRunner.seeded:  # OMPL allows this once, before its first random number
+            ou.RNG.setSeed(int(seed) + 1)  # (and rejects seed 0)
+            OmplRunner.seeded = True
         self.ob, self.og = ob, og
         problem = setup.problem
         space = ob.RealVectorStateSpace(3)
@@ -270,7 +274,7 @@ def _positive_int(text: str) -> int:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
-        prog="bench_planners", description=__doc__.split("\n\n")[0],
+        prog="bench_planners", description=__doc__,
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=_positive_int, default=10, help="runs per planner and problem (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="first seed; runs use seed, seed+1, ... (default 0)")

@@ -55,12 +55,16 @@ def planner_stats(runs: Sequence[dict]) -> dict:
     first_t = quartiles(_solved_values(runs, "time_first_solution"))
     first_c = quartiles(_solved_values(runs, "cost_first_solution"))
     best_c = quartiles(_solved_values(runs, "best_cost"))
+    # the same with the paths that only dip under the clearance margin counted as solved
+    loose = [r.get("best_cost") if r.get("solved") and r.get("contact_free_strict") else None for r in runs]
+    best_loose = quartiles(loose)
+    solved_loose = sum(1 for v in loose if v is not None)
 
     def median(key):  # None (not reported by the planner) is left out
         values = [r[key] for r in runs if r.get(key) is not None]
         return float(np.median(values)) if values else math.nan
     checks_per_s = float(np.median([(r.get("collision_checks") or 0) / r["time"] for r in runs if r.get("time")]))
-    return dict(n=n, solved=solved, invalid=invalid, contact=contact, first_t=first_t, first_c=first_c, best_c=best_c,
+    return dict(n=n, solved=solved, invalid=invalid, contact=contact, best_loose=best_loose, solved_loose=solved_loose, first_t=first_t, first_c=first_c, best_c=best_c,
                 iterations=median("iterations"), graph_states=median("graph_states"),
                 collision_checks=median("collision_checks"), checks_per_s=checks_per_s)
 
@@ -99,11 +103,13 @@ def target_table(records: Sequence[dict], problems: Sequence[str]) -> str:
 
     "ours" = the better of ours.RRTstar / ours.InformedRRTstar / ours.PRMstar by median best cost;
     "OMPL best" = the best OMPL planner with the same (our) checker, over both checker modes.
+    The last three columns repeat the comparison counting paths that only dip under the clearance
+    margin between checked states (no contact at 10× finer resolution) as solved.
     """
     groups = group_runs(records)
     lines = ["| problem | time limit s | ours best planner | solved | median best cost | ÷ best-known | "
-             "OMPL best planner | solved | median best cost | ours ÷ OMPL |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "OMPL best planner | solved | median best cost | ours ÷ OMPL | contact-free only: ours | OMPL | ratio |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(p, b) for p, b, _ in groups if p in problems}, key=lambda k: (problems.index(k[0]), k[1]))
     for problem, budget in keys:
         entries = {planner: planner_stats(runs) for (p, b, planner), runs in groups.items()
@@ -127,6 +133,20 @@ def target_table(records: Sequence[dict], problems: Sequence[str]) -> str:
             row += [ompl[2], f"{ompl_s['solved']}/{ompl_s['n']}", _fmt(ompl[0]), ratio]
         else:
             row += ["—", "—", "—", "—"]
+        # second view: margin dips accepted (a path is rejected only if it really touches an obstacle)
+        loose = {}
+        for prefix in ("ours.", "ompl."):
+            candidates = [(s["best_loose"][1], -s["solved_loose"], name) for name, s in entries.items()
+                          if name.startswith(prefix) and name != "ours.RRT"]
+            loose[prefix] = min(candidates) if candidates else None
+        cells = []
+        for prefix in ("ours.", "ompl."):
+            entry = loose[prefix]
+            cells.append("—" if entry is None else
+                         f"{_fmt(entry[0])} ({entry[2]}, {entries[entry[2]]['solved_loose']}/{entries[entry[2]]['n']})")
+        both = loose["ours."] and loose["ompl."] and math.isfinite(loose["ours."][0]) and math.isfinite(loose["ompl."][0])
+        cells.append(_fmt(loose["ours."][0] / loose["ompl."][0]) if both else "—")
+        row += cells
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 

@@ -433,7 +433,8 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
     best_known = setup.spec.best_known_cost
     status = outcome.get("status", "Unknown status")
     return make_record(
-        experiment=task.experiment, problem=task.problem, planner=task.planner, library=library, checker=checker,
+        experiment=task.experiment, problem=task.problem,
+        scene=str(setup.spec.scene) if setup.spec.kind == "arm" else setup.spec.map, planner=task.planner, library=library, checker=checker,
         seed=task.seed, time_limit=task.time_limit, solved=solved, valid=valid,
         status=status, status_index=OMPL_STATUS.index(status) if status in OMPL_STATUS else 0,
         time=outcome.get("time"), memory=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
