@@ -22,9 +22,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import cs460  # first: it checks the environment (project_env)
 import numpy as np
 
-import cs460
 
 
 def check_poses(robot: cs460.Robot, obstacles, poses) -> np.ndarray:

@@ -37,9 +37,9 @@ import sys
 import time
 from pathlib import Path
 
+import cs460  # first: it checks the environment (project_env)
 import numpy as np
 
-import cs460
 import prm
 import rrt
 import rrt_star

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import sys
 
+import lab2r  # first: it checks the environment (project_env)
 import numpy as np
 
-import lab2r
 from robot_3r_description.expr import angle_type
 
 EXAMPLES = """\

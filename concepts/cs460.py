@@ -29,7 +29,11 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+import project_env
+
+project_env.require()
+
+import numpy as np  # noqa: E402  (after the environment check)
 
 from robot_3r_description.expr import angle_type, shield_negative_angles
 from robot_3r_planners.core import (PlanningProblem, PlanResult, Primitives, Space, Termination, any_of, iteration_limit,

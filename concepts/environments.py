@@ -24,9 +24,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import cs460  # first: it checks the environment (project_env)
 import numpy as np
 
-import cs460
 from cs460 import Obstacle, polygons_overlap, scene_from_file, scene_to_file  # noqa: F401  (re-exported)
 
 #: Obstacle sides are drawn uniformly from this range (metres).

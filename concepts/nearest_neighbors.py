@@ -23,9 +23,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import cs460  # first: it checks the environment (project_env)
 import numpy as np
 
-import cs460
 
 DEFAULT_CONFIGS = {"freeBody": "config1.txt", "arm": "config2arm.txt"}
 DEFAULT_TARGETS = {"freeBody": (0.5, 0.5, 0.79), "arm": (0.79, 1.04)}

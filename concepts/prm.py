@@ -26,11 +26,11 @@ from __future__ import annotations
 import math
 import sys
 
+import cs460  # first: it checks the environment (project_env)
 import numpy as np
 
 from robot_3r_planners.core import PRM
 
-import cs460
 
 
 def make_planner(setup: cs460.Setup, seed: int, k: int = 10, batch: int = 500, connection: str = "k_nearest",

@@ -37,11 +37,11 @@ from __future__ import annotations
 import math
 import sys
 
+import cs460  # first: it checks the environment (project_env)
 import numpy as np
 
 from robot_3r_planners.core import RRT, RRTSettings
 
-import cs460
 
 
 def make_planner(setup: cs460.Setup, seed: int, step_size: float | None = None, goal_bias: float = 0.05) -> RRT:

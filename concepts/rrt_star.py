@@ -32,9 +32,9 @@ from __future__ import annotations
 
 import sys
 
+import cs460  # first: it checks the environment (project_env)
 from robot_3r_planners.core import RRTStar
 
-import cs460
 
 
 def make_planner(setup: cs460.Setup, seed: int, step_size: float | None = None, goal_bias: float = 0.05,

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import sys
 
+import lab2r  # first: it checks the environment (project_env)
 import numpy as np
 
-import lab2r
 
 EXAMPLES = """\
 examples (run from concepts/):

@@ -315,6 +315,18 @@ def test_help_explains_with_an_example(tmp_path, script):
     assert "example" in result.stdout and f"python3 {script}" in result.stdout
 
 
+@pytest.mark.parametrize("script", SCRIPTS)
+def test_outside_the_venv_is_one_line_not_a_traceback(tmp_path, script):
+    # python -S hides site-packages: numpy and the robot_3r packages are then missing, as with a bare
+    # system python3 when the venv is not active
+    result = subprocess.run([sys.executable, "-S", str(CONCEPTS / script), "--help"], cwd=tmp_path,
+                            capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert result.returncode == 1 and result.stdout == ""
+    error = result.stderr.strip()
+    assert "\n" not in error and "Traceback" not in error
+    assert error.startswith(f"{script}: error: numpy") and "virtual environment" in error
+
+
 def test_astar_help_explains_the_difference_from_the_manual(tmp_path):
     text = " ".join(run_script("python3 astar_search.py --help", tmp_path).stdout.split())
     assert "cost 99" in text and "Liang-Barsky" in text and "cost 97" in text and "cost 93" in text

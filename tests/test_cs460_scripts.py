@@ -124,6 +124,16 @@ def test_usage_errors_are_one_line_and_exit_2(tmp_path, name, args, fragment):
     assert_one_line_usage_error(script(name, *shlex.split(args), cwd=tmp_path), fragment)
 
 
+@pytest.mark.parametrize("name", ["prm.py", "rrt.py", "rrt_star.py", "compare_planners.py", "environments.py",
+                                  "nearest_neighbors.py", "collision_checking.py"])
+def test_outside_the_venv_is_one_line_not_a_traceback(tmp_path, name):
+    # python -S hides site-packages, as a bare system python3 without the venv would
+    result = run([sys.executable, "-S", str(CONCEPTS / name), "--help"], cwd=str(tmp_path), timeout=60)
+    assert result.returncode == 1 and result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"{name}: error: numpy") and "virtual environment" in lines[0]
+
+
 @pytest.mark.parametrize("line, fragment", [
     ("1 2 3 4", "bad.txt line 3: expected 5 numbers"),
     ("1 2 three 4 5", "bad.txt line 3: not a number"),

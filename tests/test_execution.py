@@ -326,3 +326,45 @@ def test_result_codes_match_control_msgs():
         ex.PATH_TOLERANCE_VIOLATED, ex.GOAL_TOLERANCE_VIOLATED)
     assert ex.PREEMPTED.error_code == r.INVALID_GOAL
     assert ex.SUCCEEDED.error_string == "Goal successfully reached!"
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_trajectories_pass_through_their_points_continuously(seed, limits):
+    """Seeded random trajectories with random fields per point: the executed spline hits every
+    point at its time, is continuous in position at every breakpoint (and in velocity where
+    both sides carry velocities), and its exact peak speed bounds a dense sampling."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(2, 7))
+    times = np.cumsum(rng.uniform(0.2, 1.0, k))
+    q = rng.uniform(-1.0, 1.0, (k, 3))
+    fields = rng.integers(0, 3, k)  # 0: p, 1: p+v, 2: p+v+a
+    fields[-1] = 0 if rng.random() < 0.5 else 2
+    pts = []
+    for i in range(k):
+        v = () if fields[i] == 0 else tuple(rng.uniform(-0.5, 0.5, 3) if i < k - 1 else (0, 0, 0))
+        a = () if fields[i] < 2 else tuple(rng.uniform(-0.5, 0.5, 3))
+        pts.append(point(q[i], times[i], v, a))
+    state = ex.Sample(rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.2, 0.2, 3), np.zeros(3))
+    tr = ex.validate_trajectory(raw(pts), JOINTS, limits, 0)
+    plan = ex.SplineTrajectory(tr, 0, 0, state)
+    assert plan.has_blend
+    times = tr.times  # time_from_start as the message carries it (whole nanoseconds)
+    np.testing.assert_allclose(plan.sample(0.0).positions, state.positions, atol=1e-12)
+    for i in range(k - 1):
+        np.testing.assert_allclose(plan.sample(times[i]).positions, q[i], atol=1e-9)
+        before, after = plan.sample(times[i] - 1e-9), plan.sample(times[i] + 1e-9)
+        np.testing.assert_allclose(before.positions, after.positions, atol=1e-6)
+        # The point's velocity is matched by every Hermite/quintic segment that touches it.
+        ends_smooth = fields[i] > 0 and (i == 0 or fields[i - 1] > 0)
+        starts_smooth = fields[i] > 0 and fields[i + 1] > 0
+        if ends_smooth:
+            np.testing.assert_allclose(before.velocities, tr.velocities[i], atol=1e-6)
+        if starts_smooth:
+            np.testing.assert_allclose(plan.sample(times[i]).velocities, tr.velocities[i],
+                                       atol=1e-9)
+    np.testing.assert_array_equal(plan.sample(times[-1]).positions, q[-1])
+    dense = np.linspace(0.0, times[-1] - 1e-9, 1201)
+    speeds = np.array([np.abs(plan.sample(float(t)).velocities) for t in dense])
+    _, peak, _ = plan.peak_speed()
+    assert speeds.max() <= peak + 1e-9
+    assert speeds.max() >= peak - 2e-2  # the dense grid gets close to the exact maximum

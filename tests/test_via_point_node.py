@@ -239,3 +239,30 @@ def test_smooth_trajectory_moves_through_the_via_points(mcap_recorder):
         assert speed[nearest] > 0.02  # no stop at the via point
     np.testing.assert_allclose(q[-1], lab_via_points()[-1], atol=1e-6)
     assert speed.max() <= 1.25 + 1e-9
+
+
+def test_conversions_round_trip_and_reorder():
+    from robot_3r_trajectory.conversions import (
+        duration_msg, duration_seconds, joint_trajectory_to_via_points, samples_to_joint_trajectory)
+    from robot_3r_trajectory.via_points import via_point_trajectory
+
+    plan = via_point_trajectory(lab_via_points()[:4], duration=0.7, points_per_segment=5)
+    msg = samples_to_joint_trajectory(plan.samples, JOINT_NAMES)
+    assert len(msg.points) == 5 + 2 * 4
+    assert [duration_seconds(p.time_from_start) for p in msg.points] == pytest.approx(plan.samples.times, abs=1e-9)
+    assert list(msg.points[-1].velocities) == [0.0, 0.0, 0.0]  # exactly zero: a controller checks it
+    assert duration_msg(1.9999999999).sec == 2 and duration_msg(1.9999999999).nanosec == 0
+    # A planner may list the joints in another order: positions are matched by name.
+    msg.joint_names = ["joint3", "joint1", "joint2"]
+    for point in msg.points:
+        q1, q2, q3 = point.positions
+        point.positions = [q3, q1, q2]
+    np.testing.assert_allclose(joint_trajectory_to_via_points(msg, JOINT_NAMES), plan.samples.positions)
+    msg.points[2].positions = [0.0, float("nan"), 0.0]
+    with pytest.raises(ValueError, match="non-finite"):
+        joint_trajectory_to_via_points(msg, JOINT_NAMES)
+    msg.points[2].positions = [0.0, 0.0]
+    with pytest.raises(ValueError, match="point 2 of the planned path has 2 positions, expected 3"):
+        joint_trajectory_to_via_points(msg, JOINT_NAMES)
+    with pytest.raises(ValueError, match="no points"):
+        joint_trajectory_to_via_points(JointTrajectory(joint_names=list(JOINT_NAMES)), JOINT_NAMES)

@@ -7,7 +7,8 @@ process (this one):
    arrival times, as a ratio to the configured ``publish_rate`` (target: within 2 %);
 2. the action round trip for ``--goals`` short goals: goal sent → goal accepted, and last point
    time (trajectory start + last time_from_start, the start read from the feedback) → result
-   received. The simulator's clock is the system clock, so both ends share one time base.
+   received. The simulator's clock is the system clock, so both ends share one time base;
+3. how long ``robot_3r_bringup`` takes to stop after SIGINT (``--stops`` runs; target < 2 s).
 
 Prints a small table; nothing is asserted (tests never assert timings).
 """
@@ -35,6 +36,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--goals", type=int, default=10, help="number of goals to time (default 10)")
     p.add_argument("--rate", type=float, default=100.0, help="publish_rate given to the simulator "
                    "(default 100)")
+    p.add_argument("--stops", type=int, default=3, help="times to start robot_3r_bringup and time "
+                   "its Ctrl+C shutdown (default 3, 0 = skip)")
     p.add_argument("--domain-id", type=int, default=None,
                    help="ROS_DOMAIN_ID to use (default: 1 + pid %% 100, i.e. a private one)")
     return p
@@ -44,6 +47,22 @@ def _percentiles(values_ms) -> str:
     a = np.asarray(values_ms, float)
     return (f"median {np.median(a):7.2f} ms   p90 {np.percentile(a, 90):7.2f} ms   "
             f"max {a.max():7.2f} ms   (n={a.size})")
+
+
+def _time_bringup_stop() -> float:
+    """Start robot_3r_bringup, wait until it runs, send SIGINT; ms until the process is gone."""
+    exe = os.path.join(os.path.dirname(sys.executable), "robot_3r_bringup")
+    argv = [exe] if os.path.exists(exe) else [sys.executable, "-P", "-m", "robot_3r_sim.bringup"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    for line in proc.stdout:
+        if line.startswith("robot_3r_bringup: running"):
+            break
+    t0 = time.monotonic()
+    proc.send_signal(2)
+    proc.wait(timeout=30)
+    elapsed = (time.monotonic() - t0) * 1e3
+    proc.stdout.close()
+    return elapsed
 
 
 def main(args=None) -> int:
@@ -156,6 +175,9 @@ def main(args=None) -> int:
         print(f"  goal sent -> accepted:       {_percentiles(accept_ms)}")
         if result_ms:
             print(f"  last point time -> result:   {_percentiles(result_ms)}")
+        if opts.stops > 0:
+            stops = [_time_bringup_stop() for _ in range(opts.stops)]
+            print(f"robot_3r_bringup, SIGINT -> exited (target < 2000 ms): {_percentiles(stops)}")
         return 0
     finally:
         executor.shutdown()

@@ -101,6 +101,7 @@ class _Children:
 
     def __init__(self):
         self.procs: list[subprocess.Popen] = []
+        self.temp_files: list[str] = []
 
     def start(self, argv: list[str]) -> None:
         self.procs.append(subprocess.Popen(argv, stdin=subprocess.DEVNULL))
@@ -115,9 +116,14 @@ class _Children:
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+        for path in self.temp_files:
+            try:
+                os.unlink(path)
+            except OSError:
+                pass
 
 
-def _start_gui(children: _Children, exercise: bool, robot_xml: str, ros_args: list[str]) -> None:
+def _start_gui(children: _Children, exercise: bool, robot_xml: str) -> None:
     from robot_3r_description.resources import share_file
 
     missing = [exe for exe in ("robot_state_publisher", "rviz2") if shutil.which(exe) is None]
@@ -125,9 +131,19 @@ def _start_gui(children: _Children, exercise: bool, robot_xml: str, ros_args: li
         print(f"robot_3r_bringup: {' and '.join(missing)} not found (no ROS install here): "
               "running headless; use --foxglove or record with robot_3r_record", flush=True)
         return
+    import tempfile
+
+    import yaml
+
     config = share_file("robot_3r_description", "rviz",
                         "view_3r_tf_obs_ex.rviz" if exercise else "view_3r_tf_obs.rviz")
-    children.start(["robot_state_publisher", "--ros-args", "-p", f"robot_description:={robot_xml}"])
+    # The URDF goes through a parameter file: on the command line it would be parsed as YAML.
+    with tempfile.NamedTemporaryFile("w", suffix=".yaml", prefix="robot_3r_rsp_",
+                                     delete=False) as f:
+        yaml.safe_dump({"robot_state_publisher": {"ros__parameters": {
+            "robot_description": robot_xml}}}, f)
+    children.temp_files.append(f.name)
+    children.start(["robot_state_publisher", "--ros-args", "--params-file", f.name])
     children.start(["rviz2", "-d", str(config)])
 
 
@@ -171,7 +187,7 @@ def main(args=None) -> int:
             nodes.append(bridge)
         if not values["run_headless"]:
             from robot_3r_description.model import load_robot
-            _start_gui(children, values["exercise"], load_robot().urdf_xml, ros)
+            _start_gui(children, values["exercise"], load_robot().urdf_xml)
         names = ", ".join(n.get_name() for n in nodes)
         print(f"robot_3r_bringup: running {names} "
               f"({'dense' if values['is_dense'] else 'sparse'} scene"

@@ -28,7 +28,7 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -110,12 +110,14 @@ class KinematicArmSim(Node):
         self._closing = False
 
         group = ReentrantCallbackGroup()
-        self._group = group
         rate = self.get_parameter("publish_rate").value
         monitor_rate = self.get_parameter("action_monitor_rate").value
         action_name = self.get_parameter("action_name").value
         self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
-        self._update_timer = self.create_timer(1.0 / rate, self._update, callback_group=group)
+        # Its own mutually exclusive group: an update never overlaps the previous one, so the
+        # published stamps always increase; the action callbacks (reentrant) run alongside.
+        self._update_timer = self.create_timer(1.0 / rate, self._update,
+                                               callback_group=MutuallyExclusiveCallbackGroup())
         self._monitor_timer = self.create_timer(1.0 / monitor_rate, self._publish_feedback,
                                                 callback_group=group)
         self._server = ActionServer(
@@ -294,8 +296,8 @@ class KinematicArmSim(Node):
 
     def _update(self) -> None:
         """One simulation cycle: take up, sample, monitor the goal, publish /joint_states."""
-        now = self.get_clock().now().nanoseconds
         with self._lock:
+            now = self.get_clock().now().nanoseconds
             goal = self._active
             if goal is not None and goal.executing and goal.handle.is_cancel_requested:
                 self._plan = self._pending = None
