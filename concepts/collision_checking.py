@@ -20,6 +20,7 @@ Examples::
 from __future__ import annotations
 
 import sys
+import zlib
 from pathlib import Path
 
 import cs460  # first: it checks the environment (project_env)
@@ -72,7 +73,7 @@ def main(argv=None) -> int:
     cs460.add_flag(parser, "map", nargs="+", default=None, metavar="FILE",
                    help="map file(s) (default: the shipped Env1.txt..Env5.txt)")
     cs460.add_flag(parser, "num_poses", type=cs460.positive_int, default=10, metavar="N", help="poses per run (default 10)")
-    cs460.add_flag(parser, "seed", type=cs460.nonnegative_int, default=0, help="seed of the random poses (default 0)")
+    cs460.add_flag(parser, "seed", type=cs460.nonnegative_int, default=0, help="seed of the random poses; a map and robot get the same poses whatever else runs (default 0)")
     cs460.add_flag(parser, "show", action="store_true", help="also open the figures in windows")
     args = parser.parse_args(cs460.normalise_argv(argv))
     cs460.use_backend(args.show)
@@ -80,10 +81,11 @@ def main(argv=None) -> int:
     maps = args.map or [f"Env{i}.txt" for i in range(1, 6)]
     robots = ("freeBody", "arm") if args.robot == "both" else (args.robot,)
     loaded = [(name, cs460.load_map_or_exit(parser, name)) for name in maps]
-    rng = np.random.default_rng(args.seed)
     for map_name, obstacles in loaded:
         for robot_name in robots:
             robot = cs460.make_robot(robot_name)
+            # one generator per (map, robot), so a map's poses do not depend on which others are run
+            rng = np.random.default_rng([args.seed, zlib.crc32(f"{Path(map_name).name}/{robot_name}".encode())])
             poses = robot.sample(rng, args.num_poses)
             hits = check_poses(robot, obstacles, poses)
             batched = cs460.CollisionChecker(robot, obstacles).collisions(poses)

@@ -188,8 +188,12 @@ def test_collision_checking_cli(tmp_path):
     poses = [line for line in result.stdout.splitlines() if line.strip().startswith("pose ")]
     assert len(poses) == 10 and all(line.endswith("free") or "collides with obstacle #" in line for line in poses)
     assert (tmp_path / "collision_Env5_freeBody.png").stat().st_size > 5000
+    alone = [line for line in result.stdout.splitlines() if line.strip().startswith("pose ")]
     result = script("collision_checking.py", cwd=tmp_path)  # both robots on every shipped map
     assert result.returncode == 0, result.stderr
+    # the same seed gives Env5's freeBody the same poses when the other maps and the arm run too
+    text = result.stdout.split("Env5, freeBody:")[1]
+    assert [line for line in text.splitlines() if line.strip().startswith("pose ")][:10] == alone
     assert len(list(tmp_path.glob("collision_Env*_arm.png"))) == 5
     assert len(list(tmp_path.glob("collision_Env*_freeBody.png"))) == 5
 
