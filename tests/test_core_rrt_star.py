@@ -237,3 +237,23 @@ def test_batched_samplers_follow_their_single_sample_laws():
     x = GoalBiasedSampler(space, goal, rate=0.25, sigma=0.05).sample_many(rng, 20000)
     assert np.mean(np.linalg.norm(x - goal, axis=1) < 0.3) == pytest.approx(0.25, abs=0.015)
     assert np.all(x >= -3.14) and np.all(x <= 3.14)
+
+
+@pytest.mark.parametrize("planner_class", [RRTStar, InformedRRTStar])
+def test_exact_goal_drawn_again_adds_no_duplicate_vertex(planner_class):
+    # σ = 0: every goal-biased sample is the goal itself; once it is a vertex, a new draw steers a
+    # zero-length step, which must be skipped (counted as an iteration, no vertex, no edge)
+    space = euclidean_space([-1.57] * 2, [1.57] * 2)
+    primitives = make_primitives(space)
+    problem = PlanningProblem(start=[0, 0], goal=[0.52, 0.78], lower=space.lower, upper=space.upper)
+    planner = planner_class(problem, primitives, rng=42, use_goal_biased_sampling=True, goal_sample_rate=0.3,
+                            goal_noise_sigma=0.0, connect_start_to_goal=False, prune=False)
+    result = planner.solve(iteration_limit(150))
+    states = planner.tree.states[planner.tree.nn.alive]
+    assert result.solved and result.iterations == 150
+    assert np.count_nonzero(np.all(states == problem.goal, axis=1)) <= 1
+    assert len(np.unique(states, axis=0)) == len(states) == result.graph_states
+    parents = np.array([planner.tree.parent[v] for v in range(1, planner.tree.slots)])
+    lengths = np.linalg.norm(planner.tree.states[1:] - planner.tree.states[parents], axis=1)
+    assert np.all(lengths > 0)  # no zero-length edge
+    _tree_is_consistent(planner)

@@ -72,6 +72,38 @@ def test_lab_parameters_and_defaults_of_both_nodes():
             informed["max_planning_attempts"].default) == (1, 10)
     # the manual's Exercise 1 alias exists on the informed node only
     assert "use_goal_sampling" in informed and "use_goal_sampling" not in sampling
+    # the straight start -> goal check is an addition, off on both nodes (the lab grows a tree)
+    assert sampling["connect_start_to_goal"].default is False
+    assert informed["connect_start_to_goal"].default is False
+    assert "connect_start_to_goal" in pp.PLANNING_PARAMETERS
+
+
+@pytest.mark.parametrize("algorithm, informed", [("rrt_star", False), ("rrt", False), ("rrt_star", True)])
+def test_connect_start_to_goal_reaches_the_planner(algorithm, informed):
+    """The node's planner takes the free straight line only when the parameter asks for it."""
+    from robot_3r_description.model import load_robot
+    from robot_3r_description.scene import load_scene
+    from robot_3r_planners.arm_problem import arm_primitives
+    from robot_3r_planners.collision import ArmCollisionChecker
+    from robot_3r_planners.core.termination import iteration_limit
+    from robot_3r_planners.nodes.planner_node import make_sampling_planner
+
+    robot = load_robot()
+    primitives = arm_primitives(ArmCollisionChecker(load_scene("sparse"), robot, clearance=0.1), 0.1, robot)
+    goal = np.array([1.51, 0.61, 1.41])  # the manual's goal; its straight line is free
+    variant = pp.INFORMED if informed else pp.SAMPLING
+    results = {}
+    for connect in (True, False):
+        params = pp.default_params(variant, planning_algorithm=algorithm, connect_start_to_goal=connect,
+                                   use_goal_biased_sampling=True)
+        planner = make_sampling_planner(np.zeros(3), goal, robot.lower, robot.upper, primitives, params,
+                                        np.random.default_rng(params.random_seed), informed=informed)
+        results[connect] = planner.solve(iteration_limit(params.rrts_max_iter))
+    direct, grown = results[True], results[False]
+    assert direct.solved and direct.iterations == 0 and direct.num_waypoints == 2
+    assert direct.cost == pytest.approx(np.linalg.norm(goal))
+    assert grown.solved and grown.iterations > 0 and grown.num_waypoints > 2
+    assert grown.cost > direct.cost
 
 
 def test_every_parameter_has_a_description_and_numeric_ones_a_range():

@@ -7,6 +7,7 @@ The expected motion is computed independently of the simulator with scipy's
 """
 from __future__ import annotations
 
+import os
 import re
 import threading
 import time
@@ -26,7 +27,7 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
-from robot_3r_sim.conversions import ns_to_time, trajectory_to_msg, time_to_ns, duration_to_ns  # noqa: E402
+from robot_3r_sim.conversions import duration_to_ns, ns_to_time, time_to_ns, trajectory_to_msg  # noqa: E402
 from rosutil import NodeProcess, run  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -107,6 +108,9 @@ def client(sim):
     c = Client()
     assert c.action.wait_for_server(timeout_sec=30), "action server not discovered"
     c.latest(timeout=30)
+    # Our results are only meaningful with our own simulator alone on this ROS domain.
+    assert c.node.count_publishers("/joint_states") == 1, \
+        f"another /joint_states publisher shares ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')}"
     yield c
     c.shutdown()
     rclpy.try_shutdown()
@@ -303,8 +307,11 @@ def test_cancel_stops_and_holds(client):
     q0 = current_q(client)
     moving = threading.Event()
 
+    trigger = []
+
     def on_feedback(item):
-        if item.feedback.desired.positions[1] - q0[1] > 0.05:
+        if item.feedback.desired.positions[1] - q0[1] > 0.05 and not moving.is_set():
+            trigger.append(item.feedback)
             moving.set()
 
     handle = client.send(stamped(q0, [0, 0.6, 0], dt=1.5), feedback=on_feedback)
@@ -316,7 +323,7 @@ def test_cancel_stops_and_holds(client):
     assert (result.result.error_code, result.result.error_string) == (0, "")
     held = client.wait_states(20)
     stopped = np.array(held[0].position)
-    assert 0.05 < stopped[1] - q0[1] < 0.6  # stopped part-way
+    assert 0.05 < stopped[1] - q0[1] < 0.6, (q0, stopped, trigger)  # stopped part-way
     for js in held:
         assert list(js.position) == list(stopped)
         assert list(js.velocity) == [0.0, 0.0, 0.0]
@@ -370,3 +377,37 @@ def test_help_lists_parameters():
     for name in ("publish_rate", "initial_positions", "action_name", "action_monitor_rate",
                  "enforce_velocity_limits", "example:"):
         assert name in proc.stdout
+
+
+def test_runs_on_the_ros_clock_with_use_sim_time(client):
+    """With use_sim_time the update timer follows /clock: every stamp is a simulated time.
+    (A second simulator, renamed so that it does not disturb the module's one.)"""
+    from rosgraph_msgs.msg import Clock
+
+    argv = ["robot_3r_sim", "--ros-args", "-p", "use_sim_time:=true", "-p",
+            "action_name:=/sim_time_test/follow_joint_trajectory", "-r", "__node:=sim_time_sim",
+            "-r", "/joint_states:=/sim_time_joint_states"]
+    with NodeProcess(argv) as proc:
+        proc.wait_for("robot_3r_sim ready", timeout=30)
+        node = Node("sim_time_clock")
+        clock_pub = node.create_publisher(Clock, "/clock", 10)
+        states = []
+        node.create_subscription(JointState, "/sim_time_joint_states", states.append, 100)
+        deadline = time.monotonic() + 20
+        while clock_pub.get_subscription_count() == 0:
+            assert time.monotonic() < deadline, "the simulator never subscribed to /clock"
+            rclpy.spin_once(node, timeout_sec=0.05)
+        t0 = 1000 * S
+        sent = []
+        for k in range(400):  # 4 simulated seconds in 10 ms steps
+            stamp = t0 + k * S // 100
+            clock_pub.publish(Clock(clock=ns_to_time(stamp)))
+            sent.append(stamp)
+            rclpy.spin_once(node, timeout_sec=0.005)
+            if len(states) > 20:
+                break
+        node.destroy_node()
+    simulated = [time_to_ns(js.header.stamp) for js in states]
+    assert simulated, "no /joint_states while /clock advanced"
+    assert all(t0 <= s <= sent[-1] for s in simulated)
+    assert simulated == sorted(simulated)

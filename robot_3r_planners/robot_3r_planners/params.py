@@ -2,10 +2,10 @@
 
 Both nodes (``sampling_based_planner`` and the Informed RRT* node ``informed_rrt_star``) declare the
 parameter set of the ENEE467 lab-5 planners with the lab's names and defaults, and a few additions
-(``planning_time``, ``velocity_scaling``, ``input_timeout`` and, on the informed node, the alias
-``use_goal_sampling`` that the manual's Exercise 1 command passes). Every parameter carries a
-``ParameterDescriptor`` with a description (``ros2 param describe`` prints it) and a range where one
-applies; rclpy enforces the ranges on every set.
+(``planning_time``, ``connect_start_to_goal``, ``velocity_scaling``, ``input_timeout`` and, on
+the informed node, the alias ``use_goal_sampling`` that the manual's Exercise 1 command passes).
+Every parameter carries a ``ParameterDescriptor`` with a description (``ros2 param describe``
+prints it) and a range where one applies; rclpy enforces the ranges on every set.
 
 The flow is one-way, as everywhere in the project: the node declares the parameters once with
 :func:`declare_planner_parameters`, reads them into the frozen :class:`PlannerParams` with
@@ -267,6 +267,14 @@ _SPECS: tuple[ParamSpec, ...] = (
         "rrts_max_iter iterations. 0 means no time limit.",
         low=0.0, high=3600.0),
     ParamSpec(
+        "connect_start_to_goal", False,
+        "Before growing the tree, check the straight joint-space line from the start to the goal; "
+        "if it is collision-free it is the shortest possible path (cost = ||q_goal - q_start||, "
+        "2 waypoints) and planning ends at once. Off by default, as in the lab's planner, which "
+        "always grows the tree: the manual's waypoint counts and costs (epsilon and "
+        "rrts_expand_dist experiments) need that. Turn it on for the fastest and shortest path "
+        "when the line is free (e.g. start [0, 0, 0] to arm_ready in the sparse scene)."),
+    ParamSpec(
         "velocity_scaling", 0.5,
         "Fraction of the URDF joint velocity limit (1.25 rad/s) used to time the published "
         "JointTrajectory: each segment lasts as long as its slowest joint needs.",
@@ -290,7 +298,7 @@ PLANNING_PARAMETERS = frozenset({
     "rrts_max_iter", "rrts_connect_circle_dist", "rrts_search_until_max_iter",
     "rrts_goal_sample_rate", "use_goal_biased_sampling", "use_goal_sampling", "goal_noise_sigma",
     "min_obs_dist", "collision_checker", "random_seed", "check_collision", "max_planning_attempts",
-    "stop_if_plan_found", "planning_time", "goal_config",
+    "stop_if_plan_found", "planning_time", "connect_start_to_goal", "goal_config",
 })
 #: Parameters whose change only re-publishes the markers / trajectory of the current path.
 DISPLAY_PARAMETERS = frozenset({"show_jsp_waypoints", "show_ee_path", "velocity_scaling"})
@@ -347,6 +355,7 @@ class PlannerParams:
     proximity_alert: bool
     start_goal_collision: str
     planning_time: float
+    connect_start_to_goal: bool
     velocity_scaling: float
     input_timeout: float
     goal_config: tuple[float, float, float]
@@ -564,8 +573,8 @@ def default_params(variant: str = SAMPLING, **changes: Any) -> PlannerParams:
             raise ParameterError(f"unknown parameter {name!r}")
         values[name] = check_value(specs[name], value, [-math.pi] * 3, [math.pi] * 3)
     if variant == INFORMED:
-        values["use_goal_biased_sampling"] = bool(values["use_goal_biased_sampling"]) or bool(
-            values.pop("use_goal_sampling"))
+        alias = bool(values.pop("use_goal_sampling"))  # popped first: `or` would skip it
+        values["use_goal_biased_sampling"] = bool(values["use_goal_biased_sampling"]) or alias
     values["goal_config"] = tuple(float(v) for v in values["goal_config"])
     return PlannerParams(**values)
 

@@ -157,7 +157,7 @@ def main(args=None) -> int:
         parser.error(f"--foxglove_port must be 1..65535, got {opts.foxglove_port}")
     if opts.foxglove:
         try:
-            import foxglove  # noqa: F401
+            import foxglove  # noqa: F401  (only to fail early with a clear message)
         except ImportError:
             parser.error("--foxglove needs the foxglove-sdk package: pip install foxglove-sdk")
 

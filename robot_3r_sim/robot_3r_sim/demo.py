@@ -225,7 +225,11 @@ def run_demo(args, goal: np.ndarray | None) -> int:
         recorder = start("recorder", ["robot_3r_record", "-o", str(mcap_path), "--discovery-period", "0.05"])
         planner = start("planner", ["informed_rrts_planner", "--ros-args",
                                     "-p", f"goal_config:={_float_list(goal)}",
-                                    "-p", f"random_seed:={int(args.seed)}"])
+                                    "-p", f"random_seed:={int(args.seed)}",
+                                    # The manual's Exercise 1 command: goal-biased first tree, then
+                                    # informed refinement (uniform sampling alone leaves a long
+                                    # first path that 10 x 300 iterations cannot fully straighten).
+                                    "-p", "use_goal_biased_sampling:=true"])
         via = start("via_point_trajectory", ["via_point_trajectory", "--ros-args",
                                              "-p", "via_points_source:=planner",
                                              "-p", "time_from_limits:=true"])

@@ -19,6 +19,7 @@ EPILOG = """modes:
              per-state-checker variants at 0.25/1 s only), the CS460 arm problems at 1 s;
              10 seeds; about 15-20 min on 2 cores
   --quick    2 seeds, 0.25 s, problems lab_p1, dense_g1, cs460_env4_arm: under 2 min on 2 cores
+             (written to out/bench_quick unless --out is given)
 
 planners: ours.RRT ours.RRTstar ours.InformedRRTstar ours.PRMstar, ompl.<RRTConnect|RRTstar|
   InformedRRTstar|BITstar|PRMstar>[/state|/edge] (no suffix: both checker modes), 'ours', 'ompl'
@@ -78,7 +79,7 @@ def make_parser() -> OneLineParser:
     parser = OneLineParser(prog="robot_3r_bench", description=__doc__.split("\n\n")[0], epilog=EPILOG,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="few seeds, short budgets (< 2 min on 2 cores)")
-    parser.add_argument("--out", metavar="DIR", default="out/bench", help="output folder (default out/bench)")
+    parser.add_argument("--out", metavar="DIR", help="output folder (default out/bench; with --quick out/bench_quick)")
     parser.add_argument("--problems", nargs="+", metavar="NAME",
                         help="shipped problems to run (default: those of the mode; see --list)")
     parser.add_argument("--problem", action="append", default=[], metavar="FILE.yaml",
@@ -151,6 +152,8 @@ def main(argv=None) -> int:
         os.environ.setdefault(name, "1")
     parser = make_parser()
     args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = "out/bench_quick" if args.quick else "out/bench"
 
     from . import runner
 
@@ -206,7 +209,7 @@ def main(argv=None) -> int:
     if not tasks:
         parser.error("nothing to run: every requested planner is skipped on these problems")
     jobs = args.jobs or _cores()
-    out = os.path.abspath(args.out)
+    out = os.path.abspath(args.out)  # (default set in main)
     try:
         os.makedirs(out, exist_ok=True)
         runs_path = os.path.join(out, "runs.jsonl")

@@ -30,6 +30,7 @@ import multiprocessing
 import os
 import platform
 import resource
+import signal
 import socket
 import sys
 import time
@@ -208,8 +209,16 @@ def _cs460_module():
     if module is None:
         spec = importlib.util.spec_from_file_location("robot_3r_bench_cs460", path)
         module = importlib.util.module_from_spec(spec)
-        sys.modules["robot_3r_bench_cs460"] = module
-        spec.loader.exec_module(module)
+        # the CS460 scripts import their siblings (project_env): their folder is on the path while loading
+        sys.path.insert(0, str(path.parent))
+        sys.modules["robot_3r_bench_cs460"] = module  # dataclasses look their module up while it loads
+        try:
+            spec.loader.exec_module(module)
+        except (Exception, SystemExit) as error:
+            del sys.modules["robot_3r_bench_cs460"]
+            raise ProblemError(f"cannot load the CS460 scripts ({path}): {type(error).__name__}: {error}") from None
+        finally:
+            sys.path.remove(str(path.parent))
     return module
 
 
@@ -459,6 +468,8 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
 
 
 def _worker_init() -> None:
+    # Ctrl-C is the parent's business (it terminates the pool): no traceback from every worker
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     # one numpy thread per worker: the pool already uses every core
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[name] = "1"

@@ -7,7 +7,8 @@ One iteration:
 
 1. ``sample``           q_rand, uniform or goal-biased (manual eq. (2); σ = 0 is OMPL's goal_bias)
 2. ``nearest``          q_nearest = argmin_v d(v, q_rand)
-3. ``steer``            q_new = q_nearest moved toward q_rand by at most η (``expand_dist``)
+3. ``steer``            q_new = q_nearest moved toward q_rand by at most η (``expand_dist``);
+                        a zero-length step (q_rand already a vertex) ends the iteration
 4. ``add``              if the edge q_nearest → q_new is free, q_new joins the tree
 5. ``try_connect_goal`` a free straight edge q_new → goal within ``goal_connect_dist`` ends the search
 
@@ -123,6 +124,8 @@ class RRT:
         q_rand = self.sample()
         i_nearest = self.nearest(q_rand)
         q_new = self.steer(i_nearest, q_rand)
+        if self.primitives.distance(self.tree.state(i_nearest), q_new) <= 1e-12:
+            return False  # q_rand is already a vertex: no zero-length edge, the iteration counts
         i_new = self.add(i_nearest, q_new)
         return i_new >= 0 and self.try_connect_goal(i_new)
 

@@ -10,7 +10,9 @@ One iteration of :class:`RRTStar` runs the named steps of the lab manual / OMPL:
 
 1. ``sample``           q_rand: uniform, goal-biased (manual eq. (2)) or informed (eqs. (3)–(5))
 2. ``nearest``          q_nearest = argmin_v ‖v − q_rand‖
-3. ``steer``            q_new = q_nearest moved toward q_rand by at most η (``expand_dist``)
+3. ``steer``            q_new = q_nearest moved toward q_rand by at most η (``expand_dist``);
+                        if q_new = q_nearest (q_rand is a vertex already, e.g. the exact goal drawn
+                        again) the iteration ends here, counted, without a zero-length edge
 4. ``choose_parent``    among the vertices within r(n) of q_new, the one giving the lowest
                         cost-to-come cost(v) + ‖v − q_new‖ over a collision-free edge; candidates
                         are sorted by that cost and checked lazily, results cached
@@ -165,6 +167,8 @@ class RRTStarSettings:
 
 #: cache key of the edge q_new → goal
 GOAL = -2
+#: a steer shorter than this (rad) adds nothing: q_new would duplicate q_nearest
+ZERO_STEP = 1e-12
 
 
 class RRTStar:
@@ -437,6 +441,11 @@ class RRTStar:
             return
         i_nearest = self.nearest(q_rand)
         q_new = self.steer(i_nearest, q_rand)
+        if self.primitives.distance(self.tree.state(i_nearest), q_new) <= ZERO_STEP:
+            # q_rand is already a vertex (typically the exact goal, drawn again by the goal
+            # bias once the goal is in the tree): adding it would make a zero-length edge and a
+            # duplicate vertex. The iteration still counts.
+            return
         near, near_d = self.near(q_new, i_nearest)
         parent, cost, cache = self.choose_parent(q_new, near, near_d)
         if parent < 0:

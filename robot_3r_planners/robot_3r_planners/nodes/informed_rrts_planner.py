@@ -38,7 +38,9 @@ from robot_3r_planners.params import format_vector
 
 DESCRIPTION = ("Informed RRT* joint-space path planner for the 3R arm (lab 5, Exercise 1): finds a "
                "path with RRT*, then refines it over max_planning_attempts rounds sampling only the "
-               "informed ellipsoid, and publishes the final path.")
+               "informed ellipsoid, and publishes the final path. With connect_start_to_goal:=true "
+               "a collision-free straight start-goal line is taken at once (it is optimal, so "
+               "the refinement rounds end immediately).")
 
 RULE = "=" * 80
 THIN_RULE = "-" * 80

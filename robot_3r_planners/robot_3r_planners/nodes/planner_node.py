@@ -143,9 +143,9 @@ def rrt_star_settings(params: PlannerParams) -> RRTStarSettings:
         goal_sample_rate=params.rrts_goal_sample_rate,
         goal_noise_sigma=params.goal_noise_sigma,
         search_until_max_iter=params.rrts_search_until_max_iter,
-        # The lab's planner grows the tree even when the straight start-goal line is free; so do
-        # we, or the manual's experiments (epsilon, expand distance) would all give 2 waypoints.
-        connect_start_to_goal=False,
+        # Off by default: the lab's planner grows the tree even when the straight start-goal line
+        # is free, or the manual's experiments (epsilon, expand distance) would all give 2 waypoints.
+        connect_start_to_goal=params.connect_start_to_goal,
     )
 
 
@@ -163,7 +163,7 @@ def make_sampling_planner(start, goal, lower, upper, primitives, params: Planner
                                use_goal_biased_sampling=params.use_goal_biased_sampling,
                                goal_sample_rate=params.rrts_goal_sample_rate,
                                goal_noise_sigma=params.goal_noise_sigma,
-                               connect_start_to_goal=False)
+                               connect_start_to_goal=params.connect_start_to_goal)
         return RRT(problem, primitives, settings, rng=rng)
     return RRTStar(problem, primitives, rrt_star_settings(params), rng=rng)
 

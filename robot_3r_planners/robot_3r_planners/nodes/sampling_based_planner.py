@@ -9,6 +9,10 @@ It plans from the current /joint_states to ``goal_config`` around the obstacles 
 attempt 1!``, one ``Waypoint: [..]`` per waypoint, ``Num waypoints: N``, ``Path cost: X.XXX``) and
 publishes the path on ``smpb_planner/jsp_path`` with markers on ``planned_jsp_path_markers`` and
 ``ee_path_marker`` (green). All behaviour lives in :mod:`robot_3r_planners.nodes.planner_node`.
+
+``connect_start_to_goal`` (default false, the lab's behaviour) first checks the straight
+joint-space line start → goal and, when it is free, returns it at once: the optimal path, found in
+milliseconds (e.g. start [0, 0, 0] → arm_ready in the sparse scene, cost 2.150).
 """
 
 from __future__ import annotations
@@ -19,7 +23,10 @@ from robot_3r_planners.nodes.planner_node import (SAMPLING_VARIANT, PlannerNode,
                                                   run_planner_node)
 
 DESCRIPTION = ("RRT* joint-space path planner for the 3R arm (lab 5, section 3): plans from the "
-               "current joint state to goal_config around the obstacles on /obstacle_markers.")
+               "current joint state to goal_config around the obstacles on /obstacle_markers. "
+               "Like the lab's planner it always grows a tree; with connect_start_to_goal:=true a "
+               "collision-free straight line from start to goal is returned at once (the shortest "
+               "path).")
 
 
 class SamplingBasedPlanner(PlannerNode):
