@@ -8,6 +8,8 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import os
+import sys
 
 import numpy as np
 import pytest
@@ -120,6 +122,35 @@ def test_ompl_log_one_file_per_experiment(tmp_path, tiny_run):
     written = write_ompl_logs(records + other, tmp_path / "all.log")
     assert sorted(p.name for p in written) == ["all_my_dense_0.3s.log", "all_my_dense_1s.log"]
     assert read_log(written[1])["time_limit"] == 1.0
+
+
+@pytest.mark.skipif(not HAS_OMPL, reason=OMPL_REASON)
+def test_ompls_own_statistics_script_reads_the_export(tiny_run, tmp_path):
+    """OMPL's ompl_benchmark_statistics (shipped with the PyPI package) loads the log into its sqlite tables."""
+    import sqlite3
+
+    out, planners, _ = tiny_run
+    script = os.path.join(os.path.dirname(sys.executable), "ompl_benchmark_statistics")
+    if not os.path.exists(script):
+        pytest.skip(f"{script} is not installed with this ompl package")
+    database = tmp_path / "bench.db"
+    completed = run([script, str(out / "my.log"), "-d", str(database)], timeout=60)
+    assert completed.returncode == 0, completed.stderr
+    connection = sqlite3.connect(database)
+    try:
+        names = [row[0] for row in connection.execute("SELECT name FROM plannerConfigs ORDER BY id")]
+        assert names == planners
+        assert connection.execute("SELECT name, timelimit FROM experiments").fetchall() == [("my_dense_0.3s", 0.3)]
+        rows = connection.execute("SELECT plannerConfigs.name, runs.seed, runs.solved, runs.solution_length "
+                                  "FROM runs JOIN plannerConfigs ON runs.plannerid = plannerConfigs.id").fetchall()
+    finally:
+        connection.close()
+    records = {(r["planner"], r["seed"]): r for r in read_jsonl(out / "runs.jsonl")}
+    assert len(rows) == len(records)
+    for planner, seed, solved, length in rows:
+        record = records[(planner, int(seed))]
+        assert bool(solved) == record["solved"]
+        assert (length is None) == (record["solution_length"] is None)
 
 
 @pytest.mark.skipif(not HAS_OMPL, reason=OMPL_REASON)

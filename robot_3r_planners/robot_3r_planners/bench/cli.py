@@ -178,20 +178,27 @@ def main(argv=None) -> int:
     groups = _groups(args, shipped)
 
     # problems: load and build every one up front (a bad file is one line + exit 2, before any run)
-    specs, setups = {}, {}
+    specs, setups, skipped = {}, {}, {}
+    explicit = set(args.problems or []) | set(args.problem)
     for name in dict.fromkeys(p for g in groups for p in g["problems"]):
         try:
             spec = runner.load_problem(name)
             if spec.name in specs and specs[spec.name].path != spec.path:
                 parser.error(f"two problems are named {spec.name!r}: {specs[spec.name].path} and {spec.path}")
-            specs[spec.name] = spec
-            setups[spec.name] = runner.build_setup(spec)
+            setup = runner.build_setup(spec)
         except runner.ProblemError as error:
-            parser.error(str(error))
+            if name in explicit or not name.startswith("cs460_"):
+                parser.error(str(error))
+            # a mode's CS460 problems need the source tree's concept scripts: skip them, say why
+            skipped[(name, "every planner")] = str(error)
+            for group in groups:
+                group["problems"] = [p for p in group["problems"] if p != name]
+            continue
+        specs[spec.name], setups[spec.name] = spec, setup
         for group in groups:
             group["problems"] = [spec.name if p == name else p for p in group["problems"]]
     has_ompl = runner.ompl_available()
-    tasks, skipped = [], {}
+    tasks = []
     for group in groups:
         planners = runner.expand_planner_names(group["planners"], args.ompl_checkers)
         for problem in group["problems"]:
@@ -280,7 +287,9 @@ def _write_outputs(args, records, out, problems, speed_setup, skipped, info) -> 
         from .ompl_log import write_ompl_logs
 
         try:
-            written = write_ompl_logs(records, args.export_ompl_log, total_time=info["elapsed"] or 0.0)
+            # without the wall clock of the run (--from-runs), the planners' own time is the best figure
+            total = info["elapsed"] or sum(r.get("time") or 0.0 for r in records)
+            written = write_ompl_logs(records, args.export_ompl_log, total_time=total)
         except OSError as error:
             print(f"robot_3r_bench: cannot write the OMPL log: {error}", file=sys.stderr)
             return 1

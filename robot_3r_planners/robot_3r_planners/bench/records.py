@@ -26,7 +26,7 @@ __all__ = ["RECORD_FIELDS", "PROGRESS_FIELDS", "OMPL_STATUS", "make_record", "re
 
 #: Fields every record has (tests check them; the OMPL log exporter maps them to OMPL's names).
 RECORD_FIELDS = (
-    "experiment", "problem", "planner", "library", "checker", "seed", "time_limit",
+    "experiment", "problem", "scene", "planner", "library", "checker", "seed", "time_limit",
     "solved", "valid", "status", "time", "memory",
     "time_first_solution", "cost_first_solution", "best_cost", "best_known_cost",
     "iterations", "graph_states", "graph_motions", "collision_checks", "motion_checks",
