@@ -19,8 +19,12 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test', 'tests']),
     data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        # Also register the lab's package name robot_3r_bringup, so that the manual's
+        # `ros2 launch robot_3r_bringup robot_3r_bringup.launch.py ...` works unchanged.
+        ('share/ament_index/resource_index/packages',
+         ['resource/' + PACKAGE, 'resource/robot_3r_bringup']),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/robot_3r_bringup/launch', ['launch/robot_3r_bringup.launch.py']),
     ] + _tree('launch'),
     install_requires=['setuptools'],
     zip_safe=True,

@@ -316,6 +316,13 @@ def test_colcon_symlink_install_builds_the_four_packages(tmp_path):
         installed = {p.name for p in lib.iterdir()} if lib.is_dir() else set()
         assert installed == scripts.get(package, set()), package
 
+    # The manual's `ros2 launch robot_3r_bringup robot_3r_bringup.launch.py`: robot_3r_sim
+    # registers the lab's package name and installs the launch file under it too.
+    sim = install / "robot_3r_sim/share"
+    assert (sim / "ament_index/resource_index/packages/robot_3r_bringup").exists()
+    assert (sim / "robot_3r_bringup/launch/robot_3r_bringup.launch.py").is_file()
+    assert (sim / "robot_3r_sim/launch/robot_3r_bringup.launch.py").is_file()
+
     # A real workspace user sources the install and runs the executable (ros2 run does the same).
     exe = install / "robot_3r_planners/lib/robot_3r_planners/simple_obstacle_publisher"
     run = subprocess.run(
