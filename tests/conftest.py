@@ -6,10 +6,12 @@ see each other's nodes and processes discover each other in milliseconds. Child 
 started by the tests inherit this environment.
 """
 import faulthandler
+import fcntl
 import os
 import pathlib
 import random
 import sys
+import tempfile
 
 import pytest
 
@@ -18,9 +20,31 @@ ROOT = HERE.parent
 
 faulthandler.enable()
 
-if "ROS_DOMAIN_ID" not in os.environ or os.environ.get("ROBOT_3R_TEST_KEEP_DOMAIN") != "1":
-    # 0..101 are the safe domain ids for Fast DDS ports; avoid 0 (the default domain).
-    os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 101))
+
+
+def _claim_domain_id() -> int:
+    """A ROS domain id no other test run on this machine holds (an flock per id in /tmp).
+
+    1..101 are the ids whose Fast DDS ports are always valid; 0 (everyone's default) is avoided.
+    The lock file stays open, so the id is held until this pytest process exits.
+    """
+    ids = list(range(1, 102))
+    random.SystemRandom().shuffle(ids)
+    for domain in ids:
+        handle = open(os.path.join(tempfile.gettempdir(), f"robot_3r_ros_domain_{domain}.lock"), "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _DOMAIN_LOCKS.append(handle)
+        return domain
+    return ids[0]  # every id taken: share one rather than fail
+
+
+_DOMAIN_LOCKS: list = []
+if os.environ.get("ROBOT_3R_TEST_KEEP_DOMAIN") != "1" or "ROS_DOMAIN_ID" not in os.environ:
+    os.environ["ROS_DOMAIN_ID"] = str(_claim_domain_id())
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(HERE / "fastdds_fast_discovery.xml"))
 os.environ.setdefault("MPLBACKEND", "Agg")

@@ -272,7 +272,8 @@ def test_motion_validity_and_counter():
     assert checker.is_valid(a) and checker.is_valid(b)
     before = checker.checks
     assert not checker.is_motion_valid(a, b, 0.05)
-    assert checker.checks - before == len(checker.edge(a, b, 0.05))
+    # every edge configuration is counted, plus any refinement next to near-margin ones
+    assert checker.checks - before >= len(checker.edge(a, b, 0.05))
     assert checker.is_motion_valid(start, [0.5, 0.3, 0.2], 0.1)
     path = checker.edge(a, b, 0.05)
     np.testing.assert_array_equal(checker.valid(path), [checker.is_valid(q) for q in path])

@@ -257,3 +257,28 @@ def test_exact_goal_drawn_again_adds_no_duplicate_vertex(planner_class):
     lengths = np.linalg.norm(planner.tree.states[1:] - planner.tree.states[parents], axis=1)
     assert np.all(lengths > 0)  # no zero-length edge
     _tree_is_consistent(planner)
+
+
+@pytest.mark.parametrize("planner_class", [RRTStar, InformedRRTStar])
+def test_best_path_recomputed_every_iteration_never_gets_longer(planner_class):
+    # result.progress only records improvements, so check the tree itself: after every single
+    # iteration the best path read back from the tree must cost what the planner claims, and never
+    # more than after the previous iteration (a rewire that forgot to update a subtree, or a prune
+    # that cut the best path, breaks this)
+    problem, primitives, exact = cluttered_world()
+    planner = planner_class(problem, primitives, rng=11, expand_dist=1.0, radius_rule="gamma")
+    previous, solved_at, rewires = math.inf, None, 0
+    for i in range(700):
+        result = planner.solve(iteration_limit(1))
+        rewires += result.rewires
+        if not result.solved:
+            continue
+        solved_at = i if solved_at is None else solved_at
+        path = planner.best_path()
+        cost = path_cost(path, primitives.distance)
+        assert cost == pytest.approx(planner.best_cost, abs=1e-9) and cost == pytest.approx(result.cost)
+        assert cost <= previous + 1e-9
+        previous = cost
+    assert solved_at is not None and solved_at < 600 and rewires > 0
+    assert free_when_rechecked(primitives, exact, planner.best_path())
+    _tree_is_consistent(planner)

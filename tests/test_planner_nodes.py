@@ -447,7 +447,8 @@ def test_plain_rrt_is_available_as_planning_algorithm(world):
                  "use_goal_biased_sampling:=True") as node:
         node.wait_for(PLANNED, timeout=120)
         assert "Found a path on attempt 1!" in node.output, node.output
-        assert "0 rewires" in node.output  # RRT never rewires
+        # RRT never rewires (the metrics line follows the lab's lines)
+        node.wait_for(r"Planning metrics: \d+ iterations, \d+ tree nodes, 0 rewires", timeout=30)
 
 
 def test_tiny_expand_dist_fails_and_says_why(world):
@@ -518,6 +519,20 @@ def test_informed_planner_refines_and_prints_the_comparison(world, listener):
         assert (strip.color.r, strip.color.g, strip.color.b) == (1.0, 0.0, 1.0)  # magenta
         assert len(listen.wait("/inf_smpb_planner/ee_path").poses) > count
         assert node.proc.poll() is None  # stop_if_plan_found false: still running
+
+
+def test_connect_start_to_goal_takes_the_free_straight_line_and_stops_refining(world, listener):
+    world()
+    listen = listener({"/inf_smpb_planner/jsp_path": JointTrajectory})
+    with planner("informed_rrts_planner", GOAL_ARG, "use_goal_sampling:=True",
+                 "connect_start_to_goal:=True") as node:
+        node.wait_for(r"Publishing final path with 2 waypoints", timeout=120)
+        out = node.output
+        assert "Planning attempt 1/10" in out and "Planning attempt 2/10" not in out
+        assert "equals the straight-line lower bound c_min = 2.154" in out
+        assert "Final Informed RRT* solution cost: 2.154 (improvement: 0.000)" in out
+        path = np.array([p.positions for p in listen.wait("/inf_smpb_planner/jsp_path").points])
+        np.testing.assert_allclose(path, [[0.0, 0.0, 0.0], GOAL])
 
 
 # ------------------------------------------------------------------------------ goal bias study

@@ -35,7 +35,12 @@ def arm_space(robot: Optional[RobotModel] = None) -> Space:
 
 def arm_primitives(checker: Optional[ArmCollisionChecker], resolution: float = 0.1,
                    robot: Optional[RobotModel] = None) -> Primitives:
-    """Primitives over ``checker`` (``None``: no collision checks, joint limits only)."""
+    """Primitives over ``checker`` (``None``: no collision checks, joint limits only).
+
+    With a checker, edges go to ``checker.motions_valid`` (arm_edges.RefinedEdgePrimitives): the
+    steps next to configurations close to the margin are refined, so that returned paths also pass
+    a re-check at a 10x finer resolution.
+    """
     robot = robot if robot is not None else (checker.robot if checker is not None else load_robot())
     space = arm_space(robot)
     if checker is None:
@@ -44,7 +49,13 @@ def arm_primitives(checker: Optional[ArmCollisionChecker], resolution: float = 0
     else:
         valid_batch = checker.valid
     # "max": steps of at most `resolution` rad in every joint, as collision.edge_configurations
-    return make_primitives(space, valid_batch=valid_batch, resolution=resolution, step_norm="max")
+    plain = make_primitives(space, valid_batch=valid_batch, resolution=resolution, step_norm="max")
+    if checker is None:
+        return plain
+    from .arm_edges import RefinedEdgePrimitives  # local: the rest of this module has another owner
+
+    return RefinedEdgePrimitives(space=plain.space, valid_batch=plain.valid_batch, resolution=plain.resolution,
+                                 step_norm=plain.step_norm, checker=checker)
 
 
 def resolve_configuration(value: Union[str, np.ndarray, list, tuple], robot: RobotModel) -> np.ndarray:

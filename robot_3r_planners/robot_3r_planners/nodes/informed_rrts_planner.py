@@ -18,6 +18,8 @@ What this node adds to the RRT* node (:mod:`robot_3r_planners.nodes.planner_node
 
 * attempts are refinement rounds of ONE search: every attempt runs another ``rrts_max_iter``
   iterations on the same tree, so c_best (and the ellipsoid) carries over and the cost never grows;
+  once c_best equals the lower bound c_min (the straight line, e.g. with ``connect_start_to_goal``)
+  the remaining attempts are skipped, since none can improve it;
 * defaults ``max_planning_attempts`` 10, ``rrts_search_until_max_iter`` true, ``stop_if_plan_found``
   false; ``use_goal_sampling`` is accepted as an alias of ``use_goal_biased_sampling`` (goal bias
   applies until the first path exists);

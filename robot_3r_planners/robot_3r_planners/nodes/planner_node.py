@@ -418,10 +418,6 @@ class PlannerNode(Node):
                      f"{result.graph_states}")
         if params.rrts_search_until_max_iter and result.iterations >= params.rrts_max_iter:
             log.info(f"Reached max iteration of {params.rrts_max_iter}")
-        if params.print_metrics:
-            log.info(f"Planning metrics: {result.iterations} iterations, {result.graph_states} "
-                     f"tree nodes, {result.rewires} rewires, {result.state_checks} "
-                     f"configurations collision-checked, {result.time:.3f} s")
         if result.solved:
             improved = session.best is None or result.cost < session.best.cost - 1e-12
             if session.first is None:
@@ -432,9 +428,19 @@ class PlannerNode(Node):
             self.on_attempt_solved(session, result, improved)
         else:
             self.on_attempt_failed(session, result)
+        if params.print_metrics:  # after the lab's lines, so they read as in the manual
+            log.info(f"Planning metrics: {result.iterations} iterations, {result.graph_states} "
+                     f"tree nodes, {result.rewires} rewires, {result.state_checks} "
+                     f"configurations collision-checked, {result.time:.3f} s")
         if session is not self._session:  # a hook ended or replaced the session
             return
-        done = (session.best is not None and params.stop_if_plan_found) or \
+        optimal = session.best is not None and \
+            session.best.cost <= session.c_min * (1.0 + 1e-9) + 1e-12
+        if optimal and session.attempt < session.max_attempts and not params.stop_if_plan_found:
+            # the straight line (e.g. connect_start_to_goal) is the shortest path there is
+            log.info(f"Path cost {session.best.cost:.3f} equals the straight-line lower bound "
+                     f"c_min = {session.c_min:.3f}: no further attempt can improve it.")
+        done = (session.best is not None and params.stop_if_plan_found) or optimal or \
             session.attempt >= session.max_attempts
         if done:
             self._session = None
@@ -612,7 +618,13 @@ def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVa
     except (KeyboardInterrupt, ExternalShutdownException):
         code = EXIT_OK
     finally:
-        if node is not None:
-            node.destroy_node()
+        try:
+            if node is not None:
+                node.destroy_node()
+        except KeyboardInterrupt:
+            # rclpy's SIGINT handler shuts the context down (spin ends with
+            # ExternalShutdownException) and then chains to Python's, whose KeyboardInterrupt
+            # can land here, during the clean-up: finish it without a traceback.
+            pass
         rclpy.try_shutdown()
     return code
