@@ -12,15 +12,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.scene import SceneError, load_scene
+from robot_3r_planners.nodes._entry import run_single_node
 from robot_3r_planners.markers import scene_to_marker_array
 
 TOPIC = "/obstacle_markers"
@@ -73,28 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(args=None) -> int:
-    argv = list(sys.argv if args is None else ["simple_obstacle_publisher"] + list(args))
-    build_parser().parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    node = None
-    code = 0
-    try:
-        node = ObstaclePublisher()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except SceneError as exc:
-        print(f"simple_obstacle_publisher: error: {exc}", file=sys.stderr)
-        code = 2
-    except rclpy.exceptions.ParameterException as exc:
-        print(f"simple_obstacle_publisher: error: {str(exc).splitlines()[0]}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
-
+    return run_single_node("simple_obstacle_publisher", ObstaclePublisher, build_parser(), (SceneError,), args)
 
 if __name__ == "__main__":
     sys.exit(main())

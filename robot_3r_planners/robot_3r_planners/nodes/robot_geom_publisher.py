@@ -16,17 +16,15 @@ import argparse
 import sys
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.model import RobotModelError, load_robot
+from robot_3r_planners.nodes._entry import run_single_node
 from robot_3r_planners.markers import robot_link_markers
 
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -97,28 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(args=None) -> int:
-    argv = list(sys.argv if args is None else ["robot_geom_publisher"] + list(args))
-    build_parser().parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    node = None
-    code = 0
-    try:
-        node = RobotGeomPublisher()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RobotModelError as exc:
-        print(f"robot_geom_publisher: error: {exc}", file=sys.stderr)
-        code = 2
-    except rclpy.exceptions.ParameterException as exc:
-        print(f"robot_geom_publisher: error: {str(exc).splitlines()[0]}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
-
+    return run_single_node("robot_geom_publisher", RobotGeomPublisher, build_parser(), (RobotModelError,), args)
 
 if __name__ == "__main__":
     sys.exit(main())
