@@ -295,15 +295,19 @@ def test_collision_benchmark_runs_and_reports_ratios(capsys):
     from robot_3r_planners.bench import collision_speed
 
     assert collision_speed.main(["--scene", "sparse", "--n", "300", "--seconds", "0.05",
-                                 "--batch-sizes", "4"]) == 0
+                                 "--batch-sizes", "4", "--edges", "20"]) == 0
     out = capsys.readouterr().out
     assert "scene sparse: 2 obstacles, 10 box pairs, clearance 0.1 m" in out
     assert "batched ArmCollisionChecker.valid" in out and "plain loop, fcl signed distance" in out
     assert "batched, small calls (batch size: configurations/s): 4:" in out
+    assert "edges near obstacles (20, one per call, 0.1 rad): plain " in out
+    # the refined check never accepts an edge that fails the 0.01 rad re-check
+    assert "failing the 0.01 rad re-check " in out and out.rstrip().split(" / ")[-1] == "0"
 
 
 @pytest.mark.parametrize("argv,expected", [
     (["--n", "0"], "argument --n: expected a positive integer, got '0'"),
+    (["--edges", "-3"], "argument --edges: expected an integer >= 0, got '-3'"),
     (["--seconds", "-1"], "argument --seconds: expected a positive number, got '-1'"),
     (["--clearance", "nan"], "argument --clearance: expected a number >= 0, got 'nan'"),
     (["--scene", "no_such.yaml"], "no_such.yaml: no such scene file"),

@@ -256,12 +256,10 @@ def obb_axis_aabb_distance_sq(ca, Ra, ha, cb, hb) -> np.ndarray:
     rows = np.arange(ha.shape[0])
     u = Ra[rows, :, long]  # (P, 3) unit long axis in world
     half = ha[rows, long]
-    t = cb - ca
-    s = np.clip((u * t).sum(axis=1), -half, half)
-    best = None
-    for k in (s, half, -half):
-        p = ca + k[:, None] * u
-        gap = np.maximum(np.abs(p - cb) - hb, 0.0)
-        d = (gap * gap).sum(axis=1)
-        best = d if best is None else np.minimum(best, d)
-    return best
+    s = np.einsum("pi,pi->p", u, cb - ca)
+    np.clip(s, -half, half, out=s)
+    k = np.stack((s, half, -half), axis=1)  # (P, 3) positions of the three points on the axis
+    # gap of each point to B per world axis, all three points at once: (P, 3 points, 3)
+    gap = np.abs(ca[:, None, :] + k[:, :, None] * u[:, None, :] - cb[:, None, :]) - hb[:, None, :]
+    np.maximum(gap, 0.0, out=gap)
+    return np.einsum("pki,pki->pk", gap, gap).min(axis=1)

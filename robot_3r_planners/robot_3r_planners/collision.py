@@ -62,7 +62,7 @@ TOUCH_TOLERANCE = 1e-9
 #: = EDGE_DIP_PER_RAD · r; measured in ArmCollisionChecker.motions_valid's docstring.
 EDGE_DIP_PER_RAD = 0.1
 #: Refinement rounds of an edge check, each splitting the steps next to a near-margin configuration
-#: into EDGE_REFINE_FACTOR: 0.1 rad → 0.01 → 0.001 rad.
+#: into EDGE_REFINE_FACTOR steps: 0.1 rad → 0.01 → 0.001 rad.
 EDGE_REFINE_LEVELS = 2
 EDGE_REFINE_FACTOR = 10
 
@@ -154,6 +154,7 @@ class ArmCollisionChecker:
         self._half = np.concatenate([np.array([b.half_size for b in boxes]),
                                      self.scene.half_sizes]).reshape(-1, 3)  # (B, 3)
         self._moving_half = self._half[:n_robot][self._moving]  # (nm, 3)
+        self._moving_half_col = self._moving_half[:, :, None]  # (nm, 3, 1) for |R| h products
         # Static poses: robot boxes at any q (only static ones are used) and obstacles (R = I).
         static_poses = robot.link_box_poses(np.zeros(3))[0]
         n_bodies = n_robot + len(obstacles)
@@ -304,15 +305,23 @@ class ArmCollisionChecker:
         if self._fast.size:
             fa, cb, hb, margin = self._fast_a, self._fast_cb, self._fast_hb, fast_margin
             # Stage 1: world AABB of each moving box, e_i = Σ_k |R_ik| h_k, against the fixed box.
-            # Written per axis on (n, Kf) arrays: small trailing axes make numpy reductions slow.
-            ar = np.abs(mr)
-            h = self._moving_half
-            lb_sq = np.zeros((n, fa.size))
-            for i in range(3):
-                extent = ar[:, :, i, 0] * h[:, 0] + ar[:, :, i, 1] * h[:, 1] + ar[:, :, i, 2] * h[:, 2]
-                gap = np.abs(mc[:, fa, i] - cb[:, i]) - extent[:, fa] - hb[:, i]
+            if n <= 64:
+                # small batches (one edge): numpy's fixed cost per operation dominates, so a few
+                # whole-array operations win
+                extent = np.matmul(np.abs(mr), self._moving_half_col)[..., 0]  # (n, nm, 3)
+                gap = np.abs(mc[:, fa] - cb) - extent[:, fa] - hb  # (n, Kf, 3)
                 np.maximum(gap, 0.0, out=gap)
-                lb_sq += gap * gap
+                lb_sq = np.einsum("nki,nki->nk", gap, gap)
+            else:
+                # large batches: per axis on (n, Kf) arrays, small trailing axes make reductions slow
+                ar = np.abs(mr)
+                h = self._moving_half
+                lb_sq = np.zeros((n, fa.size))
+                for i in range(3):
+                    extent = ar[:, :, i, 0] * h[:, 0] + ar[:, :, i, 1] * h[:, 1] + ar[:, :, i, 2] * h[:, 2]
+                    gap = np.abs(mc[:, fa, i] - cb[:, i]) - extent[:, fa] - hb[:, i]
+                    np.maximum(gap, 0.0, out=gap)
+                    lb_sq += gap * gap
             rows, pairs = np.nonzero(lb_sq < fast_hi * fast_hi)
             if rows.size:
                 a = fa[pairs]
@@ -422,9 +431,12 @@ class ArmCollisionChecker:
         1. check the ``edge`` configurations (steps of at most r = ``resolution``, max-norm) at
            c + tau(r): those that pass are *far*; the others are checked at c: *invalid* (the edge
            is rejected) or *near*;
-        2. every step next to a near configuration is split into 10 (r → r/10) and its
-           configurations are classified the same way with tau(r/10); repeated ``levels`` times;
-        3. at the last level the configurations are checked at c itself.
+        2. every step next to a near configuration is split into ``factor`` = 10 (r → r/10) and
+           its configurations are classified the same way with tau(r/10); ``levels`` = 2 rounds;
+        3. a configuration still near at the last level (0.001 rad steps, within tau = 0.1 mm of
+           the margin) rejects the edge: it cannot be shown free in between.
+
+        Each round is one batched ``valid_two`` call (both margins in one pass) over all edges.
 
         Two neighbours that are both far keep the edge between them valid at c, as long as
         tau(r) bounds the dip of the clearance between configurations r apart. tau(r) =

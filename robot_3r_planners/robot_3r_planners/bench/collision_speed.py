@@ -12,8 +12,10 @@ fcl-collide    the cheapest python-fcl loop: fcl.collide per pair, the clearance
 
 Each is run repeatedly for about ``--seconds`` and reported as configurations/s with its ratio to
 the batched path. Also printed: how often fcl-distance disagrees with the batched (exact) answer,
-which is python-fcl's box-distance error near the margin (fcl issue #508), and the batched
-throughput for small batches (the size of one edge), where numpy's per-call overhead dominates.
+which is python-fcl's box-distance error near the margin (fcl issue #508), the batched
+throughput for small batches (the size of one edge), where numpy's per-call overhead dominates,
+and edges/s near obstacles of the plain edge check (states at 0.1 rad) and of the refined one
+(``motions_valid``, see collision.py), with how many of their accepted edges fail at 0.01 rad.
 
 Targets (issue 2): on one core, batched ≥ 10x the plain loop (~7 k configurations/s); aim for
 ≥ 200 k configurations/s in the dense scene. Timings depend on the machine and its load: this script
@@ -31,6 +33,7 @@ EPILOG = """examples:
   bench_collision                          both lab scenes, 20000 configurations, ~2 s per row
   bench_collision --scene dense --n 50000 --seconds 5
   bench_collision --scene my_scene.yaml --clearance 0.05 --batch-sizes 1 10 100
+  bench_collision --scene dense --edges 1000   plain vs refined edge checks near obstacles
 """
 
 
@@ -41,6 +44,16 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
     return value
 
 
@@ -83,6 +96,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--batch-sizes", type=_positive_int, nargs="*", default=[1, 8, 64, 512],
                         metavar="K", help="also time batched calls of these sizes (default: 1 8 64 "
                                           "512; give none to skip)")
+    parser.add_argument("--edges", type=_non_negative_int, default=300, metavar="E",
+                        help="also time edge checks on E random 0.05-0.3 rad edges starting 0.1-0.2 m "
+                             "from an obstacle: plain (states at 0.1 rad) vs refined "
+                             "(ArmCollisionChecker.motions_valid); 0 skips (default: 300)")
     parser.add_argument("--no-self-collision", action="store_true",
                         help="check obstacles and joint limits only")
     return parser
@@ -139,8 +156,49 @@ def bench_scene(scene, args, rng, out=sys.stdout) -> dict:
     if small:
         row = ", ".join(f"{k}: {rate:,.0f}/s" for k, rate in small.items())
         print(f"  batched, small calls (batch size: configurations/s): {row}", file=out)
+    edges = bench_edges(checker, args, rng, out) if args.edges > 0 else None
     return {"scene": name, "batched": batched, "fcl_distance": loops["distance"],
-            "fcl_collide": loops["collide"], "disagree": disagree, "small": small}
+            "fcl_collide": loops["collide"], "disagree": disagree, "small": small, "edges": edges}
+
+
+def bench_edges(checker, args, rng, out=sys.stdout, resolution: float = 0.1) -> dict | None:
+    """Edges/s of the plain and the refined edge check, one edge per call as RRT* mostly does, and
+    how many accepted edges fail a re-check at resolution/10 (states only, at the same clearance)."""
+    from robot_3r_planners.collision import edge_configurations
+
+    robot = checker.robot
+    q = rng.uniform(robot.lower, robot.upper, size=(60 * args.edges, 3))
+    q = q[checker.valid(q) & ~checker.valid(q, clearance=checker.min_obs_dist + 0.1)][:args.edges]
+    if len(q) == 0:
+        print("  edges: no configurations 0.1-0.2 m from an obstacle in this scene", file=out)
+        return None
+    direction = rng.normal(size=q.shape)
+    direction /= np.max(np.abs(direction), axis=1, keepdims=True)
+    ends = np.clip(q + rng.uniform(0.05, 0.3, (len(q), 1)) * direction, robot.lower, robot.upper)
+
+    def plain(a, b, r=resolution):
+        return bool(checker.valid(edge_configurations(a, b, r)).all())
+
+    def run_plain():
+        for a, b in zip(q, ends):
+            plain(a, b)
+
+    def run_refined():
+        for a, b in zip(q, ends):
+            checker.is_motion_valid(a, b, resolution)
+
+    seconds = min(args.seconds, 1.0)
+    rate_plain = _rate(run_plain, len(q), seconds)
+    rate_refined = _rate(run_refined, len(q), seconds)
+    accepted_plain = np.array([plain(a, b) for a, b in zip(q, ends)])
+    accepted_refined = checker.motions_valid(q, ends, resolution)
+    fine = np.array([plain(a, b, resolution / 10.0) for a, b in zip(q, ends)])
+    print(f"  edges near obstacles ({len(q)}, one per call, {resolution} rad): plain {rate_plain:,.0f}/s, "
+          f"refined {rate_refined:,.0f}/s (refined / plain {rate_refined / rate_plain:.2f}); accepted "
+          f"{np.count_nonzero(accepted_plain)} / {np.count_nonzero(accepted_refined)}, failing the "
+          f"{resolution / 10.0:g} rad re-check {np.count_nonzero(accepted_plain & ~fine)} / "
+          f"{np.count_nonzero(accepted_refined & ~fine)}", file=out)
+    return {"plain": rate_plain, "refined": rate_refined}
 
 
 def main(argv=None) -> int:
