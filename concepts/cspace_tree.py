@@ -78,21 +78,6 @@ def build_parser():
     return parser
 
 
-class CSpaceTreeRRTStar(RRTStar):
-    """The core's RRT*, except that a sample lying exactly on a tree vertex adds nothing.
-
-    With goal sampling the exact goal is drawn again and again; once the goal is in the tree, each
-    such draw would add another copy of it (a zero-length edge) and inflate the node count.
-    Returning None makes the core count the iteration and skip the rest of it.
-    """
-
-    def sample(self):
-        q_rand = super().sample()
-        if q_rand is not None and self.tree.nn.distances(q_rand).min() == 0.0:
-            return None
-        return q_rand
-
-
 def make_obstacle(parser, args):
     expected = 4 if args.obstacle_type == "rect" else 3
     if args.obstacle_params is None:
@@ -154,7 +139,7 @@ def main(argv=None) -> int:
         stop_at_lower_bound=False,
         connect_start_to_goal=args.connect_start_to_goal,
     )
-    planner = CSpaceTreeRRTStar(problem, primitives, settings, rng=args.seed)
+    planner = RRTStar(problem, primitives, settings, rng=args.seed)
     result = planner.solve(iteration_limit(args.max_iter))
     alive, depths, costs = tree_metadata(planner.tree)
 

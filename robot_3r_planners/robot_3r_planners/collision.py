@@ -475,7 +475,22 @@ class ArmCollisionChecker:
             t = t0[owner] + (t1 - t0)[owner] * ((np.arange(owner.size) - first[owner]) / parts[owner])
             e = edge[owner]
             qs = a[e] + t[:, None] * delta[e]
-            free, far = self.valid_two(qs, c, c + EDGE_DIP_PER_RAD * step)
+            tau = EDGE_DIP_PER_RAD * step
+            if level == 0:
+                free, far = self.valid_two(qs, c, c + tau)
+            else:
+                # The ends of a split step are last level's points: far ones stay far (tau only
+                # shrinks), near ones are checked again, once even if two steps share them.
+                j = np.arange(owner.size) - first[owner]
+                end = (j == 0) | (j == parts[owner])
+                src = np.where(j == 0, left[owner], left[owner] + 1)  # last level's index (ends)
+                again_at = np.nonzero(end & near[src])[0]
+                again, which = np.unique(src[again_at], return_inverse=True)
+                inner = np.nonzero(~end)[0]
+                got_free, got_far = self.valid_two(np.concatenate([qs[inner], last_qs[again]]), c, c + tau)
+                free, far = np.ones(owner.size, dtype=bool), np.ones(owner.size, dtype=bool)
+                free[inner], far[inner] = got_free[:inner.size], got_far[:inner.size]
+                free[again_at], far[again_at] = got_free[inner.size + which], got_far[inner.size + which]
             ok[e[~free]] = False
             near = free & ~far
             if level == levels:  # too close to the margin to be sure at the finest step
@@ -490,6 +505,7 @@ class ArmCollisionChecker:
             if not split.any():
                 break
             left = left[split]
+            last_qs = qs
             edge, t0, t1 = e[left], t[left], t[left + 1]
             parts = np.full(left.size, int(factor))
             step = step / int(factor)

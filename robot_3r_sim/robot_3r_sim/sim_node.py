@@ -113,7 +113,9 @@ class KinematicArmSim(Node):
         rate = self.get_parameter("publish_rate").value
         monitor_rate = self.get_parameter("action_monitor_rate").value
         action_name = self.get_parameter("action_name").value
-        self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
+        # A 1 s history (reliable QoS): a subscriber that falls behind for a moment, such as a
+        # recorder on a busy machine, still receives every sample instead of losing them.
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", 100)
         # Its own mutually exclusive group: an update never overlaps the previous one, so the
         # published stamps always increase; the action callbacks (reentrant) run alongside.
         self._update_timer = self.create_timer(1.0 / rate, self._update,
