@@ -17,6 +17,7 @@ import pytest
 from robot_3r_planners.bench import runner
 from robot_3r_planners.bench.ompl_log import RUN_PROPERTIES, read_log, write_ompl_logs
 from robot_3r_planners.bench.records import RECORD_FIELDS, read_jsonl
+from robot_3r_planners.core import make_primitives
 from rosutil import run
 
 HAS_OMPL = importlib.util.find_spec("ompl") is not None
@@ -191,8 +192,15 @@ GRAZING_G3_PATH = [[0.0, 0.0, 0.0], [-1.7807, -0.536, -0.2309], [-2.13, -0.6336,
 def test_recheck_at_10x_finer_resolution_catches_what_the_planner_resolution_misses():
     setup = runner.build_setup(runner.load_problem("dense_g3"))
     path = np.array(GRAZING_G3_PATH)
-    assert setup.recheck(path, fine=False) == (True, "")
+    # A plain check every 0.1 rad (the planner's resolution) accepts the path ...
+    plain = make_primitives(setup.primitives.space, valid_batch=setup.checker.valid,
+                            resolution=0.1, step_norm="max")
+    assert runner.recheck_path(plain.valid, plain.motions_valid, path, setup.problem.start,
+                               setup.problem.goal, setup.problem.goal_tolerance,
+                               plain.distance) == (True, "")
+    # ... the 10x finer re-check does not, and neither does the planners' refined edge check.
     assert setup.recheck(path, fine=True) == (False, "edge 4 -> 5 collides")
+    assert setup.recheck(path, fine=False) == (False, "edge 4 -> 5 collides")
 
 
 def test_recheck_accepts_a_planned_path_and_run_task_records_it():

@@ -2,10 +2,12 @@
 
 The joint space is the box of the URDF joint limits (±3.14 rad) with the Euclidean metric, so path
 cost is the lab's "Path cost" (sum of joint-space distances, rad). Validity is
-``ArmCollisionChecker.valid`` (batched: many configurations per call), and an edge is checked on
-the checker's discretisation (``collision.edge_configurations``: equal steps of at most
-``resolution`` rad in every joint, the lab's ``rrts_path_resolution``; ``step_norm="max"``). Because every call of the
-checker has a fixed overhead, the core hands it whole edges, or several edges, at once.
+``ArmCollisionChecker.valid`` (batched: many configurations per call). An edge is checked on the
+checker's discretisation (``collision.edge_configurations``: equal steps of at most ``resolution``
+rad in every joint, the lab's ``rrts_path_resolution``; ``step_norm="max"``), and the steps next to
+configurations close to the clearance margin are refined (``ArmCollisionChecker.motions_valid``),
+so that a returned path also passes a re-check at a 10x finer resolution. Because every call of
+the checker has a fixed overhead, the core hands it whole edges, or several edges, at once.
 
 Example::
 
@@ -21,6 +23,7 @@ import numpy as np
 
 from robot_3r_description.model import RobotModel, load_robot
 
+from .arm_edges import RefinedEdgePrimitives
 from .collision import ArmCollisionChecker
 from .core.problem import PlanningProblem, Primitives, Space, euclidean_space, make_primitives
 
@@ -52,8 +55,6 @@ def arm_primitives(checker: Optional[ArmCollisionChecker], resolution: float = 0
     plain = make_primitives(space, valid_batch=valid_batch, resolution=resolution, step_norm="max")
     if checker is None:
         return plain
-    from .arm_edges import RefinedEdgePrimitives  # local: the rest of this module has another owner
-
     return RefinedEdgePrimitives(space=plain.space, valid_batch=plain.valid_batch, resolution=plain.resolution,
                                  step_norm=plain.step_norm, checker=checker)
 

@@ -29,6 +29,13 @@ run only on the box pairs the previous stage could not decide:
    (below the margin: collision), and, if still undecided, the exact distance including the 144
    edge-edge pairs (``boxdist.separated_distance``).
 
+Edges: ``motions_valid(starts, ends, resolution)`` (and ``is_motion_valid`` for one edge) checks
+the edge's configurations at ``resolution`` and refines the steps next to configurations within
+tau = 0.1 m/rad · resolution of the margin, so that an accepted edge keeps the margin between its
+checked configurations too (the planners' paths then pass a re-check at a 10x finer resolution;
+the scheme and the measured dip figures are in its docstring). ``valid_two`` answers at two
+margins in one pass for it, and ``valid(qs, clearance=...)`` overrides the margin for one call.
+
 Distances are exact (``boxdist`` module): python-fcl's box-box distance overestimates some
 separations by up to ~0.1 m (fcl issue #508), which near a 0.1 m margin would accept
 configurations that are too close.
@@ -305,7 +312,7 @@ class ArmCollisionChecker:
         if self._fast.size:
             fa, cb, hb, margin = self._fast_a, self._fast_cb, self._fast_hb, fast_margin
             # Stage 1: world AABB of each moving box, e_i = Σ_k |R_ik| h_k, against the fixed box.
-            if n <= 64:
+            if n <= 16:
                 # small batches (one edge): numpy's fixed cost per operation dominates, so a few
                 # whole-array operations win
                 extent = np.matmul(np.abs(mr), self._moving_half_col)[..., 0]  # (n, nm, 3)

@@ -256,11 +256,14 @@ def build_setup(spec: ProblemSpec) -> BenchSetup:
     if not np.array_equal(lower, robot.lower) or not np.array_equal(upper, robot.upper):
         from ..core import euclidean_space
         primitives.space = euclidean_space(lower, upper)
-    fine = arm_primitives(checker, spec.resolution / 10.0, robot)
-    fine.space = primitives.space
-    contact = arm_primitives(ArmCollisionChecker(checker.scene, robot=robot, clearance=0.0),
-                             spec.resolution / 10.0, robot)
-    contact.space = primitives.space
+    # The re-checks are the plain discretised check at a 10x finer resolution (OMPL's "correct
+    # solution strict"), independent of the planner's own refined edge check.
+    from ..core import make_primitives
+    fine = make_primitives(primitives.space, valid_batch=checker.valid,
+                           resolution=spec.resolution / 10.0, step_norm="max")
+    contact_checker = ArmCollisionChecker(checker.scene, robot=robot, clearance=0.0)
+    contact = make_primitives(primitives.space, valid_batch=contact_checker.valid,
+                              resolution=spec.resolution / 10.0, step_norm="max")
     for which, q in (("start", start), ("goal", goal)):
         if not primitives.is_valid(q):
             reason = checker.why_invalid(q) or "outside the bounds"
