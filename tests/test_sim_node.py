@@ -64,11 +64,20 @@ class Client:
             return self.states[-1]
 
     def wait_states(self, count: int, timeout=10.0) -> list[JointState]:
-        """The next ``count`` joint states."""
+        """The next ``count`` joint states stamped from now on.
+
+        Selected by stamp, not by arrival: DDS orders nothing across topics, so states published
+        before an action result may still be arriving after it.
+        """
+        after = self.now_ns()
+
+        def fresh():
+            return [js for js in self.states
+                    if js.header.stamp.sec * 1_000_000_000 + js.header.stamp.nanosec >= after]
+
         with self._cond:
-            start = len(self.states)
-            assert self._cond.wait_for(lambda: len(self.states) >= start + count, timeout)
-            return self.states[start:start + count]
+            assert self._cond.wait_for(lambda: len(fresh()) >= count, timeout)
+            return fresh()[:count]
 
     def now_ns(self) -> int:
         return self.node.get_clock().now().nanoseconds

@@ -68,6 +68,10 @@ class SimConfigError(ValueError):
     """A parameter value the simulator cannot start with (one-line message)."""
 
 
+#: most missed update ticks re-published after a stall (see KinematicArmSim._missed_samples)
+MAX_CATCH_UP_SAMPLES = 100
+
+
 @dataclass
 class _Goal:
     """Book-keeping of one accepted goal."""
@@ -113,11 +117,11 @@ class KinematicArmSim(Node):
         rate = self.get_parameter("publish_rate").value
         monitor_rate = self.get_parameter("action_monitor_rate").value
         action_name = self.get_parameter("action_name").value
-        # A 1 s history (reliable QoS): a subscriber that falls behind for a moment, such as a
-        # recorder on a busy machine, still receives every sample instead of losing them.
-        self._joint_pub = self.create_publisher(JointState, "/joint_states", 100)
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
         # Its own mutually exclusive group: an update never overlaps the previous one, so the
         # published stamps always increase; the action callbacks (reentrant) run alongside.
+        self._period_ns = int(round(1e9 / rate))
+        self._last_stamp_ns = None  # stamp of the last published /joint_states
         self._update_timer = self.create_timer(1.0 / rate, self._update,
                                                callback_group=MutuallyExclusiveCallbackGroup())
         self._monitor_timer = self.create_timer(1.0 / monitor_rate, self._publish_feedback,
@@ -306,6 +310,10 @@ class KinematicArmSim(Node):
                 self._state = ex.hold(self._state.positions)
                 self._finish(goal, ex.CANCELED)
                 goal = None
+            # Samples of ticks a stall made this timer miss go out first, in stamp order.
+            for sample in self._missed_samples(now):
+                self._joint_pub.publish(sample)
+            finished = None
             if self._pending is not None:
                 trajectory, self._pending = self._pending, None
                 self._plan = ex.SplineTrajectory(trajectory, trajectory.stamp_ns or now, now,
@@ -323,11 +331,31 @@ class KinematicArmSim(Node):
                         self._plan = None  # JTC does not write this cycle's command and holds
                         actual = ex.hold(self._state.positions)
                     if outcome is not None:
-                        self._finish(goal, outcome)
+                        finished = outcome
                 self._state = actual
-            state = self._state
-            msg = conv.joint_state_msg(self._joints, state, now)
-        self._joint_pub.publish(msg)
+            self._joint_pub.publish(conv.joint_state_msg(self._joints, self._state, now))
+            self._last_stamp_ns = now
+            if finished is not None:
+                # After the state it reports on: a client that gets the result and then reads
+                # /joint_states sees the final state, not a sample from before it.
+                self._finish(goal, finished)
+
+    def _missed_samples(self, now: int) -> list:
+        """JointStates for the update ticks a busy machine made this timer miss (caller holds the lock).
+
+        The arm moved along the spline during the gap all the same, so the samples of the missed
+        ticks are published late but with their own stamps: a recording still has one sample per
+        period while the arm moves (capped at one second of samples).
+        """
+        if self._plan is None or self._last_stamp_ns is None:
+            return []
+        samples = []
+        t = self._last_stamp_ns + self._period_ns
+        while t < now - self._period_ns // 2 and len(samples) < MAX_CATCH_UP_SAMPLES:
+            if t >= self._plan.takeup_ns:
+                samples.append(conv.joint_state_msg(self._joints, self._plan.sample_at(t), t))
+            t += self._period_ns
+        return samples
 
     def _publish_feedback(self) -> None:
         with self._lock:
