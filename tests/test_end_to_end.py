@@ -29,8 +29,12 @@ VIA_POINT_DISTANCE = 0.002
 DENSE_GOAL = [-1.5, 0.6, 1.4]   # free with 0.1 m clearance in the ring (arm_ready is inside post 4)
 
 
+#: recordings on a busy machine: a deep /joint_states history so no sample is overwritten
+DEEP_HISTORY = ["-p", "joint_states_depth:=200"]
+
+
 def bringup(*args):
-    process = NodeProcess(["robot_3r_bringup", *args])
+    process = NodeProcess(["robot_3r_bringup", *args, "--ros-args", *DEEP_HISTORY])
     process.wait_for(r"robot_3r_sim ready", timeout=60)
     return process
 
@@ -117,7 +121,8 @@ def test_exercise_2_sequence_as_printed_in_the_manual(mcap_recorder):
     """bringup is_dense:=true exercise:=true, then `via_point_trajectory` with no arguments."""
     rec = mcap_recorder()
     with NodeProcess(["robot_3r_bringup", "--ros-args", "-p", "launch_planning_nodes:=true",
-                      "-p", "run_headless:=true", "-p", "is_dense:=true", "-p", "exercise:=true"]) as stack:
+                      "-p", "run_headless:=true", "-p", "is_dense:=true", "-p", "exercise:=true",
+                      *DEEP_HISTORY]) as stack:
         stack.wait_for(r"robot_3r_sim ready", timeout=60)
         rec.wait_for_topic("/joint_states")
         with NodeProcess(["via_point_trajectory"]) as via:

@@ -59,9 +59,9 @@ class Client:
             self._cond.notify_all()
 
     def latest(self, timeout=10.0) -> JointState:
-        with self._cond:
-            assert self._cond.wait_for(lambda: self.states, timeout), "no /joint_states"
-            return self.states[-1]
+        """The arm's current state: the first joint state stamped from now on (a backlog of older
+        samples may still be arriving; see wait_states)."""
+        return self.wait_states(1, timeout)[0]
 
     def wait_states(self, count: int, timeout=10.0) -> list[JointState]:
         """The next ``count`` joint states stamped from now on.

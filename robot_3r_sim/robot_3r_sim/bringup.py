@@ -30,7 +30,7 @@ import sys
 import threading
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from ._cli import init_ros, parse_bool, spin_until, split_ros_args, stop_executor
@@ -171,7 +171,9 @@ def main(args=None) -> int:
     nodes = []
     children = _Children()
     bridge = None
-    executor = None
+    executor = side_executor = sim_thread = None
+    sims: list = []
+    others: list = []
     code = 0
     try:
         nodes.append(KinematicArmSim())
@@ -193,10 +195,23 @@ def main(args=None) -> int:
               f"({'dense' if values['is_dense'] else 'sparse'} scene"
               f"{', scene file ' + opts.scene_file if opts.scene_file else ''}); Ctrl+C to stop",
               flush=True)
+        # The simulator gets an executor (and thread) of its own: sharing one wait set with the
+        # publishers' 100 Hz joint-state subscription stalled its update timer for up to ~1 s on
+        # a busy machine. The other nodes share a single-threaded executor in this thread.
+        sims = [n for n in nodes if isinstance(n, KinematicArmSim)]
+        others = [n for n in nodes if not isinstance(n, KinematicArmSim)]
         executor = MultiThreadedExecutor(num_threads=4)
-        for node in nodes:
+        for node in sims:
             executor.add_node(node)
-        spin_until(executor, stop)
+        sim_thread = threading.Thread(target=spin_until, args=(executor, stop), daemon=True)
+        sim_thread.start()
+        if others:
+            side_executor = SingleThreadedExecutor()
+            for node in others:
+                side_executor.add_node(node)
+            spin_until(side_executor, stop)
+        else:
+            stop.wait()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (SimConfigError, SceneError) as exc:
@@ -210,8 +225,13 @@ def main(args=None) -> int:
         for node in nodes:
             if isinstance(node, KinematicArmSim):
                 node.end_goals()  # execute callbacks waiting for an outcome return now
+        stop.set()
         if executor is not None:
-            stop_executor(executor, nodes)
+            stop_executor(executor, sims)
+        if side_executor is not None:
+            stop_executor(side_executor, others)
+        if sim_thread is not None:
+            sim_thread.join(timeout=1.0)
         for node in reversed(nodes):
             node.destroy_node()
         if bridge is not None:

@@ -221,7 +221,9 @@ def run_demo(args, goal: np.ndarray | None) -> int:
         # Everything starts at once: each node waits for what it needs (joint states, obstacles,
         # the planned path), and the recorder picks up latched topics whenever it subscribes.
         bringup = start("bringup", ["robot_3r_bringup", "--is_dense", "true" if args.dense else "false",
-                                    "--run_headless", "true"])
+                                    "--run_headless", "true",
+                                    # keep every joint state for the recording, even on a busy machine
+                                    "--ros-args", "-p", "joint_states_depth:=200"])
         recorder = start("recorder", ["robot_3r_record", "-o", str(mcap_path), "--discovery-period", "0.05"])
         planner = start("planner", ["informed_rrts_planner", "--ros-args",
                                     "-p", f"goal_config:={_float_list(goal)}",

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -61,6 +61,9 @@ PARAMETERS = (
              "accept trajectories whose last point still moves"),
     ParamDoc("enforce_velocity_limits", True,
              "reject goals that need more than the URDF velocity limit (or jump at the start)"),
+    ParamDoc("joint_states_depth", 10,
+             "history depth of the reliable /joint_states publisher (read-only, 1..10000); raise it "
+             "(e.g. 200) when recording on a busy machine so no sample is overwritten"),
 )
 
 
@@ -117,7 +120,10 @@ class KinematicArmSim(Node):
         rate = self.get_parameter("publish_rate").value
         monitor_rate = self.get_parameter("action_monitor_rate").value
         action_name = self.get_parameter("action_name").value
-        self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
+        # Reliable QoS keeps `joint_states_depth` samples for a subscriber that falls behind (a
+        # recorder on a busy machine, the burst after a stall: see _missed_samples).
+        self._joint_pub = self.create_publisher(
+            JointState, "/joint_states", self.get_parameter("joint_states_depth").value)
         # Its own mutually exclusive group: an update never overlaps the previous one, so the
         # published stamps always increase; the action callbacks (reentrant) run alongside.
         self._period_ns = int(round(1e9 / rate))
@@ -165,6 +171,8 @@ class KinematicArmSim(Node):
                     floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])
         declare("allow_nonzero_velocity_at_trajectory_end", False)
         declare("enforce_velocity_limits", True)
+        declare("joint_states_depth", 10, read_only=True, integer_range=[
+            IntegerRange(from_value=1, to_value=10000, step=1)])
 
     def _default_tolerances(self) -> ex.Tolerances:
         p = self.get_parameter
