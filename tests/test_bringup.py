@@ -21,6 +21,7 @@ def stop_cleanly(proc: NodeProcess, sig=signal.SIGINT) -> None:
     assert proc.wait_exit(timeout=10) == 0, proc.output
     proc.wait_for(r"^robot_3r_bringup: stopped", timeout=5)
     assert "Traceback" not in proc.output
+    assert "never retrieved" not in proc.output  # no callback failed during the teardown
 
 
 @pytest.mark.parametrize("argv, count", [

@@ -92,21 +92,41 @@ def init_ros(program: str, ros_args: Sequence[str]):
 
 
 def spin_until(executor, stop, period: float = 0.1) -> None:
-    """Spin ``executor`` until ``stop`` is set (checked at least every ``period`` s)."""
+    """Spin ``executor`` until ``stop`` is set (checked at least every ``period`` s).
+
+    Once ``stop`` is set the process is tearing down; an error that ``spin_once`` raises then
+    (a callback that touched a guard condition the shutdown had just destroyed) belongs to the
+    teardown, not to the node, so it ends the loop quietly instead of printing a traceback.
+    """
     while not stop.is_set():
-        executor.spin_once(timeout_sec=period)
+        try:
+            executor.spin_once(timeout_sec=period)
+        except Exception:
+            if stop.is_set():
+                return
+            raise
 
 
 def stop_executor(executor, nodes, timeout: float = 1.0) -> None:
     """Detach ``nodes`` from ``executor`` and let callbacks in flight finish (≤ ``timeout`` s)
     before the caller destroys the nodes; otherwise a worker thread may touch a destroyed node.
+    Call it only after the thread that spins ``executor`` has returned from :func:`spin_until`.
 
     rclpy 7.1's ``Executor.shutdown(timeout_sec)`` does not actually wait for running callbacks,
     hence the wait on its work tracker when it exists.
     """
+    import time
+
+    deadline = time.monotonic() + timeout
     for node in nodes:
         executor.remove_node(node)
+    # A MultiThreadedExecutor's handlers that are queued in its pool but not yet inside the
+    # work tracker still trigger the executor's guard condition; shutting down under them
+    # destroys it and they fail with InvalidHandle. Let them finish first.
+    for task in list(getattr(executor, "_futures", ())):
+        while not task.done() and time.monotonic() < deadline:
+            time.sleep(0.005)
     tracker = getattr(executor, "_work_tracker", None)
     if tracker is not None:
-        tracker.wait(timeout)
+        tracker.wait(max(0.0, deadline - time.monotonic()))
     executor.shutdown(timeout_sec=0)

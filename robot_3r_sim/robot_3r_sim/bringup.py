@@ -226,12 +226,14 @@ def main(args=None) -> int:
             if isinstance(node, KinematicArmSim):
                 node.end_goals()  # execute callbacks waiting for an outcome return now
         stop.set()
+        # The simulator's thread must be out of spin_once before its executor shuts down:
+        # shutting down under a running wait destroyed the guard condition it was using.
+        if sim_thread is not None:
+            sim_thread.join(timeout=2.0)
         if executor is not None:
             stop_executor(executor, sims)
         if side_executor is not None:
             stop_executor(side_executor, others)
-        if sim_thread is not None:
-            sim_thread.join(timeout=1.0)
         for node in reversed(nodes):
             node.destroy_node()
         if bridge is not None:
