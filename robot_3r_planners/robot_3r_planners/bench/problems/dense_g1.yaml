@@ -11,7 +11,7 @@ clearance: 0.1
 bounds: urdf
 resolution: 0.1
 best_known_cost: 2.2804  # best valid path of the 30 s runs (ours.InformedRRTstar, seed 1); docs/benchmarks.md
-settings:               # our planners' dense-scene settings (bench/planners.py, issue 4)
-  rrt_star: {expand_dist: 0.5, radius_rule: gamma, use_goal_biased_sampling: true,
-             goal_sample_rate: 0.1, goal_noise_sigma: 0.05}
-  rrt: {expand_dist: 0.5}
+settings:               # our planners' dense-scene settings (chosen by a sweep: docs/benchmarks.md)
+  rrt_star: {expand_dist: 1.0, radius_rule: gamma, use_goal_biased_sampling: true,
+             goal_sample_rate: 0.1, goal_noise_sigma: 0.05, sample_free: true, sample_batch: 64}
+  rrt: {expand_dist: 2.0}
