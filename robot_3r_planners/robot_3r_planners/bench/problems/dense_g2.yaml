@@ -10,7 +10,7 @@ goal: [2.0, -0.75, -1.0]
 clearance: 0.1
 bounds: urdf
 resolution: 0.1
-best_known_cost: 2.3677  # best valid path of all runs (ompl.InformedRRTstar/edge, seed 1, a 5 s run of the full mode); docs/benchmarks.md
+best_known_cost: 2.3676  # best valid path of all runs (ours.InformedRRTstar, seed 3, a 5 s run of the full mode); docs/benchmarks.md
 settings:               # our planners' dense-scene settings (chosen by a sweep: docs/benchmarks.md)
   rrt_star: {expand_dist: 1.0, radius_rule: gamma, use_goal_biased_sampling: true,
              goal_sample_rate: 0.1, goal_noise_sigma: 0.05, sample_free: true, sample_batch: 64}

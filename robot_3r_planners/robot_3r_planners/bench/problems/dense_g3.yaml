@@ -10,7 +10,7 @@ goal: [-3.0, -1.25, -0.5]
 clearance: 0.1
 bounds: urdf
 resolution: 0.1
-best_known_cost: 3.4199  # best valid path of the 30 s runs (ours.InformedRRTstar, seed 1); docs/benchmarks.md
+best_known_cost: 3.4111  # best valid path of all runs (ours.InformedRRTstar, seed 8, a 5 s run of the full mode); docs/benchmarks.md
 settings:               # our planners' dense-scene settings (chosen by a sweep: docs/benchmarks.md)
   rrt_star: {expand_dist: 1.0, radius_rule: gamma, use_goal_biased_sampling: true,
              goal_sample_rate: 0.1, goal_noise_sigma: 0.05, sample_free: true, sample_batch: 64}
