@@ -27,6 +27,7 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
+from robot_3r_sim._cli import spin_until, stop_executor  # noqa: E402
 from robot_3r_sim.conversions import duration_to_ns, ns_to_time, time_to_ns, trajectory_to_msg  # noqa: E402
 from rosutil import NodeProcess, run  # noqa: E402
 
@@ -50,7 +51,10 @@ class Client:
             JointTrajectory, "/threedofbot_joint_trajectory_controller/joint_trajectory", 10)
         self.executor = MultiThreadedExecutor(num_threads=3)
         self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        # spin_until / stop_executor (the product's own teardown order): stop the spin thread,
+        # then shut the executor down, so that no queued handler meets a destroyed guard condition
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=spin_until, args=(self.executor, self._stop), daemon=True)
         self.thread.start()
 
     def _on_state(self, msg):
@@ -88,7 +92,9 @@ class Client:
         return wait(future)
 
     def shutdown(self):
-        self.executor.shutdown()
+        self._stop.set()
+        self.thread.join(timeout=2.0)
+        stop_executor(self.executor, [self.node])
         self.node.destroy_node()
 
 
