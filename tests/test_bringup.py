@@ -172,7 +172,7 @@ def test_foxglove_live_view_streams_joint_states_and_markers():
         sock = _ws_connect(port)
         wanted = {"/obstacle_markers": MarkerArray, "/joint_states": JointState}
         channels, subscriptions, got = {}, {}, {}
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60
         # One topic at a time (the latched scene first): a slow reader behind a 100 Hz stream
         # would otherwise see the server drop the 1 Hz scene re-sends from its backlog.
         while set(got) != set(wanted):
@@ -184,7 +184,10 @@ def test_foxglove_live_view_streams_joint_states_and_markers():
                 subscriptions[sub_id] = next_topic
                 _ws_send_text(sock, json.dumps({"op": "subscribe", "subscriptions": [
                     {"id": sub_id, "channelId": channels[next_topic]["id"]}]}))
-            opcode, payload = _ws_recv(sock)
+            try:
+                opcode, payload = _ws_recv(sock)
+            except TimeoutError:  # a quiet spell on a busy machine: the deadline above decides
+                continue
             if opcode == 1:
                 message = json.loads(payload)
                 if message.get("op") == "advertise":

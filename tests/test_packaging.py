@@ -169,9 +169,12 @@ def test_action_server_and_client_exchange_a_goal():
     from builtin_interfaces.msg import Duration
     from control_msgs.action import FollowJointTrajectory as FJT
     from control_msgs.msg import JointTolerance
-    from rclpy.action import ActionClient, ActionServer, GoalResponse
+    from rclpy.action import ActionServer, GoalResponse
     from rclpy.executors import SingleThreadedExecutor
     from trajectory_msgs.msg import JointTrajectoryPoint
+
+    # rclpy's ActionClient without its request race (robot_3r_sim/action_client.py)
+    from robot_3r_sim.action_client import SafeActionClient as ActionClient
 
     received = {}
 

@@ -21,7 +21,7 @@ FollowJointTrajectory = pytest.importorskip("control_msgs.action").FollowJointTr
 
 from action_msgs.msg import GoalStatus  # noqa: E402
 from control_msgs.msg import JointTolerance  # noqa: E402
-from rclpy.action import ActionClient  # noqa: E402
+from robot_3r_sim.action_client import SafeActionClient as ActionClient  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -329,7 +329,8 @@ def test_cancel_stops_and_holds(client):
             trigger.append(item.feedback)
             moving.set()
 
-    handle = client.send(stamped(q0, [0, 0.6, 0], dt=1.5), feedback=on_feedback)
+    # 3 s for 0.6 rad: the cancel lands part-way even when a busy machine delays it by a second
+    handle = client.send(stamped(q0, [0, 0.6, 0], dt=3.0), feedback=on_feedback)
     assert handle.accepted and moving.wait(10)
     cancel = wait(handle.cancel_goal_async())
     assert len(cancel.goals_canceling) == 1

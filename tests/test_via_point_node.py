@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 import rclpy
 from control_msgs.action import FollowJointTrajectory
-from rclpy.action import ActionClient
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -13,6 +12,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from robot_3r_description.model import JOINT_NAMES, load_robot
+from robot_3r_sim.action_client import SafeActionClient as ActionClient
 from robot_3r_trajectory.via_points import lab_via_points
 from rosutil import NodeProcess, run
 

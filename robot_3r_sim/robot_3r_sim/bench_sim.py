@@ -74,7 +74,7 @@ def main(args=None) -> int:
 
     import rclpy
     from control_msgs.action import FollowJointTrajectory
-    from rclpy.action import ActionClient
+    from .action_client import SafeActionClient as ActionClient
     from rclpy.executors import MultiThreadedExecutor
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
