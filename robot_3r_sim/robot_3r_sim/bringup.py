@@ -241,22 +241,21 @@ def main(args=None) -> int:
         rclpy.try_shutdown()
     if code == 0:
         print("robot_3r_bringup: stopped", flush=True)
-    _exit_watchdog(code)
-    return code
+    _exit_now(code)
+    return code  # not reached; keeps the signature honest for readers and linters
 
 
-def _exit_watchdog(code: int, delay: float = 1.0) -> None:
-    """Make sure the process ends within ``delay`` s after cleanup.
+def _exit_now(code: int) -> None:
+    """End the process with ``code`` now that everything is stopped, destroyed and flushed.
 
-    Everything is already stopped and flushed here; what can remain are idle executor worker
-    threads and, with --foxglove, the SDK's runtime threads, which were seen (rarely) to keep
-    the interpreter from finishing its exit. A daemon timer then ends the process with ``code``.
+    Leaving through the interpreter's normal finalization was seen to hang for more than 10 s on
+    a busy machine after "stopped" was printed, and a 1 s watchdog thread never fired, so most
+    likely finalization blocked while holding the GIL, destroying leftover rclpy / Fast DDS objects
+    (or, with --foxglove, the SDK's runtime). Nothing is left to save here: skip finalization.
     """
     sys.stdout.flush()
     sys.stderr.flush()
-    timer = threading.Timer(delay, os._exit, args=(code,))
-    timer.daemon = True
-    timer.start()
+    os._exit(code)
 
 
 if __name__ == "__main__":
