@@ -171,7 +171,7 @@ def test_foxglove_live_view_streams_joint_states_and_markers():
         proc.wait_for(READY, timeout=10)
         sock = _ws_connect(port)
         wanted = {"/obstacle_markers": MarkerArray, "/joint_states": JointState}
-        channels, subscriptions, got = {}, {}, {}
+        channels, subscriptions, got, subscribed_at = {}, {}, {}, {}
         deadline = time.monotonic() + 60
         # One topic at a time (the latched scene first): a slow reader behind a 100 Hz stream
         # would otherwise see the server drop the 1 Hz scene re-sends from its backlog.
@@ -179,9 +179,15 @@ def test_foxglove_live_view_streams_joint_states_and_markers():
             assert time.monotonic() < deadline, \
                 f"advertised {sorted(channels)}, got {list(got)}; bringup said:\n{proc.output}"
             next_topic = next(t for t in wanted if t not in got)
-            if next_topic in channels and next_topic not in subscriptions.values():
-                sub_id = len(subscriptions) + 1
+            # (Re)subscribe when the channel is known and nothing came for 3 s: under load the
+            # server once answered a prompt subscribe with "unknown channel" and then stayed silent.
+            if next_topic in channels and time.monotonic() - subscribed_at.get(next_topic, -1e9) > 3.0:
+                old = [k for k, t in subscriptions.items() if t == next_topic]
+                if old:
+                    _ws_send_text(sock, json.dumps({"op": "unsubscribe", "subscriptionIds": old}))
+                sub_id = max(subscriptions, default=0) + 1
                 subscriptions[sub_id] = next_topic
+                subscribed_at[next_topic] = time.monotonic()
                 _ws_send_text(sock, json.dumps({"op": "subscribe", "subscriptions": [
                     {"id": sub_id, "channelId": channels[next_topic]["id"]}]}))
             try:
@@ -193,10 +199,14 @@ def test_foxglove_live_view_streams_joint_states_and_markers():
                 if message.get("op") == "advertise":
                     for channel in message["channels"]:
                         channels[channel["topic"]] = channel
+                elif message.get("op") == "unadvertise":
+                    gone = set(message.get("channelIds", []))
+                    channels = {t: c for t, c in channels.items() if c["id"] not in gone}
             elif opcode == 2 and payload[0] == 1:
                 sub_id, = struct.unpack_from("<I", payload, 1)
-                topic = subscriptions[sub_id]
-                got.setdefault(topic, deserialize_message(payload[13:], wanted[topic]))
+                topic = subscriptions.get(sub_id)  # None: a message of a dropped subscription
+                if topic is not None:
+                    got.setdefault(topic, deserialize_message(payload[13:], wanted[topic]))
         for topic in wanted:
             assert channels[topic]["encoding"] == "cdr"
             assert channels[topic]["schemaEncoding"] == "ros2msg"
