@@ -8,6 +8,7 @@ always lists what the node really declares.
 from __future__ import annotations
 
 import argparse
+import time
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -115,8 +116,6 @@ def stop_executor(executor, nodes, timeout: float = 1.0) -> None:
     rclpy 7.1's ``Executor.shutdown(timeout_sec)`` does not actually wait for running callbacks,
     hence the wait on its work tracker when it exists.
     """
-    import time
-
     deadline = time.monotonic() + timeout
     for node in nodes:
         executor.remove_node(node)
