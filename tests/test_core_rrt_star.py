@@ -230,6 +230,29 @@ def test_sample_free_draws_only_valid_samples_deterministically():
     assert len(samples) > 0 and primitives.valid(samples).all()
 
 
+def test_buffered_free_samples_are_refiltered_whenever_the_best_cost_improves():
+    # issue 13: a sample_free batch drawn under an old (larger) c_best must not survive an
+    # improvement. A large batch keeps the buffer full across improvements, so an unfiltered
+    # buffer would hand out samples outside the new informed set.
+    problem, primitives, _ = cluttered_world()
+    planner = InformedRRTStar(problem, primitives, rng=11, expand_dist=1.0, radius_rule="gamma",
+                              sample_free=True, sample_batch=256)
+    best, improvements, checked = math.inf, 0, 0
+    for _ in range(1500):
+        planner.solve(iteration_limit(1))
+        if planner.best_cost < best:
+            best = planner.best_cost
+            improvements += 1
+            buffered = planner.free_samples
+            checked += len(buffered)
+            f = (np.linalg.norm(buffered - problem.start, axis=1)
+                 + np.linalg.norm(buffered - problem.goal, axis=1))
+            assert np.all(f <= best * (1 + 1e-12) + 1e-12), f"{np.count_nonzero(f > best)} stale samples"
+            assert primitives.valid(buffered).all()
+    # the check had teeth: several improvements happened while samples were buffered
+    assert improvements >= 3 and checked > 50
+
+
 def test_batched_samplers_follow_their_single_sample_laws():
     space = euclidean_space([-3.14] * 3, [3.14] * 3)
     goal = np.array([1.0, 0.5, -0.5])

@@ -213,6 +213,15 @@ class RRTStar:
         self._start_checked = False
         self._free_samples = np.empty((0, space.dimension))  # sample_free buffer, used from the end
 
+    @property
+    def free_samples(self) -> np.ndarray:
+        """The ``sample_free`` buffer (a copy): valid samples drawn but not used yet, next last.
+
+        With informed sampling every one of them lies in the current informed set: the buffer is
+        re-filtered whenever c_best shrinks (:meth:`update_best`, :meth:`focus`).
+        """
+        return self._free_samples.copy()
+
     def focus(self, c_best: float) -> None:
         """Sample only states that can lie on a path cheaper than ``c_best`` (informed sampling).
 
