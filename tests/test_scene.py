@@ -80,7 +80,12 @@ BAD_CASES = [
     ("  - {id: 1, center: [0, 0.6, 0.5], size: [0.1, -0.1, 1.0]}\n", "entry 1: size must be 3 positive"),
     ("  - {id: 1, center: [0, .nan, 0.5], size: [0.1, 0.1, 1.0]}\n", "entry 1: center must be finite"),
     ("  - {id: 1, center: [0, .inf, 0.5], size: [0.1, 0.1, 1.0]}\n", "entry 1: center must be finite"),
-    ("  - {id: 1, center: [0, 'a', 0.5], size: [0.1, 0.1, 1.0]}\n", "entry 1: center must be a list of 3"),
+    ("  - {id: 1, center: [0, 'a', 0.5], size: [0.1, 0.1, 1.0]}\n",
+     "entry 1: center[1] must be a number, got the text 'a'"),
+    ("  - {id: 1, center: [0, 0, 0], size: ['1e300', 1, 1]}\n",
+     "entry 1: size[0] must be a number, got the text '1e300' (quoted, or not a number in YAML)"),
+    ("  - {id: 1, center: [0, 0, 1e400], size: [1, 1, 1]}\n", "entry 1: center must be finite"),
+    ("  - {id: 1, center: [0, 0, 0], size: [1, 1, 1], center: [1, 1, 1]}\n", "duplicate key 'center'"),
     (GOOD + GOOD, "entry 2: duplicate id 1 (also entry 1)"),
     ("  - {id: 1.5, center: [0, 0, 0], size: [1, 1, 1]}\n", "entry 1: id must be an integer"),
     ("  - {id: true, center: [0, 0, 0], size: [1, 1, 1]}\n", "entry 1: id must be an integer"),
@@ -112,6 +117,9 @@ def test_malformed_entries_give_one_line_naming_file_and_entry(tmp_path, body, e
     ("name: x\n", "missing top-level key 'boxes'"),
     ("boxes: 3\n", "'boxes' must be a list"),
     ("obstacles: []\nboxes: []\n", "unknown top-level key 'obstacles'"),
+    ("", "empty file (a scene needs at least 'boxes: []')"),
+    ("# only a comment\n", "empty file"),
+    ("description: [1, 2]\nboxes: []\n", "'description' must be text, got [1, 2]"),
 ])
 def test_malformed_files(tmp_path, text, expected):
     path = tmp_path / "broken.yaml"
@@ -127,3 +135,26 @@ def test_unknown_scene_name():
         load_scene("no_such_scene")
     assert str(info.value) == "no_such_scene: no such scene file (built-in scenes: sparse, dense)"
     assert isinstance(info.value, ValueError)
+
+
+def test_numbers_with_an_exponent_but_no_dot_are_numbers(tmp_path):
+    """YAML 1.1 (PyYAML) reads 1e300 and even 1.0e300 as text; scene files read them as JSON does."""
+    path = tmp_path / "exp.yaml"
+    path.write_text("boxes:\n  - {id: 1, center: [1e-1, -2E-1, 1.0e0], size: [1e0, 5e-1, 2.5E+0]}\n")
+    box = load_scene(path).boxes[0]
+    assert box.center.tolist() == [0.1, -0.2, 1.0]
+    assert box.size.tolist() == [1.0, 0.5, 2.5]
+
+
+def test_box_limit(tmp_path):
+    from robot_3r_description.scene import MAX_BOXES
+    line = "  - {{id: {}, center: [0, 0, 0], size: [1, 1, 1]}}\n"
+    at_limit = tmp_path / "at_limit.yaml"
+    at_limit.write_text("boxes:\n" + "".join(line.format(i) for i in range(MAX_BOXES)))
+    assert len(load_scene(at_limit)) == MAX_BOXES
+    over = tmp_path / "over.yaml"
+    over.write_text("boxes:\n" + "".join(line.format(i) for i in range(MAX_BOXES + 1)))
+    with pytest.raises(SceneError) as info:
+        load_scene(over)
+    assert str(info.value) == (f"{over}: {MAX_BOXES + 1} boxes, more than the limit of {MAX_BOXES} "
+                               "boxes in a scene")

@@ -8,21 +8,26 @@ students can write their own (format: ``scenes/README.md`` of this package). Bui
 
 Every problem with a file is reported as one :class:`SceneError` line naming the file and, where
 it applies, the entry: ``"my.yaml: entry 2: size must be 3 positive numbers, got [0.1, 0.0, 1.0]"``.
+
+Files are read through :mod:`.safe_yaml` (no aliases, no deep nesting, no binary or special files)
+with the limits :data:`MAX_SCENE_BYTES` and :data:`MAX_BOXES`: a scene at those limits loads in well
+under a second, so a file can never keep a node busy (or deaf to Ctrl+C) for long.
 """
 from __future__ import annotations
 
 import dataclasses
 import json
 import math
+import os
 import pathlib
 
 import numpy as np
-import yaml
 
 from .resources import share_file
+from .safe_yaml import YamlFileError, brief, load_yaml_file
 
-__all__ = ["Box", "Scene", "SceneError", "BUILTIN_SCENES", "DEFAULT_COLOR", "load_scene",
-           "parse_scene", "scene_to_yaml"]
+__all__ = ["Box", "Scene", "SceneError", "BUILTIN_SCENES", "DEFAULT_COLOR", "MAX_BOXES",
+           "MAX_SCENE_BYTES", "load_scene", "parse_scene", "scene_to_yaml"]
 
 PACKAGE = "robot_3r_description"
 BUILTIN_SCENES = ("sparse", "dense")
@@ -32,6 +37,13 @@ SUPPORTED_FRAMES = ("world",)
 _ENTRY_KEYS = ("id", "center", "size", "color", "frame", "name")
 _REQUIRED_KEYS = ("id", "center", "size")
 _TOP_KEYS = ("name", "description", "boxes")
+#: Largest scene file (bytes); the lab's dense scene is 1.8 kB, 2 000 boxes in block style 0.27 MB.
+MAX_SCENE_BYTES = 1 << 20
+#: Most boxes in a scene: far beyond a teaching scene (2 or 10) and beyond what the planners can
+#: check at interactive speed; 100 000 boxes once took over 75 s to load.
+MAX_BOXES = 2000
+# YAML values allowed in a scene file: a box with every key is 23, so 2 000 full boxes fit.
+_MAX_SCENE_NODES = 25 * MAX_BOXES + 1000
 
 
 class SceneError(ValueError):
@@ -118,41 +130,46 @@ class Scene:
 # ---------------------------------------------------------------------------- parsing
 def _numbers(value, count: int, what: str) -> np.ndarray:
     """``value`` as ``count`` finite floats, else a ValueError saying what was wrong."""
-    ok = isinstance(value, (list, tuple)) and len(value) == count and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    if not ok:
-        raise ValueError(f"{what} must be a list of {count} numbers, got {value!r}")
-    arr = np.array(value, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what} must be finite, got {value!r}")
-    return arr
+    if not isinstance(value, (list, tuple)) or len(value) != count:
+        raise ValueError(f"{what} must be a list of {count} numbers, got {brief(value)}")
+    for k, v in enumerate(value):
+        if isinstance(v, str):
+            raise ValueError(f"{what}[{k}] must be a number, got the text {brief(v)}"
+                             " (quoted, or not a number in YAML)")
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            raise ValueError(f"{what}[{k}] must be a number, got {brief(v)}")
+    # abs(v) < 1e308 first: float() of a huge int raises OverflowError; it is "not finite" to us.
+    numbers = [float(v) if abs(v) < 1e308 else math.inf for v in value]
+    if not all(map(math.isfinite, numbers)):
+        raise ValueError(f"{what} must be finite, got {brief(value)}")
+    return np.array(numbers)
 
 
 def _parse_entry(entry) -> Box:
     if not isinstance(entry, dict):
-        raise ValueError(f"must be a mapping with keys {', '.join(_REQUIRED_KEYS)}, got {entry!r}")
+        raise ValueError(f"must be a mapping with keys {', '.join(_REQUIRED_KEYS)}, got {brief(entry)}")
     unknown = [k for k in entry if k not in _ENTRY_KEYS]
     if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r} (allowed: {', '.join(_ENTRY_KEYS)})")
+        raise ValueError(f"unknown key {brief(unknown[0])} (allowed: {', '.join(_ENTRY_KEYS)})")
     missing = [k for k in _REQUIRED_KEYS if k not in entry]
     if missing:
         raise ValueError(f"missing key {missing[0]!r}")
     box_id = entry["id"]
     if not isinstance(box_id, int) or isinstance(box_id, bool) or not 0 <= box_id < 2 ** 31:
-        raise ValueError(f"id must be an integer in [0, 2^31), got {box_id!r}")
+        raise ValueError(f"id must be an integer in [0, 2^31), got {brief(box_id)}")
     center = _numbers(entry["center"], 3, "center")
     size = _numbers(entry["size"], 3, "size")
     if np.any(size <= 0.0):
-        raise ValueError(f"size must be 3 positive numbers, got {entry['size']!r}")
+        raise ValueError(f"size must be 3 positive numbers, got {brief(entry['size'])}")
     color = _numbers(entry.get("color", list(DEFAULT_COLOR)), 4, "color")
     if np.any((color < 0.0) | (color > 1.0)):
-        raise ValueError(f"color values must be in [0, 1], got {entry['color']!r}")
+        raise ValueError(f"color values must be in [0, 1], got {brief(entry['color'])}")
     frame = entry.get("frame", "world")
     if frame not in SUPPORTED_FRAMES:
-        raise ValueError(f"frame must be 'world', got {frame!r}")
+        raise ValueError(f"frame must be 'world', got {brief(frame)}")
     name = entry.get("name")
     if name is not None and not isinstance(name, str):
-        raise ValueError(f"name must be a string, got {name!r}")
+        raise ValueError(f"name must be a string, got {brief(name)}")
     return Box(box_id, center, size, color, frame, name)
 
 
@@ -162,7 +179,7 @@ def parse_scene(data, source: str = "<scene>", default_name: str = "scene") -> S
         raise SceneError(f"{source}: top level must be a mapping with a 'boxes' list")
     unknown = [k for k in data if k not in _TOP_KEYS]
     if unknown:
-        raise SceneError(f"{source}: unknown top-level key {unknown[0]!r} "
+        raise SceneError(f"{source}: unknown top-level key {brief(unknown[0])} "
                          f"(allowed: {', '.join(_TOP_KEYS)})")
     if "boxes" not in data:
         raise SceneError(f"{source}: missing top-level key 'boxes'")
@@ -171,10 +188,17 @@ def parse_scene(data, source: str = "<scene>", default_name: str = "scene") -> S
         entries = []
     if not isinstance(entries, list):
         raise SceneError(f"{source}: 'boxes' must be a list of box entries")
+    if len(entries) > MAX_BOXES:
+        raise SceneError(f"{source}: {len(entries)} boxes, more than the limit of {MAX_BOXES} "
+                         "boxes in a scene")
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name:
-        raise SceneError(f"{source}: 'name' must be a non-empty string, got {name!r}")
-    description = data.get("description", "") or ""
+        raise SceneError(f"{source}: 'name' must be a non-empty string, got {brief(name)}")
+    description = data.get("description", "")
+    if description is None:
+        description = ""
+    if not isinstance(description, str):
+        raise SceneError(f"{source}: 'description' must be text, got {brief(description)}")
     boxes, seen = [], {}
     for k, entry in enumerate(entries, start=1):
         try:
@@ -192,8 +216,9 @@ def parse_scene(data, source: str = "<scene>", default_name: str = "scene") -> S
 def load_scene(name_or_path) -> Scene:
     """Load a built-in scene (``"sparse"``, ``"dense"``) or a scene YAML file.
 
-    Raises SceneError (one line, naming the file and entry) for unknown names, unreadable files,
-    YAML syntax errors and malformed entries.
+    Raises SceneError (one line, naming the file and entry) for unknown names, unreadable,
+    binary, special or oversized files, YAML syntax errors, aliases, deep nesting and malformed
+    entries.
     """
     if isinstance(name_or_path, Scene):
         return name_or_path
@@ -202,20 +227,15 @@ def load_scene(name_or_path) -> Scene:
         path = share_file(PACKAGE, "scenes", f"{text}.yaml")
     else:
         path = pathlib.Path(text).expanduser()
-        if not path.is_file():
+        if not os.path.exists(path):
             raise SceneError(f"{text}: no such scene file (built-in scenes: "
                              f"{', '.join(BUILTIN_SCENES)})")
     try:
-        raw = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: cannot read: {exc}") from None
-    try:
-        data = yaml.safe_load(raw)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SceneError(f"{path}: YAML syntax error{where}: {problem}") from None
+        data = load_yaml_file(path, max_bytes=MAX_SCENE_BYTES, max_nodes=_MAX_SCENE_NODES)
+    except YamlFileError as exc:
+        raise SceneError(str(exc)) from None
+    if data is None:
+        raise SceneError(f"{path}: empty file (a scene needs at least 'boxes: []')")
     return parse_scene(data, str(path), default_name=path.stem)
 
 
