@@ -177,3 +177,46 @@ def test_load_robot_is_cached_and_reports_bad_files(tmp_path):
     bad.write_text("<robot name='x'><link name='a'>")
     with pytest.raises(RobotModelError, match="bad.urdf"):
         load_robot(bad)
+
+
+def _limits_text(robot):
+    return pathlib.Path(robot.urdf_path).parent.parent.joinpath("config", "joint_limits.yaml").read_text()
+
+
+@pytest.mark.parametrize("edit,fragment", [
+    (lambda t: t.replace("max_acceleration: 0.8", "max_acceleration: fast", 1),
+     "bad joint limits file: joint1: max_acceleration must be a number, got 'fast'"),
+    (lambda t: t.replace("max_acceleration: 0.8", "max_acceleration: -1", 1),
+     "joint1: max_acceleration must be a positive finite number, got -1"),
+    (lambda t: t.replace("  joint2:", "  joint9:", 1), "needs joint_limits: joint2: max_acceleration"),
+    (lambda t: t.replace("joint1:\n", "joint1: &j\n", 1) + "extra: *j\n",
+     "YAML anchors and aliases (&name, *name) are not allowed at line"),
+    (lambda t: "", "needs joint_limits: joint1: max_acceleration"),
+])
+def test_bad_joint_limits_file_is_one_line(robot, tmp_path, edit, fragment):
+    from robot_3r_description.model import RobotModel
+    limits = tmp_path / "joint_limits.yaml"
+    limits.write_text(edit(_limits_text(robot)))
+    with pytest.raises(RobotModelError) as info:
+        RobotModel(robot.urdf_path, None, limits)
+    message = str(info.value)
+    assert message.startswith(f"{limits}: ") and fragment in message and "\n" not in message
+
+
+def test_urdf_files_that_are_not_urdf(robot, tmp_path):
+    entity = tmp_path / "laughs.urdf"
+    entity.write_text('<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY a "ha">'
+                      '<!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">]>\n<robot name="&b;"/>\n')
+    binary = tmp_path / "binary.urdf"
+    binary.write_bytes(b"<robot>\x00\x01\x02</robot>")
+    broken = tmp_path / "broken.urdf"
+    broken.write_text(robot.urdf_xml[:len(robot.urdf_xml) // 2])
+    cases = [(entity, "XML entity declarations are not allowed"),
+             (binary, "NUL byte at offset 7: a binary file, not text"),
+             (tmp_path, "is a directory, not a file"),
+             (broken, "cannot parse URDF: ")]
+    for path, fragment in cases:
+        with pytest.raises(RobotModelError) as info:
+            load_robot(path)
+        message = str(info.value)
+        assert message.startswith(f"{path}: ") and fragment in message and "\n" not in message, message

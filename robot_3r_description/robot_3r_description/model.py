@@ -26,14 +26,15 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 import pathlib
 import xml.etree.ElementTree as ET
 
 import numpy as np
-import yaml
 import yourdfpy
 
 from .resources import share_file
+from .safe_yaml import InputFileError, brief, load_yaml_file, read_text_file
 
 __all__ = [
     "JOINT_NAMES",
@@ -48,6 +49,8 @@ PACKAGE = "robot_3r_description"
 JOINT_NAMES = ("joint1", "joint2", "joint3")
 #: Links that carry a collision box, from the base up (the lab's RigidBodyGeom order).
 COLLISION_LINKS = ("base_link", "link0", "link1", "link2", "link3")
+#: Largest URDF file read (the shipped one is a few kB; URDFs with inline comments stay far below).
+MAX_URDF_BYTES = 4 << 20
 
 
 class RobotModelError(ValueError):
@@ -113,14 +116,21 @@ class RobotModel:
     def __init__(self, urdf_path: pathlib.Path, srdf_path: pathlib.Path | None,
                  limits_path: pathlib.Path | None):
         self.urdf_path = pathlib.Path(urdf_path)
+        if not os.path.exists(self.urdf_path):
+            raise RobotModelError(f"{self.urdf_path}: no such URDF file")
         try:
-            self.urdf_xml = self.urdf_path.read_text(encoding="utf-8")
+            self.urdf_xml = read_text_file(self.urdf_path, max_bytes=MAX_URDF_BYTES)
+        except InputFileError as exc:
+            raise RobotModelError(str(exc)) from None
+        if "<!ENTITY" in self.urdf_xml:  # entity expansion is XML's billion laughs; URDF needs none
+            raise RobotModelError(f"{self.urdf_path}: XML entity declarations are not allowed")
+        try:  # well-formed first: yourdfpy logs a bad file on stderr before it raises
+            ET.fromstring(self.urdf_xml.encode("utf-8"))
             urdf = yourdfpy.URDF.load(str(self.urdf_path), build_scene_graph=False,
                                       load_meshes=False)
-        except FileNotFoundError:
-            raise RobotModelError(f"{self.urdf_path}: no such URDF file") from None
-        except Exception as exc:  # yourdfpy raises several types for bad XML/URDF
-            raise RobotModelError(f"{self.urdf_path}: cannot parse URDF: {exc}") from None
+        except Exception as exc:  # lxml and yourdfpy raise several types for bad XML/URDF
+            reason = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
+            raise RobotModelError(f"{self.urdf_path}: cannot parse URDF: {reason}") from None
         self.name = urdf.robot.name
         self._build_chain(urdf)
         self._build_boxes(urdf)
@@ -204,14 +214,25 @@ class RobotModel:
         acc = [np.inf] * len(JOINT_NAMES)
         if limits_path is not None:
             try:
-                data = yaml.safe_load(pathlib.Path(limits_path).read_text(encoding="utf-8"))
-                table = data["joint_limits"]
-                for i, name in enumerate(JOINT_NAMES):
-                    entry = table[name]
+                data = load_yaml_file(limits_path, max_bytes=64 * 1024)
+            except InputFileError as exc:
+                raise RobotModelError(str(exc)) from None
+            for i, name in enumerate(JOINT_NAMES):
+                try:
+                    entry = data["joint_limits"][name]
                     if entry.get("has_acceleration_limits", True):
-                        acc[i] = float(entry["max_acceleration"])
-            except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
-                raise RobotModelError(f"{limits_path}: bad joint limits file: {exc!r}") from None
+                        value = entry["max_acceleration"]
+                        if isinstance(value, bool) or not isinstance(value, (int, float)):
+                            raise ValueError(f"max_acceleration must be a number, got {brief(value)}")
+                        if not value > 0.0 or not np.isfinite(value):
+                            raise ValueError(f"max_acceleration must be a positive finite number, "
+                                             f"got {brief(value)}")
+                        acc[i] = float(value)
+                except (KeyError, TypeError, AttributeError):
+                    raise RobotModelError(f"{limits_path}: bad joint limits file: needs "
+                                          f"joint_limits: {name}: max_acceleration") from None
+                except ValueError as exc:
+                    raise RobotModelError(f"{limits_path}: bad joint limits file: {name}: {exc}") from None
         self.lower = _readonly(lower)
         self.upper = _readonly(upper)
         self.velocity_limit = _readonly(vel)

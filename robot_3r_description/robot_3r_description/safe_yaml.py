@@ -14,7 +14,7 @@ valid UTF-8) and YAML through :func:`load_yaml_file`, which builds the Python va
 parser's event stream (libyaml's when available): no recursion, so nesting depth is checked for any
 input; anchors, aliases and tags other than the plain ones are refused; the number of values is
 capped; duplicate mapping keys are an error (PyYAML silently keeps the last one). Every problem is a
-:class:`YamlFileError` with one line naming the file and, where known, the line and column.
+:class:`InputFileError` with one line naming the file and, where known, the line and column.
 
 Numbers: YAML 1.1 (PyYAML's schema) reads ``1e300``, ``1E-3`` and even ``1.0e300`` as *strings*; it
 wants a dot and a signed exponent (``1.0e+300``). Users write JSON-style numbers, so plain scalars
@@ -33,7 +33,7 @@ import stat
 
 import yaml
 
-__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "YamlFileError", "brief", "read_text_file",
+__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "InputFileError", "brief", "read_text_file",
            "load_yaml_file", "load_yaml_text"]
 
 #: Largest file read (bytes). The shipped scenes and problems are under 2 kB.
@@ -60,7 +60,7 @@ _short.maxdict = 3
 _short.maxlevel = 2
 
 
-class YamlFileError(ValueError):
+class InputFileError(ValueError):
     """A file that cannot be used; the message is one line starting with the file's name."""
 
 
@@ -76,7 +76,7 @@ def _size(n: int) -> str:
 
 
 def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) -> str:
-    """The text of a small UTF-8 file, or a YamlFileError saying why it cannot be one.
+    """The text of a small UTF-8 file, or a InputFileError saying why it cannot be one.
 
     Refused: a missing or unreadable path, a directory, anything but a regular file (a FIFO would
     block, ``/dev/zero`` never ends), more than ``max_bytes`` bytes, a NUL byte (a binary file),
@@ -86,20 +86,20 @@ def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) 
     try:
         info = os.stat(path)
     except FileNotFoundError:
-        raise YamlFileError(f"{name}: no such file") from None
+        raise InputFileError(f"{name}: no such file") from None
     except NotADirectoryError:
-        raise YamlFileError(f"{name}: no such file (a parent is not a directory)") from None
+        raise InputFileError(f"{name}: no such file (a parent is not a directory)") from None
     except OSError as exc:
-        raise YamlFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
+        raise InputFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
     if stat.S_ISDIR(info.st_mode):
-        raise YamlFileError(f"{name}: is a directory, not a file")
+        raise InputFileError(f"{name}: is a directory, not a file")
     if not stat.S_ISREG(info.st_mode):
         kind = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a device" if
                 stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode) else
                 "a socket" if stat.S_ISSOCK(info.st_mode) else "a special file")
-        raise YamlFileError(f"{name}: is {kind}, not a regular file")
+        raise InputFileError(f"{name}: is {kind}, not a regular file")
     if info.st_size > max_bytes:
-        raise YamlFileError(f"{name}: file too large ({info.st_size} bytes; the limit is "
+        raise InputFileError(f"{name}: file too large ({info.st_size} bytes; the limit is "
                             f"{_size(max_bytes)})")
     try:
         # O_NONBLOCK: should the path have become a FIFO since stat, open must not block.
@@ -107,16 +107,16 @@ def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) 
         with os.fdopen(fd, "rb") as stream:
             data = stream.read(max_bytes + 1)  # + 1: a file that grew (or lied in stat) is caught
     except OSError as exc:
-        raise YamlFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
+        raise InputFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
     if len(data) > max_bytes:
-        raise YamlFileError(f"{name}: file too large (more than the limit of {_size(max_bytes)})")
+        raise InputFileError(f"{name}: file too large (more than the limit of {_size(max_bytes)})")
     nul = data.find(b"\x00")
     if nul >= 0:
-        raise YamlFileError(f"{name}: NUL byte at offset {nul}: a binary file, not text")
+        raise InputFileError(f"{name}: NUL byte at offset {nul}: a binary file, not text")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise YamlFileError(f"{name}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+        raise InputFileError(f"{name}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
                             f"{exc.start})") from None
     return text[1:] if text.startswith("\ufeff") else text
 
@@ -147,8 +147,8 @@ def load_yaml_text(text: str, source: str = "<yaml>", max_depth: int = MAX_DEPTH
     result = None
     documents = nodes = 0
 
-    def fail(reason: str, event=None) -> YamlFileError:
-        return YamlFileError(f"{source}: {reason}{_where(event) if event is not None else ''}")
+    def fail(reason: str, event=None) -> InputFileError:
+        return InputFileError(f"{source}: {reason}{_where(event) if event is not None else ''}")
 
     get_event = loader.get_event
     try:
@@ -160,8 +160,8 @@ def load_yaml_text(text: str, source: str = "<yaml>", max_depth: int = MAX_DEPTH
                 where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
                 problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
                 if "nesting depth" in problem:  # libyaml's own cap (1000) met while scanning ahead
-                    raise YamlFileError(f"{source}: nested deeper than {max_depth} levels{where}") from None
-                raise YamlFileError(f"{source}: YAML syntax error{where}: {problem[:200]}") from None
+                    raise InputFileError(f"{source}: nested deeper than {max_depth} levels{where}") from None
+                raise InputFileError(f"{source}: YAML syntax error{where}: {problem[:200]}") from None
             kind = type(event)
             if kind is yaml.ScalarEvent:
                 nodes += 1

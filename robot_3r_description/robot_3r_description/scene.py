@@ -24,7 +24,7 @@ import pathlib
 import numpy as np
 
 from .resources import share_file
-from .safe_yaml import YamlFileError, brief, load_yaml_file
+from .safe_yaml import InputFileError, brief, load_yaml_file
 
 __all__ = ["Box", "Scene", "SceneError", "BUILTIN_SCENES", "DEFAULT_COLOR", "MAX_BOXES",
            "MAX_SCENE_BYTES", "load_scene", "parse_scene", "scene_to_yaml"]
@@ -232,7 +232,7 @@ def load_scene(name_or_path) -> Scene:
                              f"{', '.join(BUILTIN_SCENES)})")
     try:
         data = load_yaml_file(path, max_bytes=MAX_SCENE_BYTES, max_nodes=_MAX_SCENE_NODES)
-    except YamlFileError as exc:
+    except InputFileError as exc:
         raise SceneError(str(exc)) from None
     if data is None:
         raise SceneError(f"{path}: empty file (a scene needs at least 'boxes: []')")
