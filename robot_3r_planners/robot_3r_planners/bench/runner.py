@@ -39,7 +39,8 @@ from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
-import yaml
+
+from robot_3r_description.safe_yaml import InputFileError, brief, load_yaml_file
 
 from .records import OMPL_STATUS, make_record, recheck_path
 
@@ -57,6 +58,10 @@ OMPL_PLANNERS = ("RRTConnect", "RRTstar", "InformedRRTstar", "BITstar", "PRMstar
 OMPL_CHECKERS = ("state", "edge")
 #: Planners that stop at their first solution (the rest are anytime and use the whole budget).
 FIRST_SOLUTION_PLANNERS = ("ours.RRT", "RRTConnect")
+
+
+#: Largest problem file read (bytes); the shipped ones are under 1 kB.
+MAX_PROBLEM_BYTES = 256 * 1024
 
 
 class ProblemError(ValueError):
@@ -91,7 +96,7 @@ def _number(value, where: str) -> float:
     from robot_3r_description.expr import parse_angle
 
     if isinstance(value, bool):
-        raise ProblemError(f"{where}: expected a number, got {value!r}")
+        raise ProblemError(f"{where}: expected a number, got {brief(value)}")
     if isinstance(value, (int, float)):
         number = float(value)
     elif isinstance(value, str):
@@ -100,9 +105,9 @@ def _number(value, where: str) -> float:
         except ValueError as error:
             raise ProblemError(f"{where}: {error}") from None
     else:
-        raise ProblemError(f"{where}: expected a number, got {value!r}")
+        raise ProblemError(f"{where}: expected a number, got {brief(value)}")
     if not math.isfinite(number):
-        raise ProblemError(f"{where}: must be finite, got {value!r}")
+        raise ProblemError(f"{where}: must be finite, got {brief(value)}")
     return number
 
 
@@ -110,7 +115,7 @@ def _configuration(value, where: str):
     if isinstance(value, str):
         return value  # a named state, resolved against the robot
     if not isinstance(value, (list, tuple)) or not value:
-        raise ProblemError(f"{where}: expected a list of joint values or a named state, got {value!r}")
+        raise ProblemError(f"{where}: expected a list of joint values or a named state, got {brief(value)}")
     return [_number(v, f"{where}[{i}]") for i, v in enumerate(value)]
 
 
@@ -118,25 +123,25 @@ def load_problem(name_or_path) -> ProblemSpec:
     """A shipped problem by name (``dense_g1``) or a YAML file path."""
     known = builtin_problems()
     path = known.get(str(name_or_path), Path(name_or_path))
-    if not path.is_file():
-        raise ProblemError(f"unknown problem {str(name_or_path)!r}: not a file and not one of "
+    if not os.path.exists(path):
+        raise ProblemError(f"unknown problem {brief(str(name_or_path))}: not a file and not one of "
                            f"{', '.join(known)}")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as error:
-        raise ProblemError(f"{path}: cannot read the problem ({str(error).splitlines()[0]})") from None
+    try:  # size, nesting, aliases, binary and special files: robot_3r_description.safe_yaml
+        data = load_yaml_file(path, max_bytes=MAX_PROBLEM_BYTES)
+    except InputFileError as error:
+        raise ProblemError(f"{path}: cannot read the problem: {error.reason}") from None
     if not isinstance(data, dict):
         raise ProblemError(f"{path}: a problem file is a mapping (name, scene, start, goal, ...)")
     known_keys = {"name", "description", "kind", "scene", "start", "goal", "clearance", "bounds", "resolution",
                   "best_known_cost", "settings", "robot", "map", "goal_rad"}
     unknown = sorted(set(data) - known_keys)
     if unknown:
-        raise ProblemError(f"{path}: unknown key(s) {', '.join(map(str, unknown))} "
+        raise ProblemError(f"{path}: unknown key(s) {', '.join(str(key)[:40] for key in unknown[:5])} "
                            f"(known: {', '.join(sorted(known_keys))})")
     where = str(path)
     kind = data.get("kind", "arm")
     if kind not in ("arm", "cs460"):
-        raise ProblemError(f"{where}: kind must be 'arm' or 'cs460', got {kind!r}")
+        raise ProblemError(f"{where}: kind must be 'arm' or 'cs460', got {brief(kind)}")
     for key in ("start", "goal") + (("scene",) if kind == "arm" else ("map",)):
         if key not in data:
             raise ProblemError(f"{where}: missing '{key}'")
