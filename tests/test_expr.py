@@ -78,6 +78,11 @@ def test_manual_and_arithmetic_forms(text, expected):
         ("[1]", "unexpected character '['"),
         ("'1'", "unexpected character"),
         ("1;2", "unexpected character ';'"),
+        ("\uff11\uff12", "non-ASCII digit '\uff11' (U+FF11) at position 0; write numbers with the ASCII digits 0-9"),
+        ("pi/\uff13", "non-ASCII digit '\uff13' (U+FF13) at position 3"),
+        ("1\u0662", "non-ASCII digit '\u0662' (U+0662) at position 1"),
+        ("2\u00b2", "non-ASCII digit"),
+        ("\u3000 1", "non-ASCII character '\\u3000' (U+3000) at position 0 (only ASCII, π and − are accepted)"),
     ],
 )
 def test_rejections_name_the_reason_and_the_accepted_forms(text, reason):
@@ -263,3 +268,13 @@ def test_payloads_leave_no_trace(tmp_path):
             _parse_watched(payload)
     assert not marker.exists()
     assert _audit_state["events"] == []
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet=st.characters(categories=("Nd", "No", "Nl")).filter(lambda c: not c.isascii()),
+               min_size=1, max_size=4))
+def test_digits_of_other_scripts_are_never_numbers(digits):
+    """float('\uff11\uff12') == 12.0 in Python; the parser must not follow it (ASCII digits only)."""
+    for text in (digits, "1" + digits, "pi/" + digits, digits + "pi"):
+        with pytest.raises(AngleExpressionError, match="non-ASCII"):
+            parse_angle(text)

@@ -17,6 +17,11 @@ Grammar (the same precedence and associativity as Python's arithmetic)::
 ``PI`` is any of ``pi``, ``Pi``, ``PI``, ``π``, ``np.pi``, ``numpy.pi``, ``math.pi``.  ``^`` is read as a
 power (as the original normaliser did).  The Unicode minus sign ``−`` counts as ``-``.  Leading and
 trailing white space is ignored, so the manual's quoted ``" -np.pi/4"`` works.
+
+Numbers are ASCII only: ``0-9``, ``.``, ``e``.  Python's ``float()`` (and the digit class of a regular
+expression) also accept other scripts' digits, e.g. the full-width ``１２`` or Arabic-Indic ``١٢``;
+those are refused with a message saying so, because a digit that looks like another is not what a
+user meant to type.  The only non-ASCII characters accepted are ``π`` and ``−``.
 """
 
 from __future__ import annotations
@@ -59,7 +64,7 @@ class _Token:
 
 
 # Order matters: the pi spellings before the generic name check, "**" before "*".
-_NUMBER = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_NUMBER = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _PI = re.compile(r"(?:(?:np|numpy|math)\.)?(?:pi|Pi|PI)(?![A-Za-z0-9_])|π")
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.]*")
 _OPERATORS = ("**", "+", "-", "*", "/", "^", "(", ")")
@@ -75,9 +80,15 @@ def _tokenize(text: str) -> list[_Token]:
     pos = 0
     while pos < len(text):
         char = text[pos]
-        if char.isspace():
+        if char in " \t\r\n\f\v":
             pos += 1
             continue
+        if not char.isascii() and char not in "π":
+            if char.isnumeric():  # full-width, superscript, other scripts' digits
+                raise _fail(text, f"non-ASCII digit {char!r} (U+{ord(char):04X}) at position {pos}; "
+                                  "write numbers with the ASCII digits 0-9")
+            raise _fail(text, f"non-ASCII character {char!r} (U+{ord(char):04X}) at position {pos} "
+                              "(only ASCII, π and − are accepted)")
         number = _NUMBER.match(text, pos)
         if number:
             tokens.append(_Token("num", number.group(), float(number.group()), pos))
@@ -235,7 +246,7 @@ def angle_type(text: str) -> float:
         raise argparse.ArgumentTypeError(str(error)) from None
 
 
-_LOOKS_NEGATIVE_ANGLE = re.compile(r"^[-\u2212][^-\d.]")
+_LOOKS_NEGATIVE_ANGLE = re.compile(r"^[-\u2212][^-0-9.]")
 
 
 def shield_negative_angles(argv: list[str]) -> list[str]:
