@@ -1,5 +1,6 @@
 """robot_3r_render on a real recording (simulator + obstacle publisher + via-point node)."""
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -13,6 +14,9 @@ from rosutil import NodeProcess, run
 
 ORANGE = np.array([255, 163, 0])   # obstacle colour (1.0, 0.64, 0.0)
 MAGENTA = np.array([255, 0, 255])  # via points
+GOAL = np.array([255, 193, 7])     # render.GOAL_COLOR
+PLANNED = np.array([0x4A, 0x14, 0x8C])  # render.PLANNED_COLOR
+EXECUTED_BAND = np.array([177, 199, 239])  # render.EXECUTED_COLOR at alpha 0.35 over white
 
 
 @pytest.fixture(scope="module")
@@ -38,10 +42,15 @@ def color_fraction(image: np.ndarray, color: np.ndarray, tolerance: int = 40) ->
     return float(np.mean(np.all(np.abs(image[:, :, :3].astype(int) - color) <= tolerance, axis=2)))
 
 
-def test_help_has_an_example():
+def test_help_has_examples_and_real_defaults():
     result = run(["robot_3r_render", "--help"], timeout=60)
     assert result.returncode == 0
-    assert "example: robot_3r_render" in result.stdout and "--max-frames" in result.stdout
+    assert "examples:\n  robot_3r_render out/demo.mcap" in result.stdout and "--max-frames" in result.stdout
+    assert "--title" in result.stdout
+    # every default is stated as what it means, never as Python's None
+    assert "(default: None)" not in result.stdout
+    text = " ".join(result.stdout.split())  # argparse wraps lines at the terminal width
+    assert "(default: the MCAP file's folder)" in text and "(default: 10)" in text
 
 
 def test_missing_file_is_a_usage_error(tmp_path):
@@ -127,3 +136,28 @@ def test_no_animation_writes_only_the_png(recorded_run, tmp_path):
     result = run(["robot_3r_render", str(recorded_run), "-o", str(tmp_path), "--no-animation"], timeout=120)
     assert result.returncode == 0, result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"{recorded_run.stem}.png"]
+
+
+def test_default_title_says_what_the_recording_shows(recorded_run, tmp_path):
+    recording = render.load_recording(recorded_run)
+    title = render.describe_recording(recording)
+    assert re.fullmatch(r"robot_3r: via-point trajectory through 19 via points, 10 obstacles, 1[01]\.\d s", title), title
+    result = run(["robot_3r_render", str(recorded_run), "-o", str(tmp_path), "--no-animation"], timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert Image.open(tmp_path / f"{recorded_run.stem}.png").info["Title"] == title
+    result = run(["robot_3r_render", str(recorded_run), "-o", str(tmp_path), "--stem", "ex2", "--no-animation",
+                  "--title", "Exercise 2: 19 via points"], timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert Image.open(tmp_path / "ex2.png").info["Title"] == "Exercise 2: 19 via points"
+
+
+def test_goal_star_and_planned_path_stay_visible_when_execution_follows_the_plan(recorded_run, tmp_path):
+    # As in scripts/demo: the executed path lies exactly on the planned one and the arm at the goal
+    # covers the goal. The plan here is the via points that were executed.
+    recording = render.load_recording(recorded_run)
+    recording.planned_path = lab_via_points()
+    png_path = render.render_png(recording, load_robot(), tmp_path / "planned.png")
+    png = np.asarray(Image.open(png_path).convert("RGB"))
+    assert color_fraction(png, GOAL, 20) > 1e-4         # the goal star, drawn over the arm
+    assert color_fraction(png, PLANNED, 15) > 2e-4      # the dashed planned line, over the executed band
+    assert color_fraction(png, EXECUTED_BAND, 12) > 2e-4  # the executed band shows beside it

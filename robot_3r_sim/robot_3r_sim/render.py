@@ -34,15 +34,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Recording", "RecordingError", "load_recording", "render_png", "render_animation", "main"]
+__all__ = ["Recording", "RecordingError", "load_recording", "describe_recording", "render_png",
+           "render_animation", "main"]
 
 #: Joint speed (rad/s) above which the arm counts as moving (trims idle time from the animation).
 MOVING_SPEED = 1e-3
 #: Seconds shown before the motion starts and after it ends.
 ANIMATION_MARGIN = 0.5
 
-PLANNED_COLOR = "#d01fd0"
+# The planned path is a thin dashed dark line drawn over the executed path, which is a wide pale
+# band: when execution follows the plan exactly (it does, to 1e-6 rad) both stay visible.
+# Purple, not the via points' magenta: in scripts/demo the via points are the planned waypoints.
+PLANNED_COLOR = "#4a148c"
 EXECUTED_COLOR = "#1f5fd0"
+GOAL_COLOR = "#ffc107"
+# Drawing order (the axes' computed_zorder is off, so these hold): boxes, then the paths, then
+# the markers, so that neither the arm at the goal nor a post hides the goal star.
+_Z_BOXES, _Z_EXECUTED, _Z_PLANNED, _Z_MARKERS = 1, 2, 3, 4
 # Vertex order of a box's six faces, corners indexed by the bits (x, y, z) of 0..7.
 _FACES = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
 _CORNER_SIGNS = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)], dtype=float) * 2 - 1
@@ -250,7 +258,28 @@ def _setup_axes(fig, title: str, bounds):
     ax.set_zlabel("z [m]")
     ax.view_init(elev=24, azim=-60)
     ax.set_title(title, fontsize=10)
+    # Draw in zorder, not by mplot3d's per-artist depth guess: a path or the goal star behind a
+    # box face would otherwise vanish. Faces stay depth-sorted within their one collection.
+    ax.computed_zorder = False
     return ax
+
+
+def describe_recording(recording: Recording) -> str:
+    """A title saying what the recording shows (used when no title is given)."""
+    start, end = recording.moving_interval()
+    parts = []
+    if recording.planned_path is not None:
+        source = (recording.planned_topic or "").strip("/").split("/")[0]
+        planner = {"inf_smpb_planner": "Informed RRT*", "smpb_planner": "RRT*"}.get(source, "planned")
+        parts.append(f"{planner} path ({len(recording.planned_path)} waypoints) and its execution")
+    elif recording.via_ee_points is not None:
+        parts.append(f"via-point trajectory through {len(recording.via_ee_points)} via points")
+    else:
+        parts.append("recorded motion")
+    if recording.obstacles:
+        parts.append(f"{len(recording.obstacles)} obstacles")
+    parts.append(f"{end - start:.1f} s")
+    return "robot_3r: " + ", ".join(parts)
 
 
 def render_png(recording: Recording, robot, out_path, title: str | None = None) -> pathlib.Path:
@@ -264,28 +293,35 @@ def render_png(recording: Recording, robot, out_path, title: str | None = None) 
     planned = _planned_ee_path(robot, recording.planned_path) if recording.planned_path is not None else None
     fig = plt.figure(figsize=(7.0, 6.0), dpi=100)
     bounds = _view_bounds(recording, robot, (planned, recording.via_ee_points))
-    ax = _setup_axes(fig, title or f"robot_3r: {recording.path.name}", bounds)
+    title = title or describe_recording(recording)
+    ax = _setup_axes(fig, title, bounds)
     # One collection for every box face: mplot3d sorts faces by depth only within a collection.
     faces, colors = _static_faces(recording, robot, bounds)
     for q, alpha in ((recording.start, 0.3), (goal, 0.95)):
         arm_faces, arm_colors = _arm_faces(robot, q, alpha)
         faces += arm_faces
         colors += arm_colors
-    ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors=(0, 0, 0, 0.35), linewidths=0.2))
-    if planned is not None:
-        ax.plot(*planned.T, color=PLANNED_COLOR, linestyle="--", linewidth=1.6, label="planned EE path")
-        waypoints = robot.tool_positions(recording.planned_path)
-        ax.scatter(*waypoints.T, color=PLANNED_COLOR, s=10, depthshade=False)
+    ax.add_collection3d(Poly3DCollection(faces, facecolors=colors, edgecolors=(0, 0, 0, 0.35), linewidths=0.2,
+                                         zorder=_Z_BOXES))
     executed = robot.tool_positions(recording.joint_positions)
-    ax.plot(*executed.T, color=EXECUTED_COLOR, linewidth=1.4, label="executed EE path")
+    ax.plot(*executed.T, color=EXECUTED_COLOR, linewidth=6.0, alpha=0.35, solid_capstyle="round",
+            label="executed EE path", zorder=_Z_EXECUTED)
     if recording.via_ee_points is not None:
-        ax.scatter(*recording.via_ee_points.T, color="magenta", s=14, depthshade=False, label="via points")
-    ax.scatter(*executed[0], color="k", marker="o", s=20, depthshade=False, label="start")
-    ax.scatter(*robot.tool_positions(goal)[0], color="k", marker="*", s=60, depthshade=False, label="goal")
+        ax.scatter(*recording.via_ee_points.T, color="magenta", s=30, depthshade=False, label="via points",
+                   zorder=_Z_EXECUTED)  # under the planned line: in the demo they are its waypoints
+    if planned is not None:
+        waypoints = robot.tool_positions(recording.planned_path)
+        ax.plot(*planned.T, color=PLANNED_COLOR, linestyle=(0, (4, 2)), linewidth=1.5, label="planned EE path",
+                zorder=_Z_PLANNED)
+        ax.scatter(*waypoints.T, color=PLANNED_COLOR, s=8, depthshade=False, zorder=_Z_MARKERS)
+    ax.scatter(*executed[0], color="k", edgecolors="white", linewidths=0.8, marker="o", s=45, depthshade=False,
+               label="start", zorder=_Z_MARKERS)
+    ax.scatter(*robot.tool_positions(goal)[0], color=GOAL_COLOR, edgecolors="k", linewidths=1.0, marker="*",
+               s=260, depthshade=False, label="goal", zorder=_Z_MARKERS + 1)
     ax.legend(loc="upper left", fontsize=8)
     out_path = pathlib.Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_path)
+    fig.savefig(out_path, metadata={"Title": title})  # also in the PNG's text chunk, for tools and tests
     plt.close(fig)
     return out_path
 
@@ -323,7 +359,7 @@ def render_frames(recording: Recording, robot, fps: float = 10.0, max_frames: in
     bounds = _view_bounds(recording, robot, (planned,))
     ax = _setup_axes(fig, "", bounds)
     if planned is not None:
-        ax.plot(*planned.T, color=PLANNED_COLOR, linestyle="--", linewidth=1.2)
+        ax.plot(*planned.T, color=PLANNED_COLOR, linestyle=(0, (4, 2)), linewidth=1.2)
     static_faces, static_colors = _static_faces(recording, robot, bounds)
     arm_faces, arm_colors = _arm_faces(robot, configurations[0])
     # One collection for obstacles and arm, so that mplot3d sorts all faces by depth together.
@@ -403,21 +439,31 @@ def _frame_count(text: str) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robot_3r_render",
-        description="Draw a recorded robot_3r run (MCAP): a 3-D PNG of obstacles, arm at start and goal, "
-                    "planned and executed end-effector paths, and a GIF (plus MP4 with imageio-ffmpeg) of "
-                    "the arm moving.",
-        epilog="example: robot_3r_render out/demo.mcap -o out/ --fps 10 --max-frames 60",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        description="Draw a recorded robot_3r run (MCAP): a 3-D PNG of obstacles, arm at start and goal,\n"
+                    "planned and executed end-effector paths, and a GIF (plus MP4 with imageio-ffmpeg)\n"
+                    "of the arm moving.",
+        epilog="examples:\n"
+               "  robot_3r_render out/demo.mcap -o out/ --fps 10 --max-frames 60\n"
+               "  robot_3r_render ex2.mcap -o out/ --title 'Exercise 2: 19 via points, dense scene'",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    # Defaults are written into each help text (no ArgumentDefaultsHelpFormatter: it would print
+    # "(default: None)" after the options whose default is derived from the MCAP file).
     parser.add_argument("mcap", help="recorded MCAP file (e.g. from robot_3r_record or scripts/demo)")
     parser.add_argument("-o", "--output-dir", default=None,
                         help="folder for the pictures (default: the MCAP file's folder)")
-    parser.add_argument("--stem", default=None, help="file name stem of the outputs (default: the MCAP's)")
-    parser.add_argument("--fps", type=_positive_float, default=10.0, help="animation frames per second")
+    parser.add_argument("--stem", default=None,
+                        help="file name stem of the outputs (default: the MCAP file's, e.g. ex2 for ex2.mcap)")
+    parser.add_argument("--title", default=None,
+                        help="title of the PNG (default: what the recording shows, e.g. 'robot_3r: via-point "
+                             "trajectory through 19 via points, 10 obstacles, 11.3 s')")
+    parser.add_argument("--fps", type=_positive_float, default=10.0,
+                        help="animation frames per second (default: 10)")
     parser.add_argument("--max-frames", type=_frame_count, default=100,
-                        help="most frames in the animation (longer motions play faster than real time)")
+                        help="most frames in the animation; longer motions play faster than real time "
+                             "(default: 100)")
     parser.add_argument("--no-animation", action="store_true", help="write only the PNG")
     parser.add_argument("--mp4", choices=("auto", "yes", "no"), default="auto",
-                        help="also write an MP4: auto = when imageio-ffmpeg is installed")
+                        help="also write an MP4: auto = when imageio-ffmpeg is installed (default: auto)")
     return parser
 
 
@@ -433,7 +479,7 @@ def main(argv=None) -> int:
         from robot_3r_description.model import load_robot
         robot = load_robot()
         recording = load_recording(source)
-        written = [render_png(recording, robot, out_dir / f"{stem}.png")]
+        written = [render_png(recording, robot, out_dir / f"{stem}.png", title=args.title)]
         if not args.no_animation:
             written += render_animation(recording, robot, out_dir, stem, fps=args.fps, max_frames=args.max_frames,
                                         mp4={"auto": None, "yes": True, "no": False}[args.mp4])
