@@ -4,7 +4,8 @@ Writes into --out (default out/bench): runs.jsonl (one JSON record per run, OMPL
 snake_case), summary.md (tables), cost_vs_time_<problem>.png (median/quartiles of the best cost over
 time and the success rate over time, per planner), and with --export-ompl-log FILE OMPL benchmark
 logs for ompl_benchmark_statistics.py / Planner Arena. Every returned path is re-checked at 10× the
-problem's resolution; a failing path marks the run invalid. See docs/benchmarks.md.
+problem's resolution; a failing path marks the run invalid. The runs go to a local process pool, or
+with --cluster to a Ray cluster (bench/cluster.py, the optional 'cluster' extra). See docs/benchmarks.md.
 """
 from __future__ import annotations
 
@@ -30,6 +31,9 @@ examples:
   robot_3r_bench --problems dense_g2 --planners ours.InformedRRTstar ompl.BITstar/edge \\
                  --budgets 1 5 --seeds 10 --out out/bench_g2 --export-ompl-log out/bench_g2/g2.log
   robot_3r_bench --problem my_problem.yaml --planners ours ompl.RRTstar --budgets 1 --seeds 5
+  robot_3r_bench --quick --cluster ray                        # the runs as Ray tasks, local instance
+  robot_3r_bench --cluster ray://auto                         # on the Ray cluster this machine joined
+  robot_3r_bench --planners ours --budgets 5 --iterations 2000  # same records on any machine
   robot_3r_bench --list
 """
 
@@ -72,6 +76,15 @@ _positive_int = _int_at_least(1)
 _non_negative_int = _int_at_least(0)
 
 
+def _cluster_address(text: str) -> str:
+    from .cluster import parse_cluster
+
+    try:
+        return parse_cluster(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error).partition(": ")[2]) from None
+
+
 def make_parser() -> OneLineParser:
     parser = OneLineParser(prog="robot_3r_bench", description=__doc__.split("\n\n")[0], epilog=EPILOG,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -90,7 +103,20 @@ def make_parser() -> OneLineParser:
                         "first-seed .. first-seed+N-1; default 10, --quick 2)")
     parser.add_argument("--first-seed", type=_non_negative_int, default=0, metavar="K", help="first seed (default 0)")
     parser.add_argument("--jobs", type=_positive_int, metavar="N",
-                        help="worker processes (default: the cores available to this process)")
+                        help="worker processes (default: the cores available to this process); with "
+                        "--cluster ray the CPUs of the local Ray instance")
+    parser.add_argument("--cluster", type=_cluster_address, metavar="ray[://ADDRESS]",
+                        help="run every run as a Ray task: 'ray' starts a local Ray instance (stopped at the "
+                        "end), ray://auto joins the cluster this machine is a node of, ray://HOST:PORT the "
+                        "cluster whose head is at HOST:PORT (needs the 'cluster' extra: pip install ray)")
+    parser.add_argument("--cluster-logs", action="store_true",
+                        help="with --cluster: show Ray's log lines and the workers' output (default: Ray's "
+                        "log files only)")
+    parser.add_argument("--iterations", type=_positive_int, metavar="N",
+                        help="our planners also stop after N iterations (whichever of N and the time limit "
+                        "comes first): with a time limit that N iterations never reach, a run's record "
+                        "(path, cost, iterations) depends on its seed only, not on the machine; OMPL "
+                        "planners keep the time limit only")
     parser.add_argument("--export-ompl-log", metavar="FILE",
                         help="also write OMPL benchmark logs (one per problem and budget when several)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -164,6 +190,12 @@ def main(argv=None) -> int:
         return 0
     if args.from_runs:
         return _from_runs(parser, args, runner, shipped)
+    if args.cluster:
+        from .cluster import ray_missing
+
+        missing = ray_missing()
+        if missing:
+            parser.exit(2, f"robot_3r_bench: error: {missing}\n")
     for name in args.problems or []:
         if name not in shipped:
             parser.error(f"unknown problem {name!r} (known: {', '.join(shipped)}; a file goes with --problem)")
@@ -208,7 +240,7 @@ def main(argv=None) -> int:
                     continue
                 for budget in group["budgets"]:
                     for seed in group["seeds"]:
-                        tasks.append(runner.Task(problem, planner, budget, seed))
+                        tasks.append(runner.Task(problem, planner, budget, seed, max_iterations=args.iterations))
     tasks = list(dict.fromkeys(tasks))
     if not tasks:
         parser.error("nothing to run: every requested planner is skipped on these problems")
@@ -224,8 +256,11 @@ def main(argv=None) -> int:
     if not has_ompl:
         print("robot_3r_bench: 'ompl' is not installed: OMPL planners skipped (pip install ompl)", file=sys.stderr)
     total_budget = sum(t.time_limit for t in tasks)
-    print(f"robot_3r_bench: {len(tasks)} runs ({len(specs)} problems), {total_budget:.0f} s of planning on "
-          f"{jobs} worker(s): about {total_budget / jobs / 60:.1f} min; writing {runs_path}", flush=True)
+
+    def announce(workers, where=""):
+        print(f"robot_3r_bench: {len(tasks)} runs ({len(specs)} problems), {total_budget:.0f} s of planning on "
+              f"{workers} worker(s){where}: about {total_budget / max(1, workers) / 60:.1f} min; writing {runs_path}",
+              flush=True)
 
     import json
 
@@ -241,12 +276,32 @@ def main(argv=None) -> int:
         stream.write(json.dumps(record, allow_nan=False) + "\n")
         stream.flush()  # a record on disk as soon as its run ends: nothing lost on Ctrl-C
 
+    from . import cluster  # (Ray itself is imported only with --cluster)
+
+    where = None
     try:
-        runner.run_tasks(tasks, jobs, keep, progress=not args.no_progress)
+        if args.cluster:
+            where = cluster.describe_cluster(args.cluster)
+
+            def started_on(cpus):
+                nonlocal jobs
+                jobs = cpus
+                announce(cpus, f" of {where}")
+
+            payloads = {name: cluster.make_payload(specs[name], setups[name]) for name in {t.problem for t in tasks}}
+            cluster.run_tasks(tasks, payloads, args.cluster, keep, progress=not args.no_progress, cpus=jobs,
+                              logs=args.cluster_logs, on_start=started_on)
+        else:
+            announce(jobs)
+            runner.run_tasks(tasks, jobs, keep, progress=not args.no_progress)
     except KeyboardInterrupt:
         stream.close()
         print(f"\nrobot_3r_bench: interrupted; {len(records)} finished runs are in {runs_path}", file=sys.stderr)
         return 130
+    except cluster.ClusterError as error:
+        stream.close()
+        print(f"robot_3r_bench: error: --cluster: {error}", file=sys.stderr)
+        return 2
     stream.close()
     elapsed = time.perf_counter() - started
     load_after = os.getloadavg()
@@ -255,7 +310,8 @@ def main(argv=None) -> int:
     records.sort(key=lambda r: order.get(runner.Task(r["problem"], r["planner"], r["time_limit"], r["seed"]), 0))
     write_jsonl(runs_path, records)
 
-    info = dict(runs=len(tasks), jobs=jobs, elapsed=elapsed, load=(load_before[0], load_after[0]), source=None)
+    info = dict(runs=len(tasks), jobs=jobs, elapsed=elapsed, load=(load_before[0], load_after[0]), source=None,
+                where=where)
     dense = [p for p in specs if specs[p].kind == "arm" and specs[p].scene == "dense"]
     return _write_outputs(args, records, out, list(specs), setups.get(dense[0]) if dense else None, skipped, info)
 
@@ -327,7 +383,8 @@ def _summary_header(args, info, skipped, speed, records) -> str:
     if info["source"]:
         lines.append(f"{info['runs']} runs read from {info['source']} (run {dates[0]} .. {dates[-1]})")
     else:
-        lines += [f"{info['runs']} runs on {info['jobs']} worker process(es), {info['elapsed']:.0f} s wall clock, "
+        on = f"{info['jobs']} worker process(es)" + (f" ({info['where']}, one Ray task per run)" if info.get("where") else "")
+        lines += [f"{info['runs']} runs on {on}, {info['elapsed']:.0f} s wall clock, "
                   f"{dates[0] if dates else ''} .. {dates[-1] if dates else ''}",
                   f"load average (1 min) before/after: {info['load'][0]:.1f} / {info['load'][1]:.1f} "
                   "(timings are wall clock: other processes on the machine slow every planner alike)"]

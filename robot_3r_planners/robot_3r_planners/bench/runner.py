@@ -203,10 +203,11 @@ class BenchSetup:
                             self.problem.goal_tolerance, self.primitives.distance)
 
 
-def _cs460_module():
-    """concepts/cs460.py of the source tree (the CS460 scripts are not installed with the package)."""
-    root = Path(__file__).resolve().parents[3]
-    path = root / "concepts" / "cs460.py"
+def _cs460_module(folder: Optional[Path] = None):
+    """The CS460 scripts' module: concepts/cs460.py of the source tree (they are not installed with the
+    package), or ``folder``/cs460.py (a cluster task unpacks the scripts it was shipped there)."""
+    folder = Path(folder) if folder is not None else cs460_scripts_folder()
+    path = folder / "cs460.py"
     if not path.is_file():
         raise ProblemError("CS460 problems need the CS460 scripts of the source tree (concepts/cs460.py), "
                            "not found next to this installation")
@@ -227,10 +228,19 @@ def _cs460_module():
     return module
 
 
-def build_setup(spec: ProblemSpec) -> BenchSetup:
-    """Checker, problem and primitives for one problem; invalid start/goal → ProblemError."""
+def cs460_scripts_folder() -> Path:
+    """Where the CS460 scripts are in the source tree (concepts/, next to the package folders)."""
+    return Path(__file__).resolve().parents[3] / "concepts"
+
+
+def build_setup(spec: ProblemSpec, scene=None, cs460_folder: Optional[Path] = None) -> BenchSetup:
+    """Checker, problem and primitives for one problem; invalid start/goal → ProblemError.
+
+    ``scene`` (a loaded Scene) replaces ``spec.scene`` for building, and ``cs460_folder`` the source
+    tree's concepts/: a cluster task builds from what it was shipped, not from files on the worker.
+    """
     if spec.kind == "cs460":
-        return _build_cs460(spec)
+        return _build_cs460(spec, cs460_folder)
     from robot_3r_description.model import load_robot
     from robot_3r_description.scene import SceneError
 
@@ -240,7 +250,8 @@ def build_setup(spec: ProblemSpec) -> BenchSetup:
 
     robot = load_robot()
     try:
-        checker = ArmCollisionChecker(spec.scene, robot=robot, clearance=spec.clearance)
+        checker = ArmCollisionChecker(spec.scene if scene is None else scene, robot=robot,
+                                      clearance=spec.clearance)
     except (SceneError, OSError, ValueError) as error:
         raise ProblemError(f"{spec.path}: scene: {error}") from None
     try:
@@ -279,8 +290,8 @@ def build_setup(spec: ProblemSpec) -> BenchSetup:
                       contact_motions_valid=contact.motions_valid)
 
 
-def _build_cs460(spec: ProblemSpec) -> BenchSetup:
-    cs460 = _cs460_module()
+def _build_cs460(spec: ProblemSpec, folder: Optional[Path] = None) -> BenchSetup:
+    cs460 = _cs460_module(folder)
     try:
         setup = cs460.build_problem(cs460.Problem(robot=spec.robot, start=tuple(spec.start), goal=tuple(spec.goal),
                                                   map=spec.map, goal_rad=spec.goal_rad), resolution=spec.resolution)
@@ -345,8 +356,8 @@ def applicable(planner: str, setup: BenchSetup) -> Optional[str]:
     return None
 
 
-def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float) -> dict:
-    from ..core import PRMStar, RRT, InformedRRTStar, RRTStar, time_limit
+def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float, max_iterations: Optional[int] = None) -> dict:
+    from ..core import PRMStar, RRT, InformedRRTStar, RRTStar, any_of, iteration_limit, time_limit
 
     settings = setup.spec.settings
     if planner == "ours.RRT":
@@ -359,7 +370,10 @@ def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float) -> dict
     else:
         options = dict(stop_at_first_solution=False, **settings.get("prm", {}))
         instance = PRMStar(setup.problem, setup.primitives, rng=seed, **options)
-    result = instance.solve(time_limit(budget))
+    # an iteration limit makes a run independent of the machine's speed (same seed -> same record)
+    termination = time_limit(budget) if max_iterations is None else any_of(time_limit(budget),
+                                                                            iteration_limit(max_iterations))
+    result = instance.solve(termination)
     used = getattr(instance, "settings", None)
     status = {"exact solution": "Exact solution", "approximate solution": "Approximate solution",
               "timeout": "Timeout", "invalid start": "Invalid start", "invalid goal": "Invalid goal",
@@ -382,6 +396,9 @@ class Task:
     time_limit: float
     seed: int
     experiment: str = "robot_3r_bench"
+    #: our planners also stop after this many iterations (--iterations); one value per sweep, so it
+    #: takes no part in a task's identity
+    max_iterations: Optional[int] = field(default=None, compare=False)
 
 
 #: problem name → setup, filled in the parent before the pool forks (workers inherit it)
@@ -410,7 +427,7 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
     started = time.time()
     try:
         if task.planner.startswith("ours."):
-            outcome = _run_ours(task.planner, setup, task.seed, task.time_limit)
+            outcome = _run_ours(task.planner, setup, task.seed, task.time_limit, task.max_iterations)
             library, checker = "robot_3r", "batched"
         else:
             from .ompl_planners import run_ompl
@@ -470,7 +487,7 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
         progress=[[float(t), float(c)] for t, c in outcome.get("progress", []) if math.isfinite(c)],
         path=None if path is None else np.round(np.asarray(path, float), 6).tolist(),
         settings=outcome.get("settings", {}), message=message, rewires=outcome.get("rewires"),
-        resolution=setup.spec.resolution, ompl_seed=outcome.get("ompl_seed"),
+        resolution=setup.spec.resolution, ompl_seed=outcome.get("ompl_seed"), max_iterations=task.max_iterations,
         host=socket.gethostname(), date=time.strftime("%Y-%m-%dT%H:%M:%S", time.localtime(started)),
         versions=_versions())
 
