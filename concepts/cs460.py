@@ -36,6 +36,7 @@ project_env.require()
 import numpy as np  # noqa: E402  (after the environment check)
 
 from robot_3r_description.expr import angle_type, shield_negative_angles
+from robot_3r_description.safe_yaml import InputFileError, read_text_file
 from robot_3r_planners.core import (PlanningProblem, PlanResult, Primitives, Space, Termination, any_of, iteration_limit,
                                     se2_space, time_limit, torus_space)
 
@@ -116,6 +117,14 @@ def rectangle_corners(x, y, theta, width, height) -> np.ndarray:
 
 
 _NUMBER_SPLIT = re.compile(r"[\s,]+")
+#: An ASCII decimal number (or nan/inf, refused later as "not finite"); float() alone would also
+#: take '１２' (full-width digits) and '1_0'.
+ASCII_NUMBER = re.compile(r"[-+]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|(?i:nan|inf|infinity))",
+                          re.ASCII)
+#: Largest map or configurations file read (the shipped ones are under 1 kB).
+MAX_TEXT_FILE_BYTES = 256 * 1024
+#: Most obstacles in a map file (the generator's own limit is 500).
+MAX_MAP_OBSTACLES = 2000
 
 
 def parse_obstacle_line(text: str, where: str) -> Obstacle | None:
@@ -127,11 +136,10 @@ def parse_obstacle_line(text: str, where: str) -> Obstacle | None:
     body = body.replace("(", " ").replace(")", " ").strip(" ,")
     fields = [f for f in _NUMBER_SPLIT.split(body) if f]
     if len(fields) != 5:
-        raise MapFormatError(f"{where}: expected 5 numbers 'x y theta width height', got {len(fields)}: {text.strip()!r}")
-    try:
-        values = [float(f) for f in fields]
-    except ValueError:
-        raise MapFormatError(f"{where}: not a number in {text.strip()!r} (expected 'x y theta width height')") from None
+        raise MapFormatError(f"{where}: expected 5 numbers 'x y theta width height', got {len(fields)}: {text.strip()[:80]!r}")
+    if not all(ASCII_NUMBER.fullmatch(f) for f in fields):
+        raise MapFormatError(f"{where}: not a number in {text.strip()[:80]!r} (expected 'x y theta width height')")
+    values = [float(f) for f in fields]
     if not all(math.isfinite(v) for v in values):
         raise MapFormatError(f"{where}: values must be finite: {text.strip()!r}")
     if values[3] <= 0.0 or values[4] <= 0.0:
@@ -143,14 +151,22 @@ def scene_from_file(filename) -> list[Obstacle]:
     """Read a map file (one obstacle a line, ``x y theta width height``) into a list of obstacles.
 
     Raises ``FileNotFoundError`` for a missing file and :class:`MapFormatError` naming the line for a
-    malformed one."""
+    malformed one, or the reason for a file that is not a small text file (binary, a directory or
+    FIFO, over :data:`MAX_TEXT_FILE_BYTES` or :data:`MAX_MAP_OBSTACLES`)."""
     path = Path(filename)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such map file")
+    try:
+        text = read_text_file(path, max_bytes=MAX_TEXT_FILE_BYTES)
+    except InputFileError as error:
+        raise MapFormatError(str(error)) from None
     obstacles = []
-    with path.open(encoding="utf-8") as stream:
-        for number, line in enumerate(stream, start=1):
-            obstacle = parse_obstacle_line(line, f"{path.name} line {number}")
-            if obstacle is not None:
-                obstacles.append(obstacle)
+    for number, line in enumerate(text.splitlines(), start=1):
+        obstacle = parse_obstacle_line(line, f"{path.name} line {number}")
+        if obstacle is not None:
+            obstacles.append(obstacle)
+            if len(obstacles) > MAX_MAP_OBSTACLES:
+                raise MapFormatError(f"{path.name} line {number}: more than {MAX_MAP_OBSTACLES} obstacles")
     return obstacles
 
 

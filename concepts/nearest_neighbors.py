@@ -25,6 +25,7 @@ from pathlib import Path
 
 import cs460  # first: it checks the environment (project_env)
 import numpy as np
+from robot_3r_description.safe_yaml import InputFileError, read_text_file
 
 
 DEFAULT_CONFIGS = {"freeBody": "config1.txt", "arm": "config2arm.txt"}
@@ -39,18 +40,21 @@ def load_configurations(filename, robot: cs460.Robot) -> np.ndarray:
     """One configuration a line (numbers separated by spaces or commas, parentheses allowed, ``#``
     comments); every line must have the robot's number of values."""
     path = Path(filename)
+    try:
+        text = read_text_file(path, max_bytes=cs460.MAX_TEXT_FILE_BYTES)
+    except InputFileError as error:
+        raise ConfigFileError(str(error)) from None
     rows = []
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+    for number, line in enumerate(text.splitlines(), start=1):
         body = line.split("#", 1)[0].replace("(", " ").replace(")", " ").replace(",", " ").split()
         if not body:
             continue
-        try:
-            values = [float(v) for v in body]
-        except ValueError:
-            raise ConfigFileError(f"{path.name} line {number}: not a number in {line.strip()!r}") from None
+        if not all(cs460.ASCII_NUMBER.fullmatch(v) for v in body):
+            raise ConfigFileError(f"{path.name} line {number}: not a number in {line.strip()[:80]!r}")
+        values = [float(v) for v in body]
         if len(values) != robot.dim or not np.all(np.isfinite(values)):
             raise ConfigFileError(f"{path.name} line {number}: expected {robot.dim} finite values "
-                                  f"({' '.join(robot.labels)}) for {robot.name}, got {line.strip()!r}")
+                                  f"({' '.join(robot.labels)}) for {robot.name}, got {line.strip()[:80]!r}")
         rows.append(values)
     if not rows:
         raise ConfigFileError(f"{path.name}: no configurations")
