@@ -77,6 +77,8 @@ def test_help_lists_parameters_and_an_example():
                  "marker_frame", "via_points_source", "planner_path_topic", "smooth", "keep_running"):
         assert name in result.stdout
     assert "via_point_trajectory --ros-args" in result.stdout
+    assert result.stdout.startswith("usage: via_point_trajectory [-h] [--ros-args -p NAME:=VALUE ...]\n")
+    assert "planner_path_timeout" in result.stdout and "(default 60.0)" in result.stdout
 
 
 @pytest.mark.parametrize("param, message", [
@@ -84,6 +86,7 @@ def test_help_lists_parameters_and_an_example():
     ("trajectory_duration:=2", "expecting type 'DOUBLE'"),
     ("points_per_segment:=1", "out of range"),
     ("marker_scale:=-0.1", "out of range"),
+    ("planner_path_timeout:=-1.0", "out of range"),
     ("controller_action_topic:=bad topic", "controller_action_topic 'bad topic' is not a valid topic name"),
     ("trajectory_duration", "invalid --ros-args: Couldn't parse parameter override rule"),
 ])
@@ -208,6 +211,33 @@ def test_malformed_planned_path_exits_1(ros_node):
         node.wait_for(r"The planned path on /inf_smpb_planner/jsp_path is unusable: the planned path's joint "
                       r"names \['a', 'b'\] do not match", timeout=30)
         assert node.wait_exit(timeout=15) == 1
+    del keep
+
+
+def test_no_planned_path_times_out_with_the_reason_and_exit_1():
+    """planner_path_timeout: a line that names the topic while waiting, then exit 1 with why."""
+    with sim() as _simulator, via_node("via_points_source:=planner", "planner_path_timeout:=2.0") as node:
+        node.wait_for(r"Waiting for a planned path on /inf_smpb_planner/jsp_path \(\d+ s of 2 s\): no node "
+                      r"publishes it yet: start informed_rrts_planner", timeout=30)
+        assert node.wait_exit(timeout=30) == 1
+        line = node.wait_for(r"\[ERROR\].*No planned path on /inf_smpb_planner/jsp_path within "
+                             r"planner_path_timeout = 2 s: no node publishes it yet", timeout=1)
+        assert "raise planner_path_timeout (0 waits forever)" in line.string
+        assert "Sending" not in node.output and "Traceback" not in node.output
+
+
+def test_waiting_line_names_the_publisher_that_has_not_sent_a_path(ros_node):
+    """A publisher on the topic but no message yet (a planner still planning): the wait says who,
+    keeps going every 10 s with 0 = no limit, and the path is taken as soon as it comes."""
+    publisher = ros_node.create_publisher(JointTrajectory, "/inf_smpb_planner/jsp_path", LATCHED)
+    with sim() as _simulator, via_node("via_points_source:=planner", "planner_path_timeout:=0.0", FAST) as node:
+        node.wait_for(r"Waiting for a planned path on /inf_smpb_planner/jsp_path \(\d+ s, no limit\): "
+                      r"via_point_test_probe publishes it but has sent no path yet", timeout=30)
+        del publisher
+        keep = publish_path(ros_node, "/inf_smpb_planner/jsp_path", [[0.0, 0.0, 0.0], [0.2, 0.3, 0.1]])
+        node.wait_for(r"Received a planned path with 2 waypoints", timeout=30)
+        node.wait_for(r"Goal successfully reached!", timeout=30)
+        assert node.wait_exit(timeout=15) == 0
     del keep
 
 

@@ -6,7 +6,9 @@ Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the la
 1. Via points come from ``via_points_source``: ``default`` = the lab's 19 via points (an RRT*
    path of the manual's Section 3), or ``planner`` = the latest trajectory_msgs/JointTrajectory
    on a planner's ``jsp_path`` topic (``planner_path_topic``, transient_local), as a real stack
-   consumes the planner's output online.
+   consumes the planner's output online. It waits at most ``planner_path_timeout`` s (default
+   60, 0 = forever) for that path, says every 10 s what it waits for, and exits 1 with the reason
+   when the time is up.
 2. :func:`robot_3r_trajectory.via_points.via_point_trajectory` builds the piecewise cubic (each
    segment rest to rest over ``trajectory_duration`` s, ``points_per_segment`` samples; or the
    continuous-velocity spline with ``smooth``; or durations from the URDF limits with
@@ -22,7 +24,8 @@ Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the la
    point's end-effector position, in ``marker_frame``.
 
 Exit status: 0 when the controller reports "Goal successfully reached!", 1 when the goal is
-rejected, execution is aborted or the via points are unusable, 2 for bad parameters. With
+rejected, execution is aborted, the via points are unusable or no planned path came within
+``planner_path_timeout``, 2 for bad parameters. With
 ``keep_running:=true`` the node keeps publishing its markers after a success until Ctrl-C.
 
 Example::
@@ -32,6 +35,7 @@ Example::
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 import rclpy
@@ -67,6 +71,13 @@ DENSE_POINTS_PER_SEGMENT = 25
 
 #: Timer ticks (s) to wait for /obstacle_markers before sending without a clearance check.
 OBSTACLE_WAIT_TICKS = 2
+#: Default of planner_path_timeout (s). The Informed RRT* node's default plan (10 attempts) took
+#: 1.4 s on a quiet machine and 7 s on a loaded one, plus a few seconds of start-up; 60 s also
+#: leaves time to type the planner's command in a second terminal, and a script that forgot to
+#: start a planner still fails within a minute.
+PLANNER_PATH_TIMEOUT = 60.0
+#: Period (s) of the "still waiting for a planned path" line.
+PATH_WAIT_LOG_PERIOD = 10.0
 
 EXIT_SUCCESS, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
@@ -106,6 +117,8 @@ class ViaPointTrajectoryNode(Node):
         self.clearance_ok = False
         self._waiting_logged: set[str] = set()
         self._obstacle_ticks = 0
+        self._started = time.monotonic()     # planner_path_timeout counts from here
+        self._path_wait_logged = -1          # last PATH_WAIT_LOG_PERIOD slot that was logged
 
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -159,6 +172,10 @@ class ViaPointTrajectoryNode(Node):
             "planners' min_obs_dist)", floating=(0.0, 1.0))).value
         self.obstacle_topic = p("obstacle_topic", "/obstacle_markers", _describe(
             "MarkerArray of CUBE obstacles used for the clearance check")).value
+        self.planner_path_timeout = p("planner_path_timeout", PLANNER_PATH_TIMEOUT, _describe(
+            "With via_points_source 'planner': seconds to wait for the planned path on "
+            "planner_path_topic before giving up with exit code 1; 0 waits forever",
+            floating=(0.0, 86400.0))).value
         self.keep_running = p("keep_running", False, _describe(
             "false: exit when the goal finishes (0 on success); true: keep publishing the markers "
             "after a success until Ctrl-C")).value
@@ -304,16 +321,54 @@ class ViaPointTrajectoryNode(Node):
             (self.get_logger().warn if warn else self.get_logger().info)(message)
             self._waiting_logged.add(key)
 
+    def _path_publishers(self) -> str:
+        """Who publishes the planner path topic, for the waiting and timeout lines."""
+        topic = self.resolve_topic_name(self.planner_path_topic)
+        names = sorted({info.node_name for info in self.get_publishers_info_by_topic(topic)})
+        if names:
+            return (f"{', '.join(names)} publishes it but has sent no path yet (still planning, "
+                    "or its planning failed)")
+        others = [t for t in PLANNER_TOPICS if self.resolve_topic_name(t) != topic
+                  and self.count_publishers(self.resolve_topic_name(t))]
+        if others:
+            return (f"no node publishes it, but {self.resolve_topic_name(others[0])} has a "
+                    f"publisher: set planner_path_topic:={others[0]}")
+        return ("no node publishes it yet: start informed_rrts_planner (or sampling_based_planner "
+                "with planner_path_topic:=smpb_planner/jsp_path)")
+
+    def _wait_for_planned_path(self) -> bool:
+        """True while the planned path is missing; logs every PATH_WAIT_LOG_PERIOD s and ends the
+        node (exit 1) once planner_path_timeout has passed."""
+        if self.source != "planner" or self.planned_via_points is not None:
+            return False
+        topic = self.resolve_topic_name(self.planner_path_topic)
+        waited = time.monotonic() - self._started
+        limit = self.planner_path_timeout
+        if limit > 0 and waited >= limit:
+            self._fail(f"No planned path on {topic} within planner_path_timeout = {limit:g} s: "
+                       f"{self._path_publishers()}. Start the planner before or together with "
+                       "this node, or raise planner_path_timeout (0 waits forever).")
+            return True
+        slot = int(waited // PATH_WAIT_LOG_PERIOD)
+        if slot != self._path_wait_logged:
+            self._path_wait_logged = slot
+            budget = f"{waited:.0f} s of {limit:g} s" if limit > 0 else f"{waited:.0f} s, no limit"
+            self.get_logger().info(f"Waiting for a planned path on {topic} ({budget}): "
+                                   f"{self._path_publishers()}")
+        return True
+
     def send_trajectory_goal(self) -> None:
         """Timer callback (send_traj_goal_timer): send the trajectory once everything is there."""
         if self.goal_sent:
             self.get_logger().info("Goal already active; skipping send.")
             return
+        waiting_for_path = self._wait_for_planned_path()
+        if self.exit_code is not None:  # planner_path_timeout is up
+            return
         if self.q0 is None:
             self._wait("joint_states", "Waiting for joint states...")
             return
-        if self.source == "planner" and self.planned_via_points is None:
-            self._wait("path", f"Waiting for a planned path on {self.resolve_topic_name(self.planner_path_topic)}...")
+        if waiting_for_path:
             return
         if self.plan is None:
             self.clearance_checked = False
@@ -394,6 +449,7 @@ def _wants_help(argv) -> bool:
 def main(args=None) -> int:
     argv = list(sys.argv if args is None else args)
     if _wants_help(argv):
+        print("usage: via_point_trajectory [-h] [--ros-args -p NAME:=VALUE ...]\n")
         print(__doc__.strip())
         print(_parameter_help())
         return EXIT_SUCCESS
@@ -437,6 +493,7 @@ Parameters (--ros-args -p name:=value):
   marker_frame             frame of the via_point_markers (default world)
   via_points_source        default | planner (default default)
   planner_path_topic       inf_smpb_planner/jsp_path | smpb_planner/jsp_path (default the informed one)
+  planner_path_timeout     seconds to wait for the planned path, then exit 1; 0 = forever (default 60.0)
   smooth                   continuous-velocity spline instead of rest-to-rest segments (default false)
   time_from_limits         shortest segment durations within the URDF limits (default false)
   clearance_warning        warn below this obstacle distance in m (default 0.1)
