@@ -21,7 +21,8 @@ from std_msgs.msg import String  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 from recording import mcap_channels, read_mcap  # noqa: E402
-from robot_3r_sim.recorder import field_types, message_definition  # noqa: E402
+from robot_3r_sim.msgdefs import msg_dependencies  # noqa: E402
+from robot_3r_sim.recorder import message_definition  # noqa: E402
 from rosutil import run  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -88,11 +89,13 @@ def test_default_selection_discovers_later_topics_and_writes_full_metadata(node,
     ch = channels["/late_markers"]
     assert (ch["schema"], ch["schema_encoding"], ch["encoding"]) == (
         "visualization_msgs/msg/MarkerArray", "ros2msg", "cdr")
-    # Full definition: MarkerArray's text, then its 12 dependencies, each after 80 '='.
+    # Full definition: MarkerArray's text, then its 12 dependencies, each after 80 '=' and
+    # named as the fields name them (rosbag2's format).
+    assert ch["schema_text"] == message_definition("visualization_msgs/msg/MarkerArray")
     deps = [line[5:] for line in ch["schema_text"].splitlines() if line.startswith("MSG: ")]
     assert len(deps) == 12 and len(set(deps)) == 12
-    assert "visualization_msgs/msg/Marker" in deps and "std_msgs/msg/Header" in deps
-    assert ch["schema_text"].count("=" * 80 + "\nMSG: ") == 12
+    assert "visualization_msgs/Marker" in deps and "std_msgs/Header" in deps
+    assert ch["schema_text"].count("\n\n" + "=" * 80 + "\nMSG: ") == 12
     qos = yaml.safe_load(ch["metadata"]["offered_qos_profiles"])
     assert qos[0]["durability"] == "transient_local" and qos[0]["reliability"] == "reliable"
     hash_file = f"{sys.prefix}/share/visualization_msgs/msg/MarkerArray.json"
@@ -119,10 +122,12 @@ def test_default_selection_discovers_later_topics_and_writes_full_metadata(node,
 def test_definitions_resolve_nested_and_same_package_types():
     text = message_definition("trajectory_msgs/msg/JointTrajectory")
     deps = [line[5:] for line in text.splitlines() if line.startswith("MSG: ")]
-    assert deps == ["std_msgs/msg/Header", "builtin_interfaces/msg/Time",
-                    "trajectory_msgs/msg/JointTrajectoryPoint", "builtin_interfaces/msg/Duration"]
-    assert field_types("Header header\nint32 A=1\nstring<=5 s\nPoint[<=3] p # c\n", "geometry_msgs") \
-        == ["std_msgs/msg/Header", "geometry_msgs/msg/Point"]
+    # Depth first, each file's dependencies in sorted order, named as the fields write them.
+    assert deps == ["std_msgs/Header", "builtin_interfaces/Time",
+                    "trajectory_msgs/JointTrajectoryPoint", "builtin_interfaces/Duration"]
+    assert msg_dependencies("Header header\nint32 A=1\nstring<=5 s\n# Pose p\n"
+                            "  geometry_msgs/Point[<=3] p # c\nfloat64[] x\n", "std_msgs") \
+        == ["geometry_msgs/Point", "std_msgs/Header"]
 
 
 @pytest.mark.parametrize("argv, message", [

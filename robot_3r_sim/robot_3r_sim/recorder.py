@@ -4,10 +4,13 @@ What makes the file acceptable to those tools (shared/reference/platform.md, "MC
 tools and Foxglove read"):
 
 - profile ``ros2``; one schema per message type named ``pkg/msg/Type`` with encoding
-  ``ros2msg`` holding the *full* definition: the type's ``.msg`` text, then for every type it
-  depends on (recursively) a line of 80 ``=``, a line ``MSG: pkg/msg/Type`` and that text;
+  ``ros2msg`` holding the *full* definition exactly as rosbag2 writes it
+  (:func:`robot_3r_sim.msgdefs.message_definition`: the type's ``.msg`` text, then each
+  dependency after a line of 80 ``=`` and a line ``MSG: pkg/Type`` named as the field names it);
 - messages encoded ``cdr``: the bytes exactly as they came off DDS (a raw subscription), which
-  is what ``rclpy.serialization.serialize_message`` produces;
+  is what rosbag2 records. (Not always what ``rclpy.serialization.serialize_message`` returns:
+  for a JointState with empty ``velocity``/``effort`` it returns up to 8 more bytes, which a
+  strict CDR reader rejects; the DDS sample has no such tail.)
 - channel metadata ``offered_qos_profiles`` (the publishers' QoS, rosbag2's YAML) and
   ``topic_type_hash`` (the RIHS01 hash from ``share/<pkg>/msg/<Type>.json``);
 - a summary with statistics, written when the file is closed.
@@ -15,13 +18,19 @@ tools and Foxglove read"):
 Topics are discovered while recording (every ``--discovery-period`` s), so a topic that appears
 later is still recorded. On SIGINT/SIGTERM the recorder stops discovering, drains every message
 already delivered to it, then closes the file: nothing received before the signal is lost.
+
+Crash safety: messages are written in small zstd chunks, each closed, flushed and fsync'ed when
+it is ``--chunk-interval`` s old (default 1) or ``--chunk-size`` bytes big (default 64 KiB),
+whichever comes first. A ``kill -9``, an OOM kill or a power cut therefore loses at most the
+open chunk, about the last second; ``robot_3r_record --recover BROKEN.mcap -o FIXED.mcap``
+rebuilds a complete file from the chunks that reached the disk (:mod:`robot_3r_sim.mcap_io`),
+and ``robot_3r_record --check FILE.mcap`` reads any file with three independent readers
+(:mod:`robot_3r_sim.mcap_check`).
 """
 from __future__ import annotations
 
 import argparse
 import fnmatch
-import importlib
-import json
 import os
 import pathlib
 import signal
@@ -38,110 +47,20 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from rclpy.signals import SignalHandlerOptions
 
 from ._cli import split_ros_args
+# Schema text, type hashes and message classes: one implementation for the recorder and the
+# Foxglove live view (msgdefs follows rosbag2's LocalMessageDefinitionSource).
+from .msgdefs import (interface_file, message_class, message_definition, split_type,  # noqa: F401
+                      type_hash)
+
+#: A chunk is closed and written when its oldest message is this many seconds old ...
+CHUNK_INTERVAL = 1.0
+#: ... or when it holds this many bytes, whichever comes first (bounds what a crash loses).
+CHUNK_SIZE = 64 * 1024
 
 #: Types recorded by default (every topic of these types), plus DEFAULT_TOPICS.
 DEFAULT_TYPES = ("visualization_msgs/msg/MarkerArray", "trajectory_msgs/msg/JointTrajectory",
                  "nav_msgs/msg/Path")
 DEFAULT_TOPICS = ("/joint_states",)
-
-PRIMITIVES = frozenset({
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
-    "uint32", "int64", "uint64", "string", "wstring"})
-
-
-# ------------------------------------------------------------------------------------------
-# Message definitions and type hashes from share/<pkg>/msg
-# ------------------------------------------------------------------------------------------
-def _share_roots() -> list[pathlib.Path]:
-    """Where interface files live: AMENT_PREFIX_PATH prefixes (a Jazzy install), then the venv."""
-    roots = [pathlib.Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(
-        os.pathsep) if p]
-    roots.append(pathlib.Path(sys.prefix) / "share")
-    return roots
-
-
-def interface_file(type_name: str, suffix: str) -> pathlib.Path:
-    """``share/<pkg>/msg/<Type><suffix>`` for a type named ``pkg/msg/Type``."""
-    pkg, kind, name = _split_type(type_name)
-    for root in _share_roots():
-        path = root / pkg / kind / f"{name}{suffix}"
-        if path.is_file():
-            return path
-    raise FileNotFoundError(f"no {pkg}/{kind}/{name}{suffix} under "
-                            f"{', '.join(str(r) for r in _share_roots())}")
-
-
-def _split_type(type_name: str) -> tuple[str, str, str]:
-    parts = type_name.split("/")
-    if len(parts) == 3:
-        return parts[0], parts[1], parts[2]
-    if len(parts) == 2:
-        return parts[0], "msg", parts[1]
-    raise ValueError(f"not a ROS type name: {type_name!r}")
-
-
-def field_types(msg_text: str, package: str) -> list[str]:
-    """Non-primitive field types (``pkg/msg/Type``) used by a .msg text, in order of appearance."""
-    out = []
-    for line in msg_text.splitlines():
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        parts = line.split()
-        if len(parts) < 2 or "=" in parts[1] or (len(parts) > 2 and parts[2].startswith("=")):
-            continue  # a constant: always primitive
-        base = parts[0].split("[", 1)[0].split("<=", 1)[0]
-        if base in PRIMITIVES:
-            continue
-        if "/" in base:
-            pkg, _, name = _split_type(base)
-        elif base == "Header":
-            pkg, name = "std_msgs", "Header"
-        else:
-            pkg, name = package, base
-        out.append(f"{pkg}/msg/{name}")
-    return out
-
-
-def message_definition(type_name: str) -> str:
-    """The full ros2msg schema text of ``pkg/msg/Type`` (top-level text, then dependencies)."""
-    pkg, _, name = _split_type(type_name)
-    top = interface_file(type_name, ".msg").read_text(encoding="utf-8")
-    seen: list[str] = []
-    texts: dict[str, str] = {}
-
-    def visit(text: str, package: str) -> None:
-        for dep in field_types(text, package):
-            if dep in seen:
-                continue
-            seen.append(dep)
-            texts[dep] = interface_file(dep, ".msg").read_text(encoding="utf-8")
-            visit(texts[dep], dep.split("/")[0])
-
-    visit(top, pkg)
-    parts = [top.rstrip("\n")]
-    for dep in seen:
-        parts.append("=" * 80 + f"\nMSG: {dep}\n" + texts[dep].rstrip("\n"))
-    return "\n".join(parts) + "\n"
-
-
-def type_hash(type_name: str) -> str:
-    """RIHS01 type hash of ``pkg/msg/Type`` from its .json file ('' if there is none)."""
-    try:
-        data = json.loads(interface_file(type_name, ".json").read_text(encoding="utf-8"))
-    except (FileNotFoundError, ValueError):
-        return ""
-    for entry in data.get("type_hashes", []):
-        if entry.get("type_name") == type_name:
-            return entry.get("hash_string", "")
-    return ""
-
-
-def message_class(type_name: str):
-    """The Python message class of ``pkg/msg/Type``."""
-    pkg, kind, name = _split_type(type_name)
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-
 
 # ------------------------------------------------------------------------------------------
 # QoS as rosbag2 (Jazzy) writes it
@@ -228,15 +147,23 @@ class McapRecorder(Node):
     """Subscribes (raw) to the selected topics as they appear and writes them to an MCAP file."""
 
     def __init__(self, output: pathlib.Path, selection: TopicSelection,
-                 discovery_period: float = 0.2, **kwargs):
+                 discovery_period: float = 0.2, chunk_interval: float = CHUNK_INTERVAL,
+                 chunk_size: int = CHUNK_SIZE, **kwargs):
         super().__init__("robot_3r_record", **kwargs)
         from mcap.writer import CompressionType, Writer
 
         self.output = pathlib.Path(output)
         self.output.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.output, "wb")
-        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+        # We close chunks ourselves (_flush_chunk), so the Writer's own size limit never acts.
+        self._writer = Writer(self._file, chunk_size=1 << 62, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="robot_3r_record")
+        self._file.flush()  # the header reaches the disk at once: even an early crash leaves MCAP
+        self.chunk_interval = chunk_interval
+        self.chunk_size = chunk_size
+        self._open_since: float | None = None  # monotonic time of the oldest message not on disk
+        self._open_bytes = 0
+        self.chunks = 0
         self._selection = selection
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
@@ -248,6 +175,7 @@ class McapRecorder(Node):
         self._file_closed = False
         self._discover()
         self._discovery_timer = self.create_timer(discovery_period, self._discover)
+        self._chunk_timer = self.create_timer(min(0.1, chunk_interval / 4), self._flush_if_due)
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -291,8 +219,34 @@ class McapRecorder(Node):
                                      sequence=self._sequence[topic])
             self.count += 1
             self.counts[topic] += 1
+            # 39 bytes of Message record header (opcode, length, channel, sequence, two times).
+            self._open_bytes += len(data) + 39
+            if self._open_since is None:
+                self._open_since = time.monotonic()
+            if (self._open_bytes >= self.chunk_size
+                    or time.monotonic() - self._open_since >= self.chunk_interval):
+                self._flush_chunk()
             if self.counts[topic] == 1:
                 print(f"First message on {topic}", flush=True)
+
+    def _flush_if_due(self) -> None:
+        """Timer: close the open chunk once it is chunk_interval old, even if no message comes."""
+        with self._write_lock:
+            if (not self._file_closed and self._open_since is not None
+                    and time.monotonic() - self._open_since >= self.chunk_interval):
+                self._flush_chunk()
+
+    def _flush_chunk(self) -> None:
+        """Close the open chunk, write it and its message index, and push it to the disk.
+
+        fsync, not just flush: a power cut or a kernel panic would otherwise lose what the page
+        cache still holds. The caller holds the write lock.
+        """
+        self._writer.flush()
+        os.fsync(self._file.fileno())
+        self._open_since = None
+        self._open_bytes = 0
+        self.chunks += 1
 
     def close(self) -> None:
         with self._write_lock:
@@ -301,6 +255,42 @@ class McapRecorder(Node):
             self._file_closed = True
             self._writer.finish()
             self._file.close()
+
+
+def recover(source: pathlib.Path, output: pathlib.Path | None) -> int:
+    """``--recover``: copy every readable message of ``source`` into a complete file ``output``."""
+    from .mcap_io import McapFileError, scan_mcap, write_mcap
+
+    output = output or source.with_name(f"{source.stem}_recovered.mcap")
+    try:
+        if output.exists() and output.resolve() == source.resolve():
+            raise McapFileError(f"-o {output} is the file being recovered; name another file")
+        if output.is_dir():
+            raise McapFileError(f"-o {output} is a directory")
+        scan = scan_mcap(source)
+    except McapFileError as exc:
+        print(f"robot_3r_record: error: {exc}", file=sys.stderr)
+        return 2
+    if not scan.messages:
+        print(f"robot_3r_record: error: {source}: no complete message survives ({scan.describe()})",
+              file=sys.stderr)
+        return 2
+    partial = output.with_name(output.name + ".part")  # never leave a half-written output
+    try:
+        kept = write_mcap(scan, partial)
+        os.replace(partial, output)
+    except OSError as exc:
+        partial.unlink(missing_ok=True)
+        print(f"robot_3r_record: error: cannot write {output}: {exc.strerror}", file=sys.stderr)
+        return 1
+    counts: dict[str, int] = {}
+    for message in scan.messages:
+        topic = scan.channels[message.channel_id].topic
+        counts[topic] = counts.get(topic, 0) + 1
+    print(f"{source}: {scan.describe()}; {scan.chunks} chunks read")
+    print(f"Recovered {kept} messages into {output} "
+          f"({', '.join(f'{t}: {n}' for t, n in sorted(counts.items()))})")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -315,7 +305,9 @@ def build_parser() -> argparse.ArgumentParser:
                "examples:\n"
                "  robot_3r_record -o run.mcap\n"
                "  robot_3r_record -o js.mcap /joint_states '/planner/*'\n"
-               "  robot_3r_record -o all.mcap --all --exclude '/tf*'",
+               "  robot_3r_record -o all.mcap --all --exclude '/tf*'\n"
+               "  robot_3r_record --check run.mcap              # will Foxglove, rosbags ... read it?\n"
+               "  robot_3r_record --recover cut.mcap -o run.mcap  # after kill -9 or power loss",
         formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
@@ -334,6 +326,20 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="never record topics matching this glob (repeatable)")
     parser.add_argument("--discovery-period", type=float, default=0.2, metavar="S",
                         help="seconds between looks for new topics (default 0.2)")
+    parser.add_argument("--chunk-interval", type=float, default=CHUNK_INTERVAL, metavar="S",
+                        help="write each chunk to disk once its oldest message is S seconds old: "
+                             f"what a crash can lose (default {CHUNK_INTERVAL:g})")
+    parser.add_argument("--chunk-size", type=int, default=CHUNK_SIZE, metavar="BYTES",
+                        help=f"... or once it holds BYTES bytes (default {CHUNK_SIZE})")
+    tools = parser.add_mutually_exclusive_group()
+    tools.add_argument("--check", type=pathlib.Path, metavar="FILE",
+                       help="do not record: read FILE with Foxglove's TypeScript stack, rosbags and "
+                            "mcap_ros2; print channels, schemas, counts and the first decode error; "
+                            "exit 0 all decoded, 1 decode errors, 2 not a complete MCAP file")
+    tools.add_argument("--recover", type=pathlib.Path, metavar="BROKEN",
+                       help="do not record: rebuild a complete MCAP file (with summary) from what "
+                            "survives of BROKEN (e.g. after kill -9) into -o (default "
+                            "BROKEN_recovered.mcap) and say how many messages it kept")
 
 
 def main(args=None) -> int:
@@ -342,11 +348,22 @@ def main(args=None) -> int:
     parser = build_parser()
     _add_arguments(parser)
     opts = parser.parse_args(ours)
+    if opts.check is not None or opts.recover is not None:
+        if opts.topics or opts.types or opts.all:
+            parser.error("--check and --recover do not record: give no topics, --type or --all")
+        if opts.check is not None:
+            from .mcap_check import run_check
+            return run_check(opts.check)
+        return recover(opts.recover, opts.output)
     if not opts.discovery_period > 0:
         parser.error(f"--discovery-period must be > 0, got {opts.discovery_period}")
+    if not 0 < opts.chunk_interval <= 60:
+        parser.error(f"--chunk-interval must be in (0, 60] s, got {opts.chunk_interval}")
+    if not 1024 <= opts.chunk_size <= 64 * 2**20:
+        parser.error(f"--chunk-size must be 1024..{64 * 2**20} bytes, got {opts.chunk_size}")
     for type_name in opts.types:
         try:
-            _split_type(type_name)
+            split_type(type_name)
             interface_file(type_name, ".msg")
         except (ValueError, FileNotFoundError) as exc:
             parser.error(f"--type {type_name}: {exc}")
@@ -366,7 +383,8 @@ def main(args=None) -> int:
     node = None
     try:
         try:
-            node = McapRecorder(output, selection, opts.discovery_period)
+            node = McapRecorder(output, selection, opts.discovery_period, opts.chunk_interval,
+                                opts.chunk_size)
         except OSError as exc:
             print(f"robot_3r_record: error: cannot write {output}: {exc.strerror}",
                   file=sys.stderr)
