@@ -5,6 +5,7 @@ other way round. Times are integer nanoseconds so that stamps round-trip exactly
 """
 from __future__ import annotations
 
+import array
 from typing import Sequence
 
 import numpy as np
@@ -37,13 +38,27 @@ def ns_to_time(ns: int) -> Time:
 
 
 def trajectory_from_msg(msg: JointTrajectory) -> RawTrajectory:
-    """trajectory_msgs/JointTrajectory → RawTrajectory, keeping ragged arrays for validation."""
-    points = tuple(
-        RawPoint(tuple(float(x) for x in p.positions), tuple(float(x) for x in p.velocities),
-                 tuple(float(x) for x in p.accelerations), tuple(float(x) for x in p.effort),
-                 duration_to_ns(p.time_from_start))
-        for p in msg.points)
-    return RawTrajectory(tuple(msg.joint_names), points, time_to_ns(msg.header.stamp))
+    """trajectory_msgs/JointTrajectory → RawTrajectory, keeping ragged arrays for validation.
+
+    rclpy holds float64[] fields as ``array.array('d')``, whose items already are Python
+    floats, so a plain ``tuple()`` copies them (a per-item ``float()`` took seconds for a
+    100 000-point goal). A plain loop, no numpy: it releases the GIL between points, and the
+    simulator's update timer runs in another thread.
+    """
+    points = []
+    for p in msg.points:
+        d = p.time_from_start
+        points.append(RawPoint(_floats(p.positions), _floats(p.velocities),
+                               _floats(p.accelerations), _floats(p.effort),
+                               int(d.sec) * NS + int(d.nanosec)))
+    return RawTrajectory(tuple(msg.joint_names), tuple(points), time_to_ns(msg.header.stamp))
+
+
+def _floats(values) -> tuple[float, ...]:
+    """A float64[] field as a tuple of floats (``array('d')`` as is, anything else converted)."""
+    if isinstance(values, array.array) and values.typecode == "d":
+        return tuple(values)
+    return tuple(float(x) for x in values)
 
 
 def trajectory_to_msg(joint_names: Sequence[str], times: Sequence[float], positions,

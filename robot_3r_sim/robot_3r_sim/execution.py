@@ -24,6 +24,7 @@ nanoseconds of the simulator clock so that a sample at a ``JointState`` stamp is
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -96,6 +97,11 @@ class Trajectory:
     def duration(self) -> float:
         return float(self.times[-1])
 
+    @functools.cached_property
+    def point_segments(self) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`point_segments` of this trajectory, computed on first use and kept."""
+        return point_segments(self)
+
 
 @dataclass(frozen=True)
 class Sample:
@@ -135,7 +141,13 @@ def validate_trajectory(raw: RawTrajectory, controller_joints: Sequence[str], li
 
     Returns the trajectory re-sorted into ``controller_joints`` order, or raises
     :class:`GoalRejected` with JTC's log string. Checks of our own, after JTC's: duplicate
-    joint names, non-finite numbers, positions outside the URDF limits.
+    joint names, a negative time_from_start, non-finite numbers, positions outside the URDF
+    limits.
+
+    The per-point checks run on numpy arrays (a 100 000-point goal takes a fraction of a second)
+    and report the first offending point, as JTC's loops do. Arrays are built from the points in
+    chunks, so that this thread never holds the GIL for long: the simulator's update timer runs
+    in another thread of the same process.
     """
     joints = tuple(controller_joints)
     n = len(joints)
@@ -173,58 +185,99 @@ def validate_trajectory(raw: RawTrajectory, controller_joints: Sequence[str], li
                 f"Received trajectory with non-zero start time ({raw.stamp_ns * 1e-9:.6f}) that "
                 f"ends in the past ({end_ns * 1e-9:.6f})")
     # 8. time_from_start strictly increasing from point 1 on.
-    for i in range(1, len(points)):
+    k = len(points)
+    times_ns = _column(points, lambda p: p.time_from_start_ns, np.int64)
+    not_increasing = np.flatnonzero(np.diff(times_ns) <= 0)
+    if not_increasing.size:
+        i = int(not_increasing[0]) + 1
         a, b = points[i - 1].time_from_start_ns, points[i].time_from_start_ns
-        if not b > a:
-            raise GoalRejected(
-                f"Time between points {i - 1} and {i} is not strictly increasing, it is "
-                f"{a * 1e-9:g} and {b * 1e-9:g} respectively")
-    # 9. Sizes of each point.
-    for i, point in enumerate(points):
-        if len(point.positions) != n:
-            raise GoalRejected(f"Mismatch between joint_names size ({n}) and positions "
-                               f"({len(point.positions)}) at point #{i}.")
-        for field_name in ("velocities", "accelerations"):
-            size = len(getattr(point, field_name))
-            if size not in (0, n):
-                raise GoalRejected(f"Mismatch between joint_names size ({n}) and {field_name} "
-                                   f"({size}) at point #{i}.")
+        raise GoalRejected(
+            f"Time between points {i - 1} and {i} is not strictly increasing, it is "
+            f"{a * 1e-9:g} and {b * 1e-9:g} respectively")
+    # 9. Sizes of each point (the first point with a wrong size, fields in this order).
+    sizes = {name: _column(points, lambda p, f=name: len(getattr(p, f)), np.int64)
+             for name in ("positions", "velocities", "accelerations")}
+    wrong = {"positions": sizes["positions"] != n,
+             "velocities": (sizes["velocities"] != 0) & (sizes["velocities"] != n),
+             "accelerations": (sizes["accelerations"] != 0) & (sizes["accelerations"] != n)}
+    first = _first_point(wrong)
+    if first is not None:
+        i, field_name = first
+        raise GoalRejected(f"Mismatch between joint_names size ({n}) and {field_name} "
+                           f"({int(sizes[field_name][i])}) at point #{i}.")
     # 10. There is no effort command interface.
-    if any(point.effort for point in points):
+    if _column(points, lambda p: len(p.effort), np.int64).any():
         raise GoalRejected("Trajectories with effort fields are only supported for controllers "
                            "using the 'effort' command interface.")
+    # (ours) JTC would sample such a point before the trajectory starts; the message says why.
+    negative = np.flatnonzero(times_ns < 0)
+    if negative.size:
+        i = int(negative[0])
+        raise GoalRejected(
+            f"time_from_start of point #{i} is negative ({times_ns[i] * 1e-9:g} s): times count "
+            "from the trajectory start and must be >= 0.")
+    # Arrays in the incoming column order; rows of points without the field stay zero.
+    has_vel = sizes["velocities"] == n
+    has_acc = sizes["accelerations"] == n
+    raw_arrays = {"positions": _rows(points, "positions", np.ones(k, bool), n),
+                  "velocities": _rows(points, "velocities", has_vel, n),
+                  "accelerations": _rows(points, "accelerations", has_acc, n)}
     # (ours) NaN/inf would propagate into the arm state.
-    for i, point in enumerate(points):
-        for field_name, noun in (("positions", "position"), ("velocities", "velocity"),
-                                 ("accelerations", "acceleration")):
-            for name, value in zip(names, getattr(point, field_name)):
-                if not math.isfinite(value):
-                    raise GoalRejected(f"Non-finite {noun} {value} of joint {name} "
-                                       f"at point #{i}.")
+    nonfinite = {name: ~np.isfinite(a) for name, a in raw_arrays.items()}
+    first = _first_point({name: bad.any(axis=1) for name, bad in nonfinite.items()})
+    if first is not None:
+        i, field_name = first
+        j = int(np.argmax(nonfinite[field_name][i]))
+        noun = {"positions": "position", "velocities": "velocity",
+                "accelerations": "acceleration"}[field_name]
+        raise GoalRejected(f"Non-finite {noun} {raw_arrays[field_name][i, j]} of joint "
+                           f"{names[j]} at point #{i}.")
     # Re-sort the columns into controller order.
     order = [names.index(j) for j in joints]
-    k = len(points)
-    positions = np.array([[p.positions[c] for c in order] for p in points], float)
-    velocities = np.zeros((k, n))
-    accelerations = np.zeros((k, n))
-    has_vel = np.array([len(p.velocities) == n for p in points])
-    has_acc = np.array([len(p.accelerations) == n for p in points])
-    for i, p in enumerate(points):
-        if has_vel[i]:
-            velocities[i] = [p.velocities[c] for c in order]
-        if has_acc[i]:
-            accelerations[i] = [p.accelerations[c] for c in order]
-    # (ours) every point inside the URDF limits.
-    for i in range(k):
-        for j, name in enumerate(joints):
-            q = positions[i, j]
-            if q < limits.lower[j] or q > limits.upper[j]:
-                raise GoalRejected(
-                    f"Position {q:.4f} of joint {name} at point #{i} is outside the URDF limits "
-                    f"[{limits.lower[j]:g}, {limits.upper[j]:g}].")
-    times = np.array([p.time_from_start_ns for p in points], float) * 1e-9
+    positions, velocities, accelerations = (raw_arrays[name][:, order] for name in
+                                            ("positions", "velocities", "accelerations"))
+    # (ours) every point inside the URDF limits (the first point, then the first joint).
+    outside = (positions < limits.lower) | (positions > limits.upper)
+    if outside.any():
+        i, j = (int(x) for x in np.argwhere(outside)[0])
+        q = positions[i, j]
+        raise GoalRejected(
+            f"Position {q:.4f} of joint {joints[j]} at point #{i} is outside the URDF limits "
+            f"[{limits.lower[j]:g}, {limits.upper[j]:g}].")
+    times = times_ns.astype(float) * 1e-9
     return Trajectory(joints, times, positions, velocities, accelerations, has_vel, has_acc,
                       int(raw.stamp_ns))
+
+
+#: points converted per numpy call in :func:`validate_trajectory` (a few ms of GIL each)
+CHUNK = 4096
+
+
+def _column(points, value, dtype) -> np.ndarray:
+    """One number per point, as an array, built chunk by chunk."""
+    parts = [np.array([value(p) for p in points[s:s + CHUNK]], dtype=dtype)
+             for s in range(0, len(points), CHUNK)]
+    return np.concatenate(parts) if parts else np.zeros(0, dtype)
+
+
+def _rows(points, field_name: str, present: np.ndarray, n: int) -> np.ndarray:
+    """(K, n) array of one field; rows where ``present`` is False (field absent) stay zero."""
+    out = np.zeros((len(points), n))
+    for s in range(0, len(points), CHUNK):
+        index = np.flatnonzero(present[s:s + CHUNK]) + s
+        if index.size:
+            out[index] = np.array([getattr(points[i], field_name) for i in index], float)
+    return out
+
+
+def _first_point(flags: dict) -> tuple[int, str] | None:
+    """(point, field) of the first True among per-point flags; fields in dict order at a tie."""
+    best = None
+    for name, flag in flags.items():
+        hits = np.flatnonzero(flag)
+        if hits.size and (best is None or hits[0] < best[0]):
+            best = (int(hits[0]), name)
+    return best
 
 
 # --------------------------------------------------------------------------------------------
@@ -257,29 +310,112 @@ def make_segment(t0: float, t1: float, p0, v0, a0, p1, v1, a1, degree: int
     return polynomial.PolynomialSegment.quintic(p0, p1, t0, t1, v0, v1, a0, a1)
 
 
-def _interior_roots(coefficients: np.ndarray, duration: float) -> list[float]:
-    """Real roots in (0, duration) of one ascending-coefficient polynomial."""
-    c = np.trim_zeros(np.asarray(coefficients, float), "b")
-    if len(c) < 2:
-        return []
-    return [float(r.real) for r in np.polynomial.polynomial.polyroots(c)
-            if abs(r.imag) < 1e-9 and 0.0 < r.real < duration]
+#: coefficient rows of every segment (degree 5 at most), zero-padded above a segment's degree
+ROWS = 6
 
 
-def _derivative(c: np.ndarray) -> np.ndarray:
-    """Ascending coefficients of the derivative of one polynomial."""
-    return c[1:] * np.arange(1, len(c)) if len(c) > 1 else np.zeros(1)
+def point_segments(tr: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """(degrees (K−1,), coefficients (K−1, 6, n) in local time) of the segments between points.
+
+    All segments of one degree are solved together (:func:`polynomial.batch_coefficients`), in
+    chunks of :data:`CHUNK` segments so that no single numpy call holds the GIL for long.
+    This is the expensive part of the interpolation set-up; it does not depend on when or from
+    which state the trajectory is taken up, so it is done once, while the goal is prepared.
+    """
+    k, n = tr.positions.shape
+    hv, ha = tr.has_velocities, tr.has_accelerations
+    degrees = np.where(hv[:-1] & hv[1:], np.where(ha[:-1] & ha[1:], 5, 3), 1)
+    coefficients = np.zeros((k - 1, ROWS, n))
+    durations = np.diff(tr.times)
+    p, v, a = tr.positions, tr.velocities, tr.accelerations
+    for degree in (1, 3, 5):
+        index = np.flatnonzero(degrees == degree)
+        for s in range(0, index.size, CHUNK):
+            i = index[s:s + CHUNK]
+            starts = [p[i], v[i], a[i]][:(degree + 1) // 2]
+            ends = [p[i + 1], v[i + 1], a[i + 1]][:(degree + 1) // 2]
+            coefficients[i, :degree + 1] = polynomial.batch_coefficients(
+                degree, durations[i], starts, ends)
+    return degrees, coefficients
 
 
-def _extremes(segment: polynomial.PolynomialSegment, joint: int, order: int
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """(τ, value) of the order-th derivative of one joint at the segment ends and at its interior
-    stationary points, where the extremes of a polynomial on an interval lie."""
-    c = segment.coefficients[:, joint]
+def _horner(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Σ_k c[..., k] s^k for coefficient rows on the last axis, broadcast against ``s``."""
+    out = np.zeros(np.broadcast_shapes(c.shape[:-1], s.shape))
+    for k in range(c.shape[-1] - 1, -1, -1):
+        out = out * s + c[..., k]
+    return out
+
+
+def _stationary_points(c: np.ndarray) -> np.ndarray:
+    """Candidates for the extremes on [0, 1] of polynomials in s with ascending rows ``c`` (M, d+1).
+
+    The real parts of all roots of the derivative, clipped to [0, 1], one column per root
+    (nan where a polynomial has fewer). Every candidate lies in the interval, so taking the
+    complex roots' real parts too costs nothing and never misses a real root (when the
+    discriminant is negative the quadratic's "roots" are just points inside). Linear and
+    quadratic derivatives (linear and cubic segments) have closed forms; the quintic's come from
+    the eigenvalues of the companion matrix (batched numpy), per effective degree.
+    """
+    m, d1 = c.shape
+    dc = c[:, 1:] * np.arange(1, d1)                  # derivative, degree d − 1
+    out = np.full((m, max(d1 - 2, 0)), np.nan)
+    if out.shape[1] == 0:
+        return out
+    size = np.abs(dc).max(axis=1)
+    nonzero = np.abs(dc) > 1e-12 * size[:, None]
+    top = np.where(nonzero.any(axis=1), d1 - 2 - np.argmax(nonzero[:, ::-1], axis=1), 0)
+    linear = np.flatnonzero(top == 1)
+    if linear.size:  # c0 + c1 s = 0
+        out[linear, 0] = np.clip(-dc[linear, 0] / dc[linear, 1], 0.0, 1.0)
+    quadratic = np.flatnonzero(top == 2)
+    if quadratic.size:  # c0 + c1 s + c2 s² = 0: the stable form q = −(c1 + sign(c1)·√D)/2
+        c0, c1, c2 = dc[quadratic, 0], dc[quadratic, 1], dc[quadratic, 2]
+        root_d = np.sqrt(np.maximum(c1 * c1 - 4.0 * c2 * c0, 0.0))  # complex pair: real part
+        q = -0.5 * (c1 + np.where(c1 >= 0.0, root_d, -root_d))
+        safe_q = np.where(q == 0.0, 1.0, q)
+        out[quadratic, 0] = np.clip(q / c2, 0.0, 1.0)
+        out[quadratic, 1] = np.clip(np.where(q == 0.0, 0.0, c0 / safe_q), 0.0, 1.0)
+    for degree in range(3, d1 - 1):  # the quintic's quartic and cubic: companion eigenvalues
+        rows = np.flatnonzero(top == degree)
+        if rows.size == 0:
+            continue
+        monic = dc[rows, :degree] / dc[rows, degree, None]
+        companion = np.zeros((rows.size, degree, degree))
+        companion[:, np.arange(1, degree), np.arange(degree - 1)] = 1.0
+        companion[:, :, -1] = -monic
+        roots = np.linalg.eigvals(companion)
+        out[rows, :degree] = np.clip(roots.real, 0.0, 1.0)
+    return out
+
+
+def _derivative_extremes(coefficients: np.ndarray, durations: np.ndarray, s0: np.ndarray,
+                         order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Exact min and max of the ``order``-th time derivative of every (segment, joint) polynomial
+    on its executed part [s0·T, T]: (min, s of the min, max, s of the max), each (S, n).
+
+    A polynomial's extremes on an interval lie at its ends or where its derivative is zero. The
+    work is done in s = τ/T with the coefficients b_k = c_k T^k, so that 10 ms segments and 10 s
+    segments are treated alike; d^r q/dτ^r = T^−r d^r q/ds^r.
+    """
+    num, rows, n = coefficients.shape
+    b = coefficients * (durations[:, None] ** np.arange(rows))[:, :, None]   # (S, rows, n)
     for _ in range(order):
-        c = _derivative(c)
-    taus = np.array([0.0, segment.duration] + _interior_roots(_derivative(c), segment.duration))
-    return taus, np.polynomial.polynomial.polyval(taus, c)
+        b = b[:, 1:] * np.arange(1, b.shape[1])[None, :, None]
+    flat = np.moveaxis(b, 1, 2).reshape(num * n, b.shape[1])                 # (S·n, d+1)
+    stationary = _stationary_points(flat)
+    start = np.repeat(s0, n)[:, None]
+    candidates = np.concatenate([start, np.ones_like(start), stationary], axis=1)
+    candidates = np.where(candidates < start, np.nan, candidates)            # before take-up
+    values = _horner(flat[:, None, :], np.nan_to_num(candidates, nan=1.0))
+    values = values / (np.repeat(durations, n)[:, None] ** order)
+    low = np.where(np.isnan(candidates), np.inf, values)
+    high = np.where(np.isnan(candidates), -np.inf, values)
+    i_low, i_high = np.argmin(low, axis=1), np.argmax(high, axis=1)
+    rows_m = np.arange(num * n)
+    shape = (num, n)
+    return (low[rows_m, i_low].reshape(shape), candidates[rows_m, i_low].reshape(shape),
+            high[rows_m, i_high].reshape(shape), candidates[rows_m, i_high].reshape(shape))
 
 
 class SplineTrajectory:
@@ -301,8 +437,12 @@ class SplineTrajectory:
     state:
         The arm's state at ``takeup_ns``.
 
-    Sampling before the first segment holds its start; after the last point it holds the last
-    point with zero velocity and acceleration (a kinematic arm stops there).
+    The segments between the points come from ``trajectory.point_segments`` (computed once per
+    trajectory, by the first SplineTrajectory: the simulator's acceptance check), so a
+    construction at take-up is O(1): only the blend segment is solved. Sampling is
+    a binary search for the segment and one polynomial evaluation, O(log K). Before the first
+    segment the trajectory holds its start; after the last point it holds the last point with
+    zero velocity and acceleration (a kinematic arm stops there).
     """
 
     def __init__(self, trajectory: Trajectory, start_ns: int, takeup_ns: int, state: Sample):
@@ -314,47 +454,87 @@ class SplineTrajectory:
         self.end_time = float(tr.times[-1])
         self.end_ns = self.start_ns + int(tr.times[-1] * NS + 0.5)
         self.has_blend = bool(self.takeup_time < tr.times[0])
-        segments = []
+        self._degrees, self._coefficients = tr.point_segments
+        self._blend = None  # (degree, coefficients (6, n)) on [takeup_time, times[0]]
         if self.has_blend:
             v0 = np.asarray(state.velocities, float) if tr.has_velocities[0] else np.zeros(n)
             degree = segment_degree(True, True, bool(tr.has_velocities[0]),
                                     bool(tr.has_accelerations[0]))
-            segments.append(make_segment(self.takeup_time, float(tr.times[0]),
-                                         np.asarray(state.positions, float), v0, np.zeros(n),
-                                         tr.positions[0], tr.velocities[0], tr.accelerations[0],
-                                         degree))
-        for i in range(len(tr.times) - 1):
-            degree = segment_degree(bool(tr.has_velocities[i]), bool(tr.has_accelerations[i]),
-                                    bool(tr.has_velocities[i + 1]),
-                                    bool(tr.has_accelerations[i + 1]))
-            segments.append(make_segment(float(tr.times[i]), float(tr.times[i + 1]),
-                                         tr.positions[i], tr.velocities[i], tr.accelerations[i],
-                                         tr.positions[i + 1], tr.velocities[i + 1],
-                                         tr.accelerations[i + 1], degree))
-        self.segments = tuple(segments)
-        # A single point taken directly has no segment: the arm just holds it.
-        self._piecewise = polynomial.PiecewiseTrajectory(self.segments) if segments else None
+            blend = make_segment(self.takeup_time, float(tr.times[0]),
+                                 np.asarray(state.positions, float), v0, np.zeros(n),
+                                 tr.positions[0], tr.velocities[0], tr.accelerations[0], degree)
+            padded = np.zeros((ROWS, n))
+            padded[:degree + 1] = blend.coefficients
+            self._blend = (degree, padded)
+
+    @property
+    def segments(self) -> tuple[polynomial.PolynomialSegment, ...]:
+        """The executed pieces as PolynomialSegments (blend first), for inspection and teaching.
+
+        Built on demand, O(K): the simulator itself samples the coefficient arrays.
+        """
+        out = []
+        if self._blend is not None:
+            degree, c = self._blend
+            out.append(polynomial.PolynomialSegment(self.takeup_time, float(self.trajectory.times[0]),
+                                                    c[:degree + 1].copy()))
+        times = self.trajectory.times
+        for i, degree in enumerate(self._degrees):
+            out.append(polynomial.PolynomialSegment(float(times[i]), float(times[i + 1]),
+                                                    self._coefficients[i, :degree + 1].copy()))
+        return tuple(out)
 
     def relative_time(self, now_ns: int) -> float:
         """Seconds from the trajectory start to ``now_ns`` (negative before the start)."""
         return (int(now_ns) - self.start_ns) * 1e-9
 
+    def _piece(self, t: float) -> tuple[np.ndarray, float] | None:
+        """(coefficients (6, n), τ) of the piece that holds ``t``, τ clamped to its start;
+        None when there is no piece (a single point taken directly)."""
+        times = self.trajectory.times
+        if self._blend is not None and t < times[0]:
+            return self._blend[1], max(t - self.takeup_time, 0.0)
+        if len(times) < 2:
+            return None
+        i = int(np.searchsorted(times[1:-1], t, side="right"))
+        return self._coefficients[i], max(t - float(times[i]), 0.0)
+
     def sample(self, t: float) -> Sample:
         """Desired state ``t`` seconds after the trajectory start."""
-        if self._piecewise is None or t >= self.end_time:
+        piece = None if t >= self.end_time else self._piece(t)
+        if piece is None:
             return hold(self.trajectory.positions[-1])
-        q, v, a = self._piecewise.evaluate(t)
-        return Sample(q[0], v[0], a[0])
+        c, tau = piece
+        first = self.takeup_time if self._blend is not None else float(self.trajectory.times[0])
+        if t < first:  # before the first piece: hold its start, at rest
+            return hold(c[0])
+        return Sample(*(polynomial.evaluate_coefficients(c, tau, d)[0] for d in range(3)))
 
     def sample_at(self, now_ns: int) -> Sample:
         """Desired state at the absolute clock time ``now_ns``."""
         return self.sample(self.relative_time(now_ns))
 
-    def _executed(self):
-        """(segment, first τ executed) for the segments the arm actually runs through."""
-        for seg in self.segments:
-            if seg.tf > self.takeup_time:
-                yield seg, max(0.0, self.takeup_time - seg.t0)
+    def _executed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(t0 (S,), durations (S,), coefficients (S, 6, n), first executed s (S,)) of the pieces
+        the arm actually runs through: the blend, and every point segment ending after take-up."""
+        times = self.trajectory.times
+        keep = np.flatnonzero(times[1:] > self.takeup_time)
+        t0, coefficients = times[:-1][keep], self._coefficients[keep]
+        if self._blend is not None:
+            t0 = np.concatenate([[self.takeup_time], t0])
+            coefficients = np.concatenate([self._blend[1][None], coefficients])
+        durations = np.concatenate([[times[0] - self.takeup_time], np.diff(times)[keep]]) \
+            if self._blend is not None else np.diff(times)[keep]
+        s0 = np.clip((self.takeup_time - t0) / durations, 0.0, 1.0) if t0.size else t0
+        return t0, durations, coefficients, s0
+
+    def _extremes(self, order: int):
+        """Yield :func:`_derivative_extremes` of the executed pieces, chunk by chunk, with t0, T."""
+        t0, durations, coefficients, s0 = self._executed()
+        for s in range(0, t0.size, CHUNK):
+            part = slice(s, s + CHUNK)
+            yield t0[part], durations[part], _derivative_extremes(
+                coefficients[part], durations[part], s0[part], order)
 
     def peak_speed(self) -> tuple[int, float, float]:
         """(joint index, max |velocity|, time) over the executed trajectory.
@@ -362,29 +542,20 @@ class SplineTrajectory:
         The maximum of |q'(τ)| on a segment lies at an end or where q''(τ) = 0, so it is exact.
         """
         best = (0, 0.0, max(self.takeup_time, 0.0))
-        for seg, tau0 in self._executed():
-            for j in range(seg.num_joints):
-                taus, speeds = _extremes(seg, j, 1)
-                keep = taus >= tau0
-                if not keep.any():
-                    continue
-                k = int(np.argmax(np.abs(speeds[keep])))
-                speed = float(abs(speeds[keep][k]))
-                if speed > best[1]:
-                    best = (j, speed, seg.t0 + float(taus[keep][k]))
+        for t0, durations, (low, s_low, high, s_high) in self._extremes(1):
+            for value, s in ((-low, s_low), (high, s_high)):
+                i, j = np.unravel_index(int(np.argmax(value)), value.shape)
+                if value[i, j] > best[1]:
+                    best = (int(j), float(value[i, j]), float(t0[i] + s[i, j] * durations[i]))
         return best
 
     def position_extremes(self) -> tuple[np.ndarray, np.ndarray]:
         """(min, max) position per joint over the executed trajectory (ends and roots of q')."""
         last = self.trajectory.positions[-1]
         lo, hi = last.copy(), last.copy()
-        for seg, tau0 in self._executed():
-            for j in range(seg.num_joints):
-                taus, values = _extremes(seg, j, 0)
-                start = float(seg.position(seg.t0 + tau0)[0, j])
-                values = np.append(values[taus >= tau0], start)
-                lo[j] = min(lo[j], values.min())
-                hi[j] = max(hi[j], values.max())
+        for _, _, (low, _, high, _) in self._extremes(0):
+            lo = np.minimum(lo, low.min(axis=0))
+            hi = np.maximum(hi, high.max(axis=0))
         return lo, hi
 
 

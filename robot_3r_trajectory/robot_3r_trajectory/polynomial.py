@@ -54,6 +54,7 @@ __all__ = [
     "boundary_matrix",
     "cubic_coefficients",
     "quintic_coefficients",
+    "batch_coefficients",
     "evaluate_coefficients",
     "PolynomialSegment",
     "TrajectorySamples",
@@ -147,6 +148,40 @@ def quintic_coefficients(q0, v0, a0, qf, vf, af, tf: float, t0: float = 0.0) -> 
     v0, vf = _as_joint_vector("v0", v0, n), _as_joint_vector("vf", vf, n)
     a0, af = _as_joint_vector("a0", a0, n), _as_joint_vector("af", af, n)
     return _solve(t0, tf, 5, [q0, v0, a0], [qf, vf, af])
+
+
+def batch_coefficients(order: int, durations, start_conditions, end_conditions) -> np.ndarray:
+    """Coefficients of many segments at once, each in its local time τ = t − t0: shape (S, m + 1, n).
+
+    ``durations`` (S,) are the segment durations T; ``start_conditions``/``end_conditions`` are the
+    lists [q, v] (cubic, m = 3) or [q, v, α] (quintic, m = 5) of (S, n) arrays. Order 1 is the
+    straight line q0 + (qf − q0) τ / T.
+
+    Why it is one solve: written in the normalised time s = τ/T ∈ [0, 1], the manual's system (7)
+    has the same matrix A for every segment (t0 = 0, tf = 1), and the conditions scale as
+    dq/ds = T·q', d²q/ds² = T²·q''. So ``numpy.linalg.solve`` runs once, with all S·n right-hand
+    sides as columns, and the local-time coefficients follow as c_k = b_k / T^k. The unit interval
+    also keeps A well conditioned for the 10 ms segments of a dense trajectory (in τ, T^5 = 1e-10
+    would sit next to 1).
+    """
+    durations = np.asarray(durations, dtype=float)
+    if durations.ndim != 1 or not np.all(np.isfinite(durations)) or np.any(durations <= 0):
+        raise ValueError("durations must be a 1-D array of finite positive segment durations")
+    starts = [np.asarray(c, dtype=float) for c in start_conditions]
+    ends = [np.asarray(c, dtype=float) for c in end_conditions]
+    num_segments, n = starts[0].shape
+    if order == 1:
+        return np.stack([starts[0], (ends[0] - starts[0]) / durations[:, None]], axis=1)
+    if order not in (3, 5) or len(starts) != (order + 1) // 2 or len(ends) != len(starts):
+        raise ValueError(f"order {order} needs {(order + 1) // 2} start and end conditions")
+    # Right-hand side in s: the k-th derivative scales by T^k.
+    scale = durations[:, None] ** np.arange(len(starts))[None, :]          # (S, conditions)
+    rows = [c * scale[:, k, None] for k, c in enumerate(starts)]
+    rows += [c * scale[:, k, None] for k, c in enumerate(ends)]
+    b = np.stack(rows, axis=0).reshape(order + 1, num_segments * n)        # (m + 1, S·n)
+    unit = np.linalg.solve(boundary_matrix(0.0, 1.0, order), b).reshape(order + 1, num_segments, n)
+    powers = durations[None, :] ** np.arange(order + 1)[:, None]           # (m + 1, S)
+    return np.moveaxis(unit / powers[:, :, None], 0, 1)
 
 
 def evaluate_coefficients(coefficients, times, derivative: int = 0) -> np.ndarray:
