@@ -104,8 +104,8 @@ def check_file(path, max_bytes: int = MAX_FILE_BYTES) -> int:
     except OSError as exc:
         raise McapFileError(f"cannot read {path}: {exc.strerror}") from None
     if head != MAGIC:
-        raise McapFileError(f"{path} is not an MCAP file (it does not start with the MCAP magic "
-                            "bytes)")
+        raise McapFileError(f"{path} is not a readable MCAP file: it does not start with the "
+                            "MCAP magic bytes")
     return info.st_size
 
 

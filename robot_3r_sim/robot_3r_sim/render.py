@@ -57,7 +57,15 @@ _CORNER_SIGNS = np.array([[(i >> 2) & 1, (i >> 1) & 1, i & 1] for i in range(8)]
 
 
 class RecordingError(ValueError):
-    """The file is missing, not an MCAP, or holds nothing we can draw (one-line message)."""
+    """The file is missing, not an MCAP, or holds nothing we can draw (one-line message).
+
+    ``status`` is the exit status: 2 for a file that cannot be read as MCAP (bad input), 1 for a
+    readable recording with nothing to draw.
+    """
+
+    def __init__(self, message: str, status: int = 2):
+        super().__init__(message)
+        self.status = status
 
 
 @dataclass
@@ -71,6 +79,7 @@ class Recording:
     planned_path: np.ndarray | None = None                 # (K, 3) joint-space waypoints
     planned_topic: str | None = None
     via_ee_points: np.ndarray | None = None                # (M, 3) magenta spheres
+    recovered: str | None = None                           # the file was damaged: what was kept
 
     @property
     def start(self) -> np.ndarray:
@@ -100,9 +109,12 @@ class Recording:
 
 
 def load_recording(path, joint_names=None) -> Recording:
-    """Read the topics listed in the module docstring from an MCAP file."""
-    from mcap.exceptions import McapError
-    from mcap.reader import make_reader
+    """Read the topics listed in the module docstring from an MCAP file.
+
+    The file goes through :func:`robot_3r_sim.mcap_io.scan_mcap` (size cap, MCAP magic, record
+    by record): a recording cut short by a crash is drawn from the messages that survive, and
+    ``recording.recovered`` says how many that were.
+    """
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
@@ -111,47 +123,62 @@ def load_recording(path, joint_names=None) -> Recording:
     from robot_3r_description.model import JOINT_NAMES
     from robot_3r_planners.markers import scene_from_marker_array
 
+    from .mcap_io import McapFileError, scan_mcap
+
     names = list(joint_names or JOINT_NAMES)
     path = pathlib.Path(path)
-    if not path.is_file():
-        raise RecordingError(f"no such file: {path}")
+    try:
+        scan = scan_mcap(path)
+    except McapFileError as exc:
+        raise RecordingError(str(exc)) from None
+    except OSError as exc:
+        raise RecordingError(f"cannot read {path}: {exc.strerror}") from None
+    if not scan.messages and not scan.intact:  # e.g. the magic followed by garbage
+        raise RecordingError(f"{path} is not a readable MCAP file: {scan.describe()}")
     recording = Recording(path)
+    if not scan.intact:
+        recording.recovered = f"recovered {len(scan.messages)} messages from {path} ({scan.describe()})"
+
+    def decode(message, cls, topic):
+        try:
+            return deserialize_message(message.data, cls)
+        except RuntimeError:  # rclpy: "failed to deserialize ROS message"
+            raise RecordingError(f"{path}: a message on {topic} is not a valid {cls.__name__}") from None
+
     stamps, rows = [], []
     obstacle_msg = path_msg = via_msg = None
-    try:
-        with open(path, "rb") as stream:
-            for schema, channel, message in make_reader(stream).iter_messages(log_time_order=True):
-                kind = schema.name if schema is not None else ""
-                if kind == "sensor_msgs/msg/JointState" and channel.topic.endswith("joint_states"):
-                    msg = deserialize_message(message.data, JointState)
-                    positions = dict(zip(msg.name, msg.position))
-                    if all(n in positions for n in names):
-                        stamps.append(message.log_time * 1e-9)
-                        rows.append([positions[n] for n in names])
-                elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("obstacle_markers"):
-                    obstacle_msg = message.data
-                elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("via_point_markers"):
-                    via_msg = message.data
-                elif kind == "trajectory_msgs/msg/JointTrajectory" and channel.topic.endswith("jsp_path"):
-                    path_msg = message.data
-                    recording.planned_topic = channel.topic
-    except (McapError, OSError, ValueError, EOFError) as exc:
-        raise RecordingError(f"{path} is not a readable MCAP file ({type(exc).__name__}: {exc})".split("\n")[0]) \
-            from None
+    for message in sorted(scan.messages, key=lambda m: m.log_time):
+        channel = scan.channels[message.channel_id]
+        schema = scan.schemas.get(channel.schema_id)
+        kind = schema.name if schema is not None else ""
+        if kind == "sensor_msgs/msg/JointState" and channel.topic.endswith("joint_states"):
+            msg = decode(message, JointState, channel.topic)
+            positions = dict(zip(msg.name, msg.position))
+            if all(n in positions for n in names):
+                stamps.append(message.log_time * 1e-9)
+                rows.append([positions[n] for n in names])
+        elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("obstacle_markers"):
+            obstacle_msg = (message, channel.topic)
+        elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("via_point_markers"):
+            via_msg = (message, channel.topic)
+        elif kind == "trajectory_msgs/msg/JointTrajectory" and channel.topic.endswith("jsp_path"):
+            path_msg = (message, channel.topic)
+            recording.planned_topic = channel.topic
     if not rows:
-        raise RecordingError(f"{path} holds no /joint_states messages with {names}")
+        raise RecordingError(f"{path} holds no /joint_states messages with {names}", status=1)
     order = np.argsort(stamps, kind="stable")
     recording.joint_times = np.asarray(stamps)[order] - stamps[int(order[0])]
     recording.joint_positions = np.asarray(rows, dtype=float)[order]
     if obstacle_msg is not None:
-        recording.obstacles = list(scene_from_marker_array(deserialize_message(obstacle_msg, MarkerArray)).boxes)
+        recording.obstacles = list(scene_from_marker_array(decode(obstacle_msg[0], MarkerArray,
+                                                                  obstacle_msg[1])).boxes)
     if path_msg is not None:
-        trajectory = deserialize_message(path_msg, JointTrajectory)
+        trajectory = decode(path_msg[0], JointTrajectory, path_msg[1])
         index = [list(trajectory.joint_names).index(n) for n in names if n in trajectory.joint_names]
         if len(index) == len(names) and trajectory.points:
             recording.planned_path = np.array([[p.positions[i] for i in index] for p in trajectory.points])
     if via_msg is not None:
-        markers = deserialize_message(via_msg, MarkerArray).markers
+        markers = decode(via_msg[0], MarkerArray, via_msg[1]).markers
         spheres = [m for m in markers if m.type == m.SPHERE]
         if spheres:
             recording.via_ee_points = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
@@ -471,7 +498,7 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     source = pathlib.Path(args.mcap)
-    if not source.is_file():
+    if not source.exists():
         parser.error(f"no such file: {source}")
     out_dir = pathlib.Path(args.output_dir) if args.output_dir else source.parent
     stem = args.stem or source.stem
@@ -479,13 +506,15 @@ def main(argv=None) -> int:
         from robot_3r_description.model import load_robot
         robot = load_robot()
         recording = load_recording(source)
+        if recording.recovered:
+            print(f"robot_3r_render: {recording.recovered}", flush=True)
         written = [render_png(recording, robot, out_dir / f"{stem}.png", title=args.title)]
         if not args.no_animation:
             written += render_animation(recording, robot, out_dir, stem, fps=args.fps, max_frames=args.max_frames,
                                         mp4={"auto": None, "yes": True, "no": False}[args.mp4])
     except RecordingError as exc:
         print(f"robot_3r_render: error: {exc}", file=sys.stderr)
-        return 1
+        return exc.status
     except KeyboardInterrupt:
         return 130
     for path in written:
