@@ -188,7 +188,7 @@ def resolve_map(name: str) -> Path:
     ``-map Env3.txt`` works from ``concepts/``).  Raises ``FileNotFoundError`` with a one-line message."""
     candidates = [Path(name), MAPS_DIR / name]
     for candidate in candidates:
-        if candidate.is_file():
+        if candidate.exists():  # a directory, FIFO or device is refused by scene_from_file, with the reason
             return candidate
     shipped = ", ".join(sorted(p.name for p in MAPS_DIR.glob("Env*.txt")))
     raise FileNotFoundError(f"unknown map file {name!r} (looked in the working directory and {MAPS_DIR}; shipped maps: {shipped})")

@@ -61,7 +61,12 @@ _short.maxlevel = 2
 
 
 class InputFileError(ValueError):
-    """A file that cannot be used; the message is one line starting with the file's name."""
+    """A file that cannot be used; the message is one line: ``"<file>: <reason>"``."""
+
+    def __init__(self, source: str, reason: str):
+        super().__init__(f"{source}: {reason}")
+        self.source = source
+        self.reason = reason
 
 
 def brief(value) -> str:
@@ -86,20 +91,20 @@ def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) 
     try:
         info = os.stat(path)
     except FileNotFoundError:
-        raise InputFileError(f"{name}: no such file") from None
+        raise InputFileError(name, "no such file") from None
     except NotADirectoryError:
-        raise InputFileError(f"{name}: no such file (a parent is not a directory)") from None
+        raise InputFileError(name, "no such file (a parent is not a directory)") from None
     except OSError as exc:
-        raise InputFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
+        raise InputFileError(name, f"cannot read: {exc.strerror or exc}") from None
     if stat.S_ISDIR(info.st_mode):
-        raise InputFileError(f"{name}: is a directory, not a file")
+        raise InputFileError(name, "is a directory, not a file")
     if not stat.S_ISREG(info.st_mode):
         kind = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a device" if
                 stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode) else
                 "a socket" if stat.S_ISSOCK(info.st_mode) else "a special file")
-        raise InputFileError(f"{name}: is {kind}, not a regular file")
+        raise InputFileError(name, f"is {kind}, not a regular file")
     if info.st_size > max_bytes:
-        raise InputFileError(f"{name}: file too large ({info.st_size} bytes; the limit is "
+        raise InputFileError(name, f"file too large ({info.st_size} bytes; the limit is "
                             f"{_size(max_bytes)})")
     try:
         # O_NONBLOCK: should the path have become a FIFO since stat, open must not block.
@@ -107,16 +112,16 @@ def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) 
         with os.fdopen(fd, "rb") as stream:
             data = stream.read(max_bytes + 1)  # + 1: a file that grew (or lied in stat) is caught
     except OSError as exc:
-        raise InputFileError(f"{name}: cannot read: {exc.strerror or exc}") from None
+        raise InputFileError(name, f"cannot read: {exc.strerror or exc}") from None
     if len(data) > max_bytes:
-        raise InputFileError(f"{name}: file too large (more than the limit of {_size(max_bytes)})")
+        raise InputFileError(name, f"file too large (more than the limit of {_size(max_bytes)})")
     nul = data.find(b"\x00")
     if nul >= 0:
-        raise InputFileError(f"{name}: NUL byte at offset {nul}: a binary file, not text")
+        raise InputFileError(name, f"NUL byte at offset {nul}: a binary file, not text")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise InputFileError(f"{name}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+        raise InputFileError(name, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
                             f"{exc.start})") from None
     return text[1:] if text.startswith("\ufeff") else text
 
@@ -148,7 +153,7 @@ def load_yaml_text(text: str, source: str = "<yaml>", max_depth: int = MAX_DEPTH
     documents = nodes = 0
 
     def fail(reason: str, event=None) -> InputFileError:
-        return InputFileError(f"{source}: {reason}{_where(event) if event is not None else ''}")
+        return InputFileError(source, f"{reason}{_where(event) if event is not None else ''}")
 
     get_event = loader.get_event
     try:
@@ -159,9 +164,10 @@ def load_yaml_text(text: str, source: str = "<yaml>", max_depth: int = MAX_DEPTH
                 mark = getattr(exc, "problem_mark", None)
                 where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
                 problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-                if "nesting depth" in problem:  # libyaml's own cap (1000) met while scanning ahead
-                    raise InputFileError(f"{source}: nested deeper than {max_depth} levels{where}") from None
-                raise InputFileError(f"{source}: YAML syntax error{where}: {problem[:200]}") from None
+                if "nesting depth" in problem:  # libyaml's own cap (1000), met while it scans ahead
+                    line = f" (line {mark.line + 1})" if mark else ""
+                    raise InputFileError(source, f"nested deeper than {max_depth} levels{line}") from None
+                raise InputFileError(source, f"YAML syntax error{where}: {problem[:200]}") from None
             kind = type(event)
             if kind is yaml.ScalarEvent:
                 nodes += 1
