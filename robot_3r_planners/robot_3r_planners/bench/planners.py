@@ -4,7 +4,7 @@ Problems
 --------
 P1    sparse scene, start [0, 0, 0], goal arm_ready [1.5093, 0.6072, 1.4052], clearance 0.1 m,
       edge resolution 0.1 rad. With the URDF collision origins the straight joint-space line is
-      free, so the optimum is its length c* = 2.1497 rad. Targets (issue 4): first path ≤ 0.1 s
+      free, so the optimum is its length c* = 2.1497 rad. Targets (the first rows of docs/benchmarks.md): first path ≤ 0.1 s
       (RRT*, stop at the first path), Informed RRT* within 1 % of c* within 0.2 s (medians over
       the seeds). Measured with the planners' straight start → goal check (the default) and
       without it, when the tree has to find the path by sampling (uniform, or goal-biased with
@@ -24,6 +24,11 @@ The lab's settings solve few dense seeds in 1 s: see the 'lab' rows.
 
 Timings are wall-clock on a shared machine: the load average is printed with the results, and
 the iteration counts show how much work fitted into each budget.
+
+Duration: almost every run uses its whole budget, so the run takes about the sum of the budgets
+(printed at the start: about 14 minutes for the defaults, 10 seeds with OMPL; about 10 s for
+``--only p1``). A progress line on stderr after each table row says how much is done and how long
+the rest should take.
 
 One JSON line per run can be written with ``--jsonl`` (OMPL benchmark property names).
 """
@@ -46,7 +51,7 @@ DENSE_SETTINGS = dict(expand_dist=1.5, radius_rule="gamma", use_goal_biased_samp
                       goal_sample_rate=0.1, goal_noise_sigma=0.05, sample_free=True, sample_batch=64)
 
 EPILOG = """examples:
-  bench_planners                         everything, 10 seeds (about 15 minutes with OMPL)
+  bench_planners                         everything, 10 seeds (about 14 minutes with OMPL)
   bench_planners --only p1 --seeds 10    the lab problem P1 only (seconds)
   bench_planners --only dense --budgets 1 --seeds 10 --jsonl runs.jsonl
 """
@@ -63,6 +68,48 @@ def _time_to_within(result, target: float) -> float:
         if cost <= target:
             return t
     return math.nan
+
+
+#: Expected seconds of one P1 seed on a quiet machine: three variants, each an RRT* to its first
+#: path (milliseconds with the direct check or goal bias, up to ~0.5 s uniform) and an Informed
+#: RRT* run of at most 0.2 s (none with the direct check: the straight line is the optimum).
+P1_SECONDS_PER_SEED = 1.0
+
+
+def planned_seconds(seeds: int, budgets: List[float], goals: int, only, with_ompl: bool) -> float:
+    """The run's length if every run uses its whole budget (they nearly all do: the optimising
+    planners search until the budget ends, and P1's first paths take milliseconds)."""
+    total = 0.0
+    if only in (None, "p1"):
+        total += seeds * P1_SECONDS_PER_SEED
+    if only in (None, "dense"):
+        per_goal = sum((2 + (2 if with_ompl else 0)) * seeds * b for b in budgets)
+        if 1.0 in budgets:
+            per_goal += 2 * seeds * 1.0  # the lab-settings rows, at the 1 s budget only
+        total += goals * per_goal
+    return total
+
+
+def _minutes(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.1f} min"
+
+
+class Progress:
+    """Budgeted seconds done against planned, printed to stderr after each table row, so that a
+    run of many minutes says where it is (stdout keeps only the tables)."""
+
+    def __init__(self, planned: float):
+        self.planned = max(planned, 1e-9)
+        self.done = 0.0
+        self.started = time.monotonic()
+
+    def advance(self, seconds: float, what: str) -> None:
+        self.done += seconds
+        elapsed = time.monotonic() - self.started
+        share = min(self.done / self.planned, 1.0)
+        left = elapsed * (1.0 - share) / share if share > 0 else math.nan
+        print(f"[progress] {what}: {100 * share:.0f} % done, {_minutes(elapsed)} elapsed, "
+              f"about {_minutes(left)} left", file=sys.stderr, flush=True)
 
 
 class Recorder:
@@ -88,7 +135,7 @@ class Recorder:
             self.file.close()
 
 
-def bench_p1(seeds: List[int], recorder: Recorder) -> None:
+def bench_p1(seeds: List[int], recorder: Recorder, progress: Progress) -> None:
     from ..arm_problem import make_arm_setup
     from ..core import InformedRRTStar, RRTStar, iteration_limit, time_limit
 
@@ -120,7 +167,9 @@ def bench_p1(seeds: List[int], recorder: Recorder) -> None:
         print(f"{label:<34}{first_median:>13.4f}{first_median / 0.1:>8.3f}"
               f"{cost_median:>12.4f}{cost_median / P1_OPTIMUM:>8.4f}{_median(within):>10.4f}"
               f"{_median(iterations):>8.0f}")
-        print(f"  within 1 % of c* after 0.2 s: {sum(c <= P1_OPTIMUM * 1.01 for c in costs)}/{len(seeds)} seeds")
+        print(f"  within 1 % of c* after 0.2 s: {sum(c <= P1_OPTIMUM * 1.01 for c in costs)}/{len(seeds)} seeds",
+              flush=True)
+        progress.advance(len(seeds) * P1_SECONDS_PER_SEED / 3, f"P1 {label}")
 
 
 class OmplRunner:
@@ -190,7 +239,7 @@ def _ompl_available() -> bool:
 
 
 def bench_dense(seeds: List[int], budgets: List[float], recorder: Recorder, goals: Dict[str, tuple],
-                with_ompl: bool = False) -> None:
+                progress: Progress, with_ompl: bool = False) -> None:
     from ..arm_problem import make_arm_setup
     from ..core import InformedRRTStar, RRTStar, time_limit
 
@@ -220,6 +269,7 @@ def bench_dense(seeds: List[int], budgets: List[float], recorder: Recorder, goal
                     ompl_medians[ours] = cost
                     print(f"{name:<5}{label:<18}{budget:>9.2f}{sum(ok for ok, _, _ in runs):>5}/{len(seeds):<2}"
                           f"{cost:>13.3f}{'':>9}{'':>8}{'':>15}", flush=True)
+                    progress.advance(len(seeds) * budget, f"{name} {label} {budget:g} s")
             for label, planner_class, settings in variants:
                 if label.endswith("lab") and budget != 1.0:
                     continue  # the lab's settings only at the 1 s target budget
@@ -243,6 +293,7 @@ def bench_dense(seeds: List[int], budgets: List[float], recorder: Recorder, goal
                 print(f"{name:<5}{label:<18}{budget:>9.2f}{solved:>5}/{len(seeds):<2}{cost:>13.3f}"
                       f"{_median([r.time_first_solution for r in results]):>9.3f}"
                       f"{_median([r.iterations for r in results]):>8.0f}{ratio:>15}{vs_ompl:>8}", flush=True)
+                progress.advance(len(seeds) * budget, f"{name} {label} {budget:g} s")
 
 
 def _load() -> str:
@@ -292,16 +343,21 @@ def main(argv=None) -> int:
         recorder = Recorder(args.jsonl)
     except OSError as error:
         parser.exit(2, f"bench_planners: cannot write {args.jsonl}: {error.strerror}\n")
+    with_ompl = args.only != "p1" and not args.no_ompl and _ompl_available()
+    planned = planned_seconds(len(seeds), args.budgets, len(args.goals), args.only, with_ompl)
     print(f"bench_planners: {len(seeds)} seeds from {args.seed}, python {platform.python_version()}, "
           f"numpy {np.__version__}, {time.strftime('%Y-%m-%d %H:%M:%S')}, {_load()}")
+    print(f"expected duration: about {_minutes(planned)} (the sum of the time budgets; one core, "
+          f"longer on a loaded machine); progress on stderr", flush=True)
+    progress = Progress(planned)
     try:
         if args.only in (None, "p1"):
-            bench_p1(seeds, recorder)
+            bench_p1(seeds, recorder, progress)
         if args.only in (None, "dense"):
-            with_ompl = not args.no_ompl and _ompl_available()
             if not args.no_ompl and not with_ompl:
                 print("(ompl does not import: OMPL comparison skipped; pip install ompl)")
-            bench_dense(seeds, args.budgets, recorder, {g: DENSE_GOALS[g] for g in args.goals}, with_ompl)
+            bench_dense(seeds, args.budgets, recorder, {g: DENSE_GOALS[g] for g in args.goals}, progress,
+                        with_ompl)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
