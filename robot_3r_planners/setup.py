@@ -22,14 +22,15 @@ setup(
     description='Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the 3R collision checker and the planner, obstacle and geometry nodes.',
     license='MIT',
     extras_require={'test': ['pytest']},
+    # Every executable starts behind the start-up guard (robot_3r_description/startup.py).
     entry_points={
         'console_scripts': [
-            'sampling_based_planner = robot_3r_planners.nodes.sampling_based_planner:main',
-            'informed_rrts_planner = robot_3r_planners.nodes.informed_rrts_planner:main',
-            'simple_obstacle_publisher = robot_3r_planners.nodes.obstacle_publisher:main',
-            'robot_geom_publisher = robot_3r_planners.nodes.robot_geom_publisher:main',
-            'robot_3r_param = robot_3r_planners.tools.param:main',
-            'robot_3r_bench = robot_3r_planners.bench.cli:main',
+            'sampling_based_planner = robot_3r_description.startup:node.robot_3r_planners.nodes.sampling_based_planner',
+            'informed_rrts_planner = robot_3r_description.startup:node.robot_3r_planners.nodes.informed_rrts_planner',
+            'simple_obstacle_publisher = robot_3r_description.startup:node.robot_3r_planners.nodes.obstacle_publisher',
+            'robot_geom_publisher = robot_3r_description.startup:node.robot_3r_planners.nodes.robot_geom_publisher',
+            'robot_3r_param = robot_3r_description.startup:tool.robot_3r_planners.tools.param',
+            'robot_3r_bench = robot_3r_description.startup:tool.robot_3r_planners.bench.cli',
         ],
     },
 )

@@ -33,12 +33,13 @@ setup(
     description='Kinematic 3R simulator serving FollowJointTrajectory, bringup, MCAP recorder and renderer.',
     license='MIT',
     extras_require={'test': ['pytest']},
+    # Every executable starts behind the start-up guard (robot_3r_description/startup.py).
     entry_points={
         'console_scripts': [
-            'robot_3r_sim = robot_3r_sim.sim_node:main',
-            'robot_3r_bringup = robot_3r_sim.bringup:main',
-            'robot_3r_record = robot_3r_sim.recorder:main',
-            'robot_3r_render = robot_3r_sim.render:main',
+            'robot_3r_sim = robot_3r_description.startup:node.robot_3r_sim.sim_node',
+            'robot_3r_bringup = robot_3r_description.startup:node.robot_3r_sim.bringup',
+            'robot_3r_record = robot_3r_description.startup:node.robot_3r_sim.recorder',
+            'robot_3r_render = robot_3r_description.startup:tool.robot_3r_sim.render',
         ],
     },
 )

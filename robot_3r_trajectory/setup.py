@@ -20,9 +20,10 @@ setup(
     description='Cubic and quintic polynomial segments, via-point trajectories and the via_point_trajectory node.',
     license='MIT',
     extras_require={'test': ['pytest']},
+    # Every executable starts behind the start-up guard (robot_3r_description/startup.py).
     entry_points={
         'console_scripts': [
-            'via_point_trajectory = robot_3r_trajectory.via_point_node:main',
+            'via_point_trajectory = robot_3r_description.startup:node.robot_3r_trajectory.via_point_node',
         ],
     },
 )

@@ -14,6 +14,7 @@ What scripts/bootstrap promises and what a real Jazzy workspace needs:
 """
 from __future__ import annotations
 
+import ast
 import ctypes
 import importlib.metadata
 import json
@@ -259,13 +260,63 @@ def _wait(future, timeout=20.0):
 
 # --- 3. the colcon route ----------------------------------------------------------
 
+GUARD = "robot_3r_description.startup"
+
+
+def _guarded_module(value: str) -> str:
+    """The module a console script runs behind the start-up guard ("...startup:node.<module>")."""
+    module, _, attr = value.partition(":")
+    kind, _, target = attr.partition(".")
+    assert module == GUARD and kind in ("node", "tool") and target, \
+        f"{value!r} does not start behind the start-up guard {GUARD}"
+    return target
+
+
 def _pip_console_scripts() -> dict[str, set[str]]:
     """Console scripts of the pip distribution, grouped by the package their module is in."""
     by_package: dict[str, set[str]] = {}
     for entry in importlib.metadata.distribution("robot_3r").entry_points:
         if entry.group == "console_scripts":
-            by_package.setdefault(entry.value.split(".")[0], set()).add(entry.name)
+            by_package.setdefault(_guarded_module(entry.value).split(".")[0], set()).add(entry.name)
     return by_package
+
+
+def _colcon_console_scripts() -> dict[str, str]:
+    """name -> entry point value of every console script in the four colcon setup.py files."""
+    found = {}
+    for package in PACKAGES:
+        tree = ast.parse((ROOT / package / "setup.py").read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Dict):
+                for key, value in zip(node.keys, node.values):
+                    if isinstance(key, ast.Constant) and key.value == "console_scripts":
+                        for item in value.elts:
+                            name, _, target = item.value.partition("=")
+                            found[name.strip()] = target.strip()
+    return found
+
+
+def test_every_console_script_starts_behind_the_guard_with_the_same_target_both_routes():
+    import importlib.util
+
+    pip = {e.name: e.value for e in importlib.metadata.distribution("robot_3r").entry_points
+           if e.group == "console_scripts"}
+    assert pip == _colcon_console_scripts()
+    assert len(pip) == 11
+    for name, value in pip.items():
+        target = _guarded_module(value)
+        spec = importlib.util.find_spec(target)
+        assert spec is not None and spec.origin, f"{name}: no module {target}"
+        assert "def main(" in pathlib.Path(spec.origin).read_text(), f"{name}: {target} has no main()"
+    # The guard itself stays import-light: nothing beyond a few standard-library modules.
+    tree = ast.parse((ROOT / "robot_3r_description/robot_3r_description/startup.py").read_text())
+    imported = set()
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Import):
+            imported |= {alias.name.split(".")[0] for alias in n.names}
+        elif isinstance(n, ast.ImportFrom):
+            imported.add(n.module.split(".")[0])
+    assert imported <= {"__future__", "importlib", "os", "select", "signal", "sys", "threading", "time"}
 
 
 def test_control_msgs_subset_is_hidden_from_colcon():

@@ -8,6 +8,7 @@ always lists what the node really declares.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -78,17 +79,20 @@ def init_ros(program: str, ros_args: Sequence[str]):
     into errors inside ``spin`` and, in a MultiThreadedExecutor, can leave the main thread in
     an endless wait. Here the handlers only set an Event; :func:`spin_until` checks it between
     bounded waits, so ``main`` destroys its nodes and closes its files before shutting down.
+    The handlers are installed *before* ``rclpy.init``, which takes over from the start-up guard
+    without a gap (robot_3r_description.startup.stop_on_signals explains why none is lost).
     """
-    import signal
-    import threading
-
     import rclpy
     from rclpy.signals import SignalHandlerOptions
+    from robot_3r_description.startup import stop_on_signals
 
-    stop = threading.Event()
-    rclpy.init(args=[program] + list(ros_args), signal_handler_options=SignalHandlerOptions.NO)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+    stop = stop_on_signals()
+    try:
+        rclpy.init(args=[program] + list(ros_args), signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as exc:  # rclpy's RCLError: malformed --ros-args; exit 2 like argparse
+        text = str(exc).splitlines()[0].split(", at ")[0].replace("failed to initialize rcl: ", "")
+        print(f"{program}: error: invalid --ros-args: {text}", file=sys.stderr)
+        raise SystemExit(2) from None
     return stop
 
 

@@ -17,7 +17,8 @@ The arguments are the launch file's, given either way:
 
 Plain flags win over ``-p``. Any other ``-p`` is passed to the nodes (e.g.
 ``-p initial_positions:="[0.0, 0.5, 0.5]"`` for the simulator, ``-p scene_file:=my.yaml`` for the
-obstacle publisher). Ctrl+C (or SIGTERM) stops every node and child within about a second.
+obstacle publisher). Ctrl+C (or SIGTERM) stops every node and child within about a second, exit
+status 0, at any moment from start-up (the start-up guard, robot_3r_description.startup) to shutdown.
 """
 from __future__ import annotations
 
@@ -32,6 +33,8 @@ import threading
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.parameter import Parameter
+
+from robot_3r_description.startup import exit_now
 
 from ._cli import init_ros, parse_bool, spin_until, split_ros_args, stop_executor
 
@@ -241,21 +244,12 @@ def main(args=None) -> int:
         rclpy.try_shutdown()
     if code == 0:
         print("robot_3r_bringup: stopped", flush=True)
-    _exit_now(code)
+    # Leave now that everything is stopped, destroyed and flushed: the interpreter's normal
+    # finalization was seen to hang for more than 10 s on a busy machine after "stopped" was
+    # printed (a 1 s watchdog thread never fired, so most likely it blocked holding the GIL while
+    # destroying leftover rclpy / Fast DDS objects, or with --foxglove the SDK's runtime).
+    exit_now(code)
     return code  # not reached; keeps the signature honest for readers and linters
-
-
-def _exit_now(code: int) -> None:
-    """End the process with ``code`` now that everything is stopped, destroyed and flushed.
-
-    Leaving through the interpreter's normal finalization was seen to hang for more than 10 s on
-    a busy machine after "stopped" was printed, and a 1 s watchdog thread never fired, so most
-    likely finalization blocked while holding the GIL, destroying leftover rclpy / Fast DDS objects
-    (or, with --foxglove, the SDK's runtime). Nothing is left to save here: skip finalization.
-    """
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
 
 
 if __name__ == "__main__":

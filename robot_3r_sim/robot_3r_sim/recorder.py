@@ -45,6 +45,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
+from robot_3r_description.startup import stop_on_signals
 
 from ._cli import split_ros_args
 # Schema text, type hashes and message classes: one implementation for the recorder and the
@@ -376,10 +377,10 @@ def main(args=None) -> int:
         parser.error(f"--output {output} is a directory")
 
     # Our own signal handling: rclpy's would shut the context down on SIGTERM before we drain.
-    stop = threading.Event()
+    # Taken over before rclpy.init, so that no signal falls between the start-up guard and us.
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    stop = stop_on_signals()
     rclpy.init(args=["robot_3r_record"] + ros, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, lambda *_: stop.set())
-                for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
         try:

@@ -11,7 +11,7 @@ node, and prints what ``ros2 param`` prints::
     ...
 
 Exit codes: 0 success, 1 node not found / parameter not declared / set refused / timeout,
-2 bad command line.
+2 bad command line, 130 Ctrl+C, 141 output cut off by a closed pipe (``robot_3r_param list /n | head``).
 """
 
 from __future__ import annotations
@@ -221,9 +221,18 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
     from rclpy.utilities import remove_ros_args
-    args = build_parser().parse_args(remove_ros_args(argv)[1:])
+    try:
+        plain = remove_ros_args(argv)[1:]
+    except RuntimeError as exc:  # rclpy's RCLError: malformed --ros-args
+        text = str(exc).splitlines()[0].split(", at ")[0].replace("Failed to parse ROS arguments: ", "")
+        print(f"robot_3r_param: error: invalid --ros-args: {text}", file=sys.stderr)
+        return 2
+    args = build_parser().parse_args(plain)
     import rclpy
-    rclpy.init(args=argv)
+    from rclpy.signals import SignalHandlerOptions
+    # No rclpy signal handlers: Ctrl+C is a plain KeyboardInterrupt (from the start-up guard)
+    # instead of a context shut down under the running wait.
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     try:
         return run(args)
     except ToolError as exc:

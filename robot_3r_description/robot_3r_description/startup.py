@@ -1,0 +1,226 @@
+"""Start-up guard of every robot_3r executable: Ctrl+C works from the first moment, without a traceback.
+
+Why: an executable's module imports rclpy, numpy, python-fcl ... before its ``main`` runs, and that
+takes 0.5-5 s on a loaded machine. A Ctrl+C in that time used to end in a ``KeyboardInterrupt``
+traceback, or was swallowed by some library's ``except:`` so that the stack started anyway. This
+module imports nothing heavy; the console scripts point at it and it
+
+1. installs SIGINT/SIGTERM handlers, *then* imports the real module. A signal during the import
+   ends the process at once (nothing is open yet): exit status 0 for a ROS node, 130 for a tool;
+2. runs the module's ``main()``. A signal now raises ``KeyboardInterrupt`` in the main thread, the
+   program's usual Ctrl+C path; if it escapes ``main`` the guard turns it into the same status.
+   Two exceptions: a ROS node that has no rclpy context yet has nothing to clean up and ends at
+   once; and a signal that arrives while a module is being imported is held back until that
+   import is done (libraries such as trimesh wrap their optional imports in
+   ``except BaseException``, which swallowed the Ctrl+C: the stack then started anyway). A ROS
+   program takes over with :func:`stop_on_signals` *before* ``rclpy.init`` (see there);
+3. after ``main`` returns, a signal ends the process at once with ``main``'s status (nothing is
+   left to do but interpreter finalization).
+
+SIGTERM means the same as Ctrl+C everywhere. Only the first signal acts; later ones are ignored
+until that stop is done (``ros2 launch`` and a terminal both deliver Ctrl+C to a node, and a second
+``KeyboardInterrupt`` inside clean-up code would skip the rest of the clean-up). A signal during
+the interpreter's own start-up (before this module runs, the first few tens of ms) is handled by
+Python itself.
+
+Output into a closed pipe (``robot_3r_param list /node | head -1``) ends quietly with status 141,
+128 + SIGPIPE, what a shell reports for a C program killed by SIGPIPE (``yes | head -1``).
+
+The console scripts name the guard and the module, e.g. in pyproject.toml::
+
+    robot_3r_bringup = "robot_3r_description.startup:node.robot_3r_sim.bringup"
+    robot_3r_param = "robot_3r_description.startup:tool.robot_3r_planners.tools.param"
+
+``node.<module>`` / ``tool.<module>`` is a callable that runs ``<module>.main()`` as above; the two
+differ only in the status of an interrupted run (``node``: 0, the README's "0 on success or
+Ctrl+C"; ``tool``: 130 = 128 + SIGINT, the shell convention). This module is in the bottom layer
+and imports no robot_3r package by name: the module to run comes from the entry point's text.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import select
+import signal
+import sys
+import threading
+import time
+
+EXIT_INTERRUPTED_NODE = 0
+EXIT_INTERRUPTED_TOOL = 128 + signal.SIGINT  # 130
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE  # 141
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+# Where the guarded program is; read by the signal handler (which runs in the main thread,
+# between two bytecodes of whatever the main thread is doing).
+_IMPORTING, _RUNNING, _HELD, _STOPPING, _DONE = "importing", "running", "held", "stopping", "done"
+_state = {"phase": _DONE, "status": 0, "node": False}
+REDELIVERY_PERIOD = 0.05  # s between re-sends of a held signal
+
+
+def exit_now(status: int) -> None:
+    """Flush stdout/stderr (ignoring a closed pipe) and end the process with ``status`` at once,
+    skipping interpreter finalization (which can block for seconds on leftover DDS objects)."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # closed pipe, closed file
+            pass
+    os._exit(status)
+
+
+def _importing(frame) -> bool:
+    """True while the interrupted main thread is inside an ``import`` that loads a module."""
+    while frame is not None:
+        code = frame.f_code
+        if code.co_name == "_find_and_load" and code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _has_ros_context() -> bool:
+    """Whether rclpy's default context was created, read without taking rclpy's locks (the
+    interrupted main thread may hold them)."""
+    utilities = sys.modules.get("rclpy.utilities")
+    context = getattr(utilities, "g_default_context", None)
+    return context is not None and getattr(context, "handle", None) is not None
+
+
+def _redeliver(signum: int) -> None:
+    """Re-send a held signal to the main thread until it is acted on (see ``_on_signal``)."""
+    main = threading.main_thread().ident
+    while _state["phase"] == _HELD:
+        time.sleep(REDELIVERY_PERIOD)
+        if _state["phase"] == _HELD:
+            signal.pthread_kill(main, signum)
+
+
+def _on_signal(signum, frame):
+    phase = _state["phase"]
+    if phase in (_RUNNING, _HELD):
+        if frame is not None and frame.f_globals is globals():
+            # The main thread is between statements of this module (just before or after main,
+            # or in stop_on_signals before rclpy.init): nothing of the program runs, end now.
+            exit_now(_state["status"])
+        if _state["node"] and not _has_ros_context():
+            exit_now(_state["status"])  # a ROS node before rclpy.init: nothing to clean up
+        if _importing(frame):
+            if phase == _RUNNING:
+                _state["phase"] = _HELD
+                threading.Thread(target=_redeliver, args=(signum,), daemon=True,
+                                 name="robot_3r held signal").start()
+            return
+        _state["phase"] = _STOPPING
+        raise KeyboardInterrupt
+    if phase == _STOPPING:
+        return  # the program is already stopping
+    exit_now(_state["status"])  # importing the program's module (nothing to clean up) or done
+
+
+def _install(handler) -> None:
+    for sig in SIGNALS:
+        signal.signal(sig, handler)
+
+
+def stop_on_signals() -> threading.Event:
+    """Hand SIGINT/SIGTERM over to the caller: from now on they only set the returned Event.
+
+    For ROS programs that spin in bounded waits and check the Event (robot_3r_sim's ``spin_until``).
+    Call it *before* ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``: then no
+    moment is left where a signal raises ``KeyboardInterrupt`` inside rclpy or after the context
+    exists, and a signal that arrives while nodes are still being built is seen by the first wait.
+    (rclpy's own handlers, installed by ``rclpy.init`` by default, would shut the context down from
+    the signal and then chain to Python's handler; the spin then fails instead of returning.)
+
+    No signal is lost in the hand-over: ``signal.signal`` runs pending Python handlers first, so a
+    signal that came just before is handled by the guard (which then ends the process or raises
+    ``KeyboardInterrupt`` before this returns). Further signals after the first are ignored; the
+    caller's stop path must be bounded in time. Works without the guard too (main thread only).
+    """
+    stop = threading.Event()
+    _install(lambda *_: stop.set())
+    if _state["phase"] in (_HELD, _STOPPING):  # a signal came before, during an import or
+        stop.set()                             # into a library that swallowed KeyboardInterrupt
+        _state["phase"] = _RUNNING            # (also ends the re-sending of a held signal)
+    return stop
+
+
+def _silence_broken_pipes() -> None:
+    """Point stdout (and stderr when it is the same closed pipe) at /dev/null so that the flush at
+    exit does not print ``Exception ignored ... BrokenPipeError`` (Python docs, "Note on SIGPIPE")."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            fd = stream.fileno()
+            poller = select.poll()
+            poller.register(fd, 0)  # a pipe's write end reports POLLERR once the reader is gone
+            if any(events & select.POLLERR for _fd, events in poller.poll(0)):
+                os.dup2(devnull, fd)
+        except (OSError, ValueError, AttributeError):
+            pass
+    os.close(devnull)
+
+
+def _status(code) -> int:
+    """sys.exit's rule: None is 0, an int itself, anything else is printed and means 1."""
+    if code is None:
+        return 0
+    if isinstance(code, int):
+        return code
+    print(code, file=sys.stderr)
+    return 1
+
+
+def run(module: str, interrupted: int, node: bool = False) -> int:
+    """Run ``module.main()`` under the guard (see the module docstring); the exit status.
+    ``node``: a ROS node, which a signal before its rclpy context exists ends at once."""
+    _state.update(phase=_IMPORTING, status=interrupted, node=node)
+    _install(_on_signal)
+    status = interrupted
+    try:
+        main = importlib.import_module(module).main
+        _state["phase"] = _RUNNING
+        status = _status(main())
+    except KeyboardInterrupt:  # a signal (or the program's own KeyboardInterrupt) escaped main
+        status = interrupted
+    except SystemExit as exc:  # argparse's --help and usage errors, sys.exit() inside main
+        status = _status(exc.code)
+    except BrokenPipeError:
+        status = EXIT_BROKEN_PIPE
+    finally:
+        _state.update(phase=_DONE, status=status)
+        _install(_on_signal)  # the program may have installed its own handlers
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        status = EXIT_BROKEN_PIPE
+    if status == EXIT_BROKEN_PIPE:
+        _state["status"] = status
+        _silence_broken_pipes()
+    return status
+
+
+class _Launcher:
+    """``node.robot_3r_sim.bringup`` in an entry point: each attribute adds one module name."""
+
+    def __init__(self, interrupted: int, module: str = ""):
+        self._interrupted = interrupted
+        self._module = module
+
+    def __getattr__(self, name: str) -> "_Launcher":
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return _Launcher(self._interrupted, f"{self._module}.{name}" if self._module else name)
+
+    def __call__(self) -> int:
+        if not self._module:
+            raise TypeError("name the module to run, e.g. startup.node.robot_3r_sim.bringup")
+        return run(self._module, self._interrupted, node=self._interrupted == EXIT_INTERRUPTED_NODE)
+
+    def __repr__(self) -> str:
+        return f"<robot_3r start-up guard for {self._module or '?'}.main>"
+
+
+node = _Launcher(EXIT_INTERRUPTED_NODE)
+tool = _Launcher(EXIT_INTERRUPTED_TOOL)
