@@ -124,7 +124,8 @@ def test_non_finite_or_malformed_targets_are_refused(bad):
 
 def test_a_urdf_of_another_shape_is_refused(tmp_path):
     text = share_file("robot_3r_description", "urdf", "robot_3r.urdf").read_text()
-    tool_origin = '<joint name="tool_joint" type="fixed">\n    <parent link="link3"/>\n    <child link="tool_link"/>\n    <origin xyz="0 0 0.3"'
+    tool_origin = ('<joint name="tool_joint" type="fixed">\n    <parent link="link3"/>\n'
+                   '    <child link="tool_link"/>\n    <origin xyz="0 0 0.3"')
     assert tool_origin in text
     path = tmp_path / "bent.urdf"
     path.write_text(text.replace(tool_origin, tool_origin.replace("0 0 0.3", "0.1 0 0.3")))

@@ -6,8 +6,8 @@ from .informed import (InformedSampler, ellipsoid_centre, ellipsoid_transform, r
                        sample_unit_ball)
 from .nearest import LinearNeighbors, kd_tree
 from .prm import PRM, PRMSettings, PRMStar, prm_star_k
-from .problem import (PlanningProblem, Primitives, Space, euclidean_space, make_primitives, se2_space,
-                      torus_space, unit_ball_volume)
+from .problem import (GoalRegion, PlanningProblem, Primitives, Space, euclidean_space, make_primitives,
+                      se2_space, torus_space, unit_ball_volume)
 from .result import PlanResult, Status, path_cost
 from .rrt import RRT, RRTSettings
 from .rrt_star import InformedRRTStar, RRTStar, RRTStarSettings, rrt_star_gamma, rrt_star_k, rrt_star_radius
@@ -18,7 +18,8 @@ __all__ = [
     "InformedSampler", "ellipsoid_centre", "ellipsoid_transform", "rotation_to_world_frame", "sample_unit_ball",
     "LinearNeighbors", "kd_tree",
     "PRM", "PRMSettings", "PRMStar", "prm_star_k",
-    "PlanningProblem", "Primitives", "Space", "euclidean_space", "make_primitives", "se2_space", "torus_space",
+    "GoalRegion", "PlanningProblem", "Primitives", "Space", "euclidean_space", "make_primitives", "se2_space",
+    "torus_space",
     "unit_ball_volume",
     "PlanResult", "Status", "path_cost",
     "RRT", "RRTSettings",

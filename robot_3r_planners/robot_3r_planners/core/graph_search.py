@@ -12,20 +12,24 @@ from __future__ import annotations
 
 import heapq
 import math
-from typing import Callable, List, Optional, Sequence, Tuple
+import numbers
+from typing import Callable, Collection, List, Optional, Sequence, Tuple, Union
 
 __all__ = ["astar_graph", "dijkstra_graph"]
 
 Adjacency = Sequence[Sequence[Tuple[int, float]]]
 
 
-def astar_graph(adjacency: Adjacency, source: int, target: int,
+def astar_graph(adjacency: Adjacency, source: int, target: Union[int, Collection[int]],
                 heuristic: Optional[Callable[[int], float]] = None) -> Tuple[Optional[List[int]], float, int]:
     """Least-cost vertex sequence source … target.
 
+    ``target`` may be a collection of vertices (a goal region): the search ends at the cheapest
+    of them, provided the heuristic is admissible for the set (e.g. the distance to the nearest).
     Returns (path or None, cost (inf if unreachable), number of vertices expanded).
     """
     h = heuristic or (lambda v: 0.0)
+    targets = {int(target)} if isinstance(target, numbers.Integral) else {int(t) for t in target}
     g = {source: 0.0}
     parent = {source: -1}
     closed = set()
@@ -37,7 +41,7 @@ def astar_graph(adjacency: Adjacency, source: int, target: int,
             continue  # stale entry
         closed.add(v)
         expanded += 1
-        if v == target:
+        if v in targets:
             path = [v]
             while parent[path[-1]] != -1:
                 path.append(parent[path[-1]])

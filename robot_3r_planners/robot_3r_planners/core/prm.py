@@ -14,6 +14,10 @@ Steps (repeated in batches until a path exists or the termination condition says
                 straight edge is free; all candidate edges of a batch are checked together
 3. ``query``    A* over the roadmap from the start vertex to the goal vertex, heuristic = distance
                 to the goal (admissible: the metric is a lower bound of any path's length)
+
+With a goal region (``problem.goal_region``) every member is a roadmap vertex (1 … K) and so is
+every vertex within the goal tolerance of a member; A* searches to the cheapest of them, with the
+distance to the nearest member, minus the tolerance, as heuristic. The result names the member.
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ import numpy as np
 
 from .graph_search import astar_graph
 from .nearest import kd_coordinates, kd_tree
-from .problem import PlanningProblem, Primitives
+from .problem import PlanningProblem, Primitives, invalid_goal_message
 from .result import PlanResult, Status
 from .termination import SearchProgress, Termination, as_termination
 
@@ -61,7 +65,7 @@ class PRMSettings:
 
 
 class PRM:
-    """Multi-batch PRM over the primitives; vertex 0 is the start, vertex 1 the goal."""
+    """Multi-batch PRM over the primitives; vertex 0 is the start, vertices 1 … K the goal members."""
 
     name = "PRM"
 
@@ -79,6 +83,8 @@ class PRM:
         self._tried = set()  # vertex pairs whose edge was already checked
         self.num_edges = 0
         self.samples_drawn = 0
+        self.goal_members = np.arange(len(problem.goal_region))  # the valid ones, once checked
+        self.goals = problem.goal_region.states
 
     # -- the named steps -----------------------------------------------------------------------
     def sample(self, n: int) -> np.ndarray:
@@ -136,16 +142,34 @@ class PRM:
         self.adjacency.extend([] for _ in range(len(states)))
         self.connect(first_new)
 
-    def query(self):
-        """Step 3: A* from vertex 0 (start) to vertex 1 (goal); (vertex list or None, cost)."""
-        goal = self.problem.goal
+    def goal_vertices(self) -> List[int]:
+        """The member vertices 1 … K and, with a goal tolerance, every vertex inside a member's ball."""
+        members = list(range(1, 1 + len(self.goals)))
+        tolerance = self.problem.goal_tolerance
+        if tolerance <= 0.0:
+            return members
+        inside = np.flatnonzero(self._cost_to_go() <= 0.0)
+        return sorted(set(members) | {int(v) for v in inside})
+
+    def _cost_to_go(self) -> np.ndarray:
+        """Admissible heuristic of every vertex: max(0, distance to the nearest member − tolerance)."""
         space = self.primitives.space
+        nearest = np.min(np.stack([space.distances(self.states, g) for g in self.goals]), axis=0)
+        return np.maximum(nearest - self.problem.goal_tolerance, 0.0)
 
-        def heuristic(v: int) -> float:
-            return space.distance(self.states[v], goal)
-
-        path, cost, _ = astar_graph(self.adjacency, 0, 1, heuristic)
+    def query(self):
+        """Step 3: A* from vertex 0 (start) to the goal vertices; (vertex list or None, cost)."""
+        h = self._cost_to_go()
+        path, cost, _ = astar_graph(self.adjacency, 0, self.goal_vertices(), lambda v: float(h[v]))
         return path, cost
+
+    def reached_member(self, vertex: int) -> int:
+        """Index in ``problem.goal_region`` of the member a path ending at ``vertex`` reaches."""
+        if 1 <= vertex <= len(self.goals):
+            k = vertex - 1
+        else:
+            k = int(np.argmin(self.primitives.space.distances(self.goals, self.states[vertex])))
+        return int(self.goal_members[k])
 
     # -- driver --------------------------------------------------------------------------------
     def solve(self, termination: Termination) -> PlanResult:
@@ -159,11 +183,13 @@ class PRM:
         best_vertices = None
         if not self.primitives.is_valid(self.problem.start):
             status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
-        elif not self.primitives.is_valid(self.problem.goal):
-            status, message = Status.INVALID_GOAL, "goal configuration is invalid (in collision or out of bounds)"
+        elif not (members_valid := self.primitives.valid(self.goals)).any():
+            status, message = Status.INVALID_GOAL, invalid_goal_message(self.problem.goal_region)
         else:
             if len(self.states) == 0:
-                self.add_vertices(np.vstack([self.problem.start, self.problem.goal]))
+                self.goal_members = self.goal_members[members_valid]  # plan to the valid members only
+                self.goals = self.goals[members_valid]
+                self.add_vertices(np.vstack([self.problem.start, self.goals]))
             best_vertices, cost = self.query()
             while best_vertices is None or not self.settings.stop_at_first_solution:
                 if termination():
@@ -185,6 +211,8 @@ class PRM:
                 result.path = self.states[best_vertices].copy()
                 result.cost = float(sum(self.primitives.distance(a, b)
                                         for a, b in zip(result.path[:-1], result.path[1:])))
+                result.goal_index = self.reached_member(best_vertices[-1])
+                result.goal_name = self.problem.goal_region.names[result.goal_index]
                 if math.isnan(result.time_first_solution):  # found before any growth
                     result.time_first_solution = time.perf_counter() - start_time
                     result.iterations_first_solution = 0

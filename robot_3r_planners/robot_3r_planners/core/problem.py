@@ -11,6 +11,10 @@ The split follows OMPL's vocabulary:
   at a fixed ``resolution``), with batched variants so that a collision checker that checks many
   configurations at once (the 3R arm's) is called once per edge, or once per *set* of edges.
 * :class:`PlanningProblem` is data only: start, goal, bounds and a goal tolerance.
+* :class:`GoalRegion` is the goal as a set of states with a tolerance ball around each (OMPL's
+  ``GoalStates``; one state with tolerance 0 is OMPL's ``GoalState``). A query may have several
+  goal members, e.g. every collision-free IK branch of one tool position; its distance to a state
+  is the distance to the *nearest* member, as ``GoalStates::distanceGoal``.
 
 Nothing here knows about robots, ROS or plotting; ``robot_3r_planners.arm_problem`` binds the arm's
 collision checker to these primitives.
@@ -19,12 +23,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
+from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
 __all__ = [
+    "GoalRegion",
     "PlanningProblem",
+    "invalid_goal_message",
     "Space",
     "Primitives",
     "euclidean_space",
@@ -50,11 +56,99 @@ def _as_vector(values, name: str, dimension: Optional[int] = None) -> np.ndarray
 
 
 @dataclass(frozen=True)
+class GoalRegion:
+    """The goal as K member states, each the centre of a ball of radius ``tolerance`` (OMPL GoalStates).
+
+    A state is in the region when it lies within ``tolerance`` of some member (tolerance 0: it is
+    a member). ``names`` label the members in results and logs (e.g. the IK branch names);
+    a single member is called ``"goal"``, several ``"goal_0"``, ``"goal_1"``, … by default.
+    """
+
+    states: np.ndarray
+    names: Tuple[str, ...] = ()
+    tolerance: float = 0.0
+
+    def __post_init__(self):
+        states = np.asarray(self.states, dtype=float)
+        if states.ndim == 1:
+            states = states[None, :]
+        if states.ndim != 2 or len(states) == 0 or states.shape[1] == 0:
+            raise ValueError(f"a goal region needs at least one state of shape (d,), "
+                             f"got shape {np.shape(self.states)}")
+        if not np.all(np.isfinite(states)):
+            raise ValueError("goal region states must be finite")
+        states.setflags(write=False)
+        names = tuple(str(n) for n in self.names) or (
+            ("goal",) if len(states) == 1 else tuple(f"goal_{k}" for k in range(len(states))))
+        if len(names) != len(states):
+            raise ValueError(f"a goal region of {len(states)} states needs {len(states)} names, got {len(names)}")
+        if len(set(names)) != len(names):
+            raise ValueError(f"goal region names must be distinct, got {list(names)}")
+        if not (self.tolerance >= 0.0 and math.isfinite(self.tolerance)):
+            raise ValueError("goal tolerance must be a finite value >= 0")
+        object.__setattr__(self, "states", states)
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "tolerance", float(self.tolerance))
+
+    @classmethod
+    def ball(cls, centre, radius: float, name: str = "goal") -> "GoalRegion":
+        """A tolerance ball: every state within ``radius`` of ``centre`` is a goal."""
+        return cls(np.asarray(centre, float)[None, :], (name,), radius)
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    @property
+    def dimension(self) -> int:
+        return self.states.shape[1]
+
+    def member_distances(self, space: "Space", q) -> np.ndarray:
+        """Distance from q to every member state, (K,)."""
+        return space.distances(self.states, q)
+
+    def nearest(self, space: "Space", q) -> int:
+        """Index of the member nearest to q."""
+        return int(np.argmin(self.member_distances(space, q)))
+
+    def distance_goal(self, space: "Space", q) -> float:
+        """Distance from q to the region: max(0, min_k d(q, g_k) − tolerance) (OMPL ``distanceGoal``).
+
+        A lower bound of the cost of any path from q into the region: the admissible cost-to-go.
+        """
+        return max(0.0, float(np.min(self.member_distances(space, q))) - self.tolerance)
+
+    def cost_to_go(self, space: "Space", states: np.ndarray) -> np.ndarray:
+        """:meth:`distance_goal` of every row of ``states`` (N, d) -> (N,)."""
+        states = np.atleast_2d(states)
+        nearest = np.min(np.stack([space.distances(states, g) for g in self.states]), axis=0)
+        return np.maximum(nearest - self.tolerance, 0.0)
+
+    def reached(self, space: "Space", q) -> int:
+        """Index of the (nearest) member whose ball holds q, or -1 (1e-12 slack for tolerance 0)."""
+        distances = self.member_distances(space, q)
+        k = int(np.argmin(distances))
+        return k if distances[k] <= max(self.tolerance, 1e-12) else -1
+
+
+def invalid_goal_message(region: GoalRegion) -> str:
+    """Why a planner refuses a goal whose every member is invalid (one line)."""
+    if len(region) == 1:
+        return "goal configuration is invalid (in collision or out of bounds)"
+    return (f"every goal region member is invalid (in collision or out of bounds): "
+            f"{', '.join(region.names)}")
+
+
+@dataclass(frozen=True)
 class PlanningProblem:
     """Start, goal and bounds of one query.
 
     ``goal_tolerance`` > 0 makes the goal a ball: a tree state within that distance of ``goal``
     counts as reaching it (the path then ends at that state).
+
+    ``goal_region`` (a :class:`GoalRegion`) makes the goal a set of states: build such problems
+    with :meth:`with_goal_region`. ``goal`` is then the member nearest to the start, kept so that
+    code written for one goal still reads one; the planners use the whole region. Without a
+    region, ``goal_region`` is the one-member region {goal} with ``goal_tolerance``.
     """
 
     start: np.ndarray
@@ -62,6 +156,7 @@ class PlanningProblem:
     lower: np.ndarray
     upper: np.ndarray
     goal_tolerance: float = 0.0
+    goal_region: Optional[GoalRegion] = None
 
     def __post_init__(self):
         lower = _as_vector(self.lower, "lower")
@@ -75,6 +170,28 @@ class PlanningProblem:
         object.__setattr__(self, "goal", _as_vector(self.goal, "goal", d))
         if not (self.goal_tolerance >= 0.0 and math.isfinite(self.goal_tolerance)):
             raise ValueError("goal_tolerance must be a finite value >= 0")
+        region = self.goal_region
+        if region is None:
+            region = GoalRegion(self.goal[None, :], ("goal",), self.goal_tolerance)
+        else:
+            if region.dimension != d:
+                raise ValueError(f"goal region states must have {d} values, got {region.dimension}")
+            if not np.any(np.all(region.states == self.goal, axis=1)):
+                raise ValueError("goal must be one of the goal region's states (use PlanningProblem.with_goal_region)")
+            if self.goal_tolerance not in (0.0, region.tolerance):
+                raise ValueError("goal_tolerance and the goal region's tolerance differ")
+            object.__setattr__(self, "goal_tolerance", region.tolerance)
+        object.__setattr__(self, "goal_region", region)
+
+    @classmethod
+    def with_goal_region(cls, start, region: GoalRegion, lower, upper) -> "PlanningProblem":
+        """A problem whose goal is ``region``; ``goal`` becomes its member nearest to ``start``."""
+        start = np.asarray(start, float).reshape(-1)
+        if start.shape != (region.dimension,):
+            raise ValueError(f"start must have {region.dimension} values, got {start.size}")
+        nearest = region.states[int(np.argmin(np.linalg.norm(region.states - start, axis=1)))]
+        return cls(start=start, goal=nearest, lower=lower, upper=upper, goal_tolerance=region.tolerance,
+                   goal_region=region)
 
     @property
     def dimension(self) -> int:

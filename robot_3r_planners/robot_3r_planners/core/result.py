@@ -58,6 +58,10 @@ class PlanResult:
     motion_checks: int = 0  # local paths (edges) checked
     rewires: int = 0
     message: str = ""
+    #: which member of the problem's goal region the path ends at (or in whose ball it ends):
+    #: its index in ``problem.goal_region`` and its name (e.g. an IK branch); -1 / "" unsolved
+    goal_index: int = -1
+    goal_name: str = ""
 
     @property
     def solved(self) -> bool:
@@ -72,5 +76,6 @@ class PlanResult:
         first = ("" if math.isnan(self.time_first_solution)
                  else f", first {self.cost_first_solution:.3f} at {self.time_first_solution:.3f} s")
         cost = f"cost {self.cost:.3f}, " if self.path is not None else ""
+        reached = f", reached {self.goal_name}" if self.goal_name not in ("", "goal") else ""
         return (f"{self.planner}: {self.status.value}, {cost}{self.num_waypoints} waypoints, "
-                f"{self.iterations} iterations, {self.graph_states} states, {self.time:.3f} s{first}")
+                f"{self.iterations} iterations, {self.graph_states} states, {self.time:.3f} s{first}{reached}")

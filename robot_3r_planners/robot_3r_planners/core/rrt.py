@@ -12,6 +12,10 @@ One iteration:
 4. ``add``              if the edge q_nearest → q_new is free, q_new joins the tree
 5. ``try_connect_goal`` a free straight edge q_new → goal within ``goal_connect_dist`` ends the search
 
+With a goal region (``problem.goal_region``: several goal states, e.g. IK branches, or a
+tolerance ball) step 5 connects to the nearest member it can reach and the search ends at the
+first member reached; the result names it (``goal_index``, ``goal_name``).
+
 Distances and steering come from the primitives, so on a torus (a 2-link arm) or on R² × S¹ the tree
 grows the short way round the angles. RRT is not asymptotically optimal (Karaman & Frazzoli 2011):
 it returns the first path it finds.
@@ -26,7 +30,7 @@ from typing import Optional
 
 import numpy as np
 
-from .problem import PlanningProblem, Primitives
+from .problem import PlanningProblem, Primitives, invalid_goal_message
 from .result import PlanResult, Status
 from .sampling import GoalBiasedSampler, UniformSampler
 from .termination import SearchProgress, Termination, as_termination
@@ -73,14 +77,21 @@ class RRT:
         self.primitives = primitives
         self.settings = (settings or RRTSettings()).replace(**overrides)
         self.rng = np.random.default_rng(rng)
-        space = primitives.space
-        s = self.settings
-        self.sampler = (GoalBiasedSampler(space, problem.goal, s.goal_sample_rate, s.goal_noise_sigma)
-                        if s.use_goal_biased_sampling else UniformSampler(space))
-        self.goal_connect_dist = s.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
-        self.tree = Tree(space, problem.start)
+        self.goal_connect_dist = (self.settings.expand_dist if self.settings.goal_connect_dist is None
+                                  else self.settings.goal_connect_dist)
+        self.tree = Tree(primitives.space, problem.start)
         self.goal_vertex = -1
         self.goal_edge = 0.0
+        self.goal_member = -1  # index into self.goals of the member reached
+        self._use_goal_members(np.arange(len(problem.goal_region)))
+
+    def _use_goal_members(self, members) -> None:
+        """Plan towards these members of the goal region (the valid ones, once checked)."""
+        s = self.settings
+        self.goal_members = np.asarray(members, int)  # indices into problem.goal_region
+        self.goals = self.problem.goal_region.states[self.goal_members]
+        self.sampler = (GoalBiasedSampler(self.primitives.space, self.goals, s.goal_sample_rate, s.goal_noise_sigma)
+                        if s.use_goal_biased_sampling else UniformSampler(self.primitives.space))
 
     # -- the named steps -----------------------------------------------------------------------
     def sample(self) -> np.ndarray:
@@ -109,15 +120,20 @@ class RRT:
         return self.tree.add(q_new, i_nearest, cost)
 
     def try_connect_goal(self, i: int, max_distance: Optional[float] = None) -> bool:
+        """Step 5: vertex i in a goal ball, or a free edge to the nearest reachable goal member."""
         q = self.tree.state(i)
-        d = self.primitives.distance(q, self.problem.goal)
-        if d <= max(self.problem.goal_tolerance, 1e-12):
-            self.goal_vertex, self.goal_edge = i, 0.0
+        distances = self.primitives.distances(self.goals, q)
+        order = np.argsort(distances, kind="stable").tolist()
+        if distances[order[0]] <= max(self.problem.goal_tolerance, 1e-12):
+            self.goal_vertex, self.goal_edge, self.goal_member = i, 0.0, order[0]
             return True
         limit = self.goal_connect_dist if max_distance is None else max_distance
-        if d <= limit and self.motion_valid(q, self.problem.goal):
-            self.goal_vertex, self.goal_edge = i, self.edge_cost(q, self.problem.goal)
-            return True
+        for k in order:
+            if distances[k] > limit:
+                break
+            if self.motion_valid(q, self.goals[k]):
+                self.goal_vertex, self.goal_edge, self.goal_member = i, self.edge_cost(q, self.goals[k]), k
+                return True
         return False
 
     def iterate(self) -> bool:
@@ -140,9 +156,11 @@ class RRT:
         status = None
         if not self.primitives.is_valid(self.problem.start):
             status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
-        elif not self.primitives.is_valid(self.problem.goal):
-            status, message = Status.INVALID_GOAL, "goal configuration is invalid (in collision or out of bounds)"
+        elif not (members_valid := self.primitives.valid(self.goals)).any():
+            status, message = Status.INVALID_GOAL, invalid_goal_message(self.problem.goal_region)
         else:
+            if not members_valid.all() and self.goal_vertex < 0:  # plan to the valid members only
+                self._use_goal_members(self.goal_members[members_valid])
             direct = math.inf if self.settings.connect_start_to_goal else None
             solved = self.goal_vertex >= 0 or self.try_connect_goal(0, direct)
             while not solved:
@@ -154,8 +172,10 @@ class RRT:
                 status, message = Status.EXACT_SOLUTION, "solved"
                 path = self.tree.path_to(self.goal_vertex)
                 if self.goal_edge > 0.0:
-                    path = np.vstack([path, self.problem.goal])
+                    path = np.vstack([path, self.goals[self.goal_member]])
                 result.path = path
+                result.goal_index = int(self.goal_members[self.goal_member])
+                result.goal_name = self.problem.goal_region.names[result.goal_index]
                 result.cost = float(self.tree.cost[self.goal_vertex] + self.goal_edge)
                 result.time_first_solution = time.perf_counter() - start_time
                 result.iterations_first_solution = progress.iterations

@@ -27,6 +27,14 @@ One iteration of :class:`RRTStar` runs the named steps of the lab manual / OMPL:
 The best cost is recomputed from all goal parents every iteration, so improvements that a rewire
 makes to an existing goal path shrink c_best at once (PythonRobotics only looked at new vertices).
 
+Goal regions (``problem.goal_region``, e.g. every collision-free IK branch of a tool position):
+"the goal" in steps 7 and 8 is the region. Step 7 connects q_new to the nearest member it can
+reach (or records it when q_new lies in a member's tolerance ball), the best cost is the cheapest
+path into any member, pruning uses the distance to the nearest member (OMPL's
+``GoalStates::distanceGoal``), and the informed set is the union of one ellipsoid per member
+(``informed.py``). c_min is the distance to the nearest member. The result names the member
+reached (``goal_index``, ``goal_name``).
+
 Collision checking dominates the run time, and each call of the arm's checker has a fixed
 overhead, so the edges of steps 4, 6 and 7 are handed to the checker together (see
 ``choose_parent``), and with ``sample_free`` step 1 checks a batch of samples in one call and
@@ -46,7 +54,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from .informed import InformedSampler
-from .problem import PlanningProblem, Primitives, unit_ball_volume
+from .problem import PlanningProblem, Primitives, invalid_goal_message, unit_ball_volume
 from .result import PlanResult, Status
 from .sampling import GoalBiasedSampler, UniformSampler
 from .termination import SearchProgress, Termination, as_termination
@@ -196,22 +204,38 @@ class RRTStar:
         s = self.settings
         space = self.primitives.space
         self.tree = Tree(space, self.problem.start)
-        self.goal = self.problem.goal
-        self.c_min = space.distance(self.problem.start, self.goal)
         self.goal_connect_dist = s.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
-        # goal parents: vertex -> cost of its final edge to the goal (0 if it lies in the goal ball)
+        # goal parents: vertex -> cost of its final edge to the goal (0 if it lies in the goal ball),
+        # and the goal member that edge reaches
         self.goal_links: Dict[int, float] = {}
+        self.goal_link_member: Dict[int, int] = {}
         self.best_cost = math.inf
         self.best_vertex = -1
         self.rewires = 0
         self.total_iterations = 0
         self.uniform = UniformSampler(space)
-        self.goal_biased = (GoalBiasedSampler(space, self.goal, s.goal_sample_rate, s.goal_noise_sigma)
-                            if s.use_goal_biased_sampling else None)
-        self.informed = (InformedSampler(space, self.problem.start, self.goal)
-                         if s.informed_sampling else None)
+        self.informed = None
+        self._use_goal_members(np.arange(len(self.problem.goal_region)))
         self._start_checked = False
         self._free_samples = np.empty((0, space.dimension))  # sample_free buffer, used from the end
+
+    def _use_goal_members(self, members: np.ndarray) -> None:
+        """Plan towards these members of the goal region (the valid ones, once checked)."""
+        s = self.settings
+        space = self.primitives.space
+        focused = self.informed.c_best if self.informed is not None else math.inf  # keep a focus()
+        self.goal_members = np.asarray(members, int)  # indices into problem.goal_region
+        self.goals = self.problem.goal_region.states[self.goal_members]  # (K, d)
+        to_goals = space.distances(self.goals, self.problem.start)
+        self.goal = self.goals[int(np.argmin(to_goals))]  # the nearest member
+        self.c_min = float(np.min(to_goals))
+        self.goal_biased = (GoalBiasedSampler(space, self.goals, s.goal_sample_rate, s.goal_noise_sigma)
+                            if s.use_goal_biased_sampling else None)
+        self.informed = (InformedSampler(space, self.problem.start, self.goals,
+                                         goal_tolerance=self.problem.goal_tolerance)
+                         if s.informed_sampling else None)
+        if self.informed is not None and math.isfinite(focused):
+            self.informed.update(focused)
 
     @property
     def free_samples(self) -> np.ndarray:
@@ -232,6 +256,12 @@ class RRTStar:
         if self.informed is None:
             raise ValueError("focus() needs informed_sampling")
         self.informed.update(float(c_best))
+        self._refilter_free_samples()
+
+    def _refilter_free_samples(self) -> None:
+        """Drop buffered samples outside the (shrunken) informed set."""
+        if self.informed is not None and len(self._free_samples):
+            self._free_samples = self._free_samples[self.informed.contains(self._free_samples)]
 
     # -- the named steps -----------------------------------------------------------------------
     def _sampler(self):
@@ -319,11 +349,11 @@ class RRTStar:
         wanted = near[(c_first + near_d < tree.cost[near] - 1e-12) & (near != first)]
         batch_starts = states[np.concatenate(([first], wanted)).astype(int)]
         batch_ends = np.repeat(q_new[None, :], len(batch_starts), axis=0)
-        goal_d = self.primitives.distance(q_new, self.goal)
+        k_goal, goal_d = self._nearest_goal(q_new)
         with_goal = self._goal_edge_wanted(c_first, goal_d)
-        if with_goal:
+        if with_goal:  # the edge to the nearest goal member
             batch_starts = np.vstack([batch_starts, q_new])
-            batch_ends = np.vstack([batch_ends, self.goal])
+            batch_ends = np.vstack([batch_ends, self.goals[k_goal]])
         free = self.primitives.motions_valid(batch_starts, batch_ends).tolist()
         if with_goal:
             cache[GOAL] = free.pop()
@@ -339,6 +369,14 @@ class RRTStar:
             if cache[v]:
                 return v, float(costs[position]), cache
         return -1, math.inf, cache
+
+    def _nearest_goal(self, q: np.ndarray):
+        """(index into self.goals, distance) of the goal member nearest to q."""
+        if len(self.goals) == 1:
+            return 0, self.primitives.distance(q, self.goals[0])
+        distances = self.primitives.distances(self.goals, q)
+        k = int(np.argmin(distances))
+        return k, float(distances[k])
 
     def _goal_edge_wanted(self, cost_to_come: float, goal_d: float) -> bool:
         """Would step 7 check the edge to the goal from a vertex with this cost and distance?"""
@@ -377,20 +415,34 @@ class RRTStar:
         return count
 
     def try_connect_goal(self, i: int, cache: Optional[Dict[int, bool]] = None) -> bool:
-        """Step 7: record vertex i as a goal parent if a straight free edge reaches the goal."""
+        """Step 7: record vertex i as a goal parent if a straight free edge reaches the goal.
+
+        With several goal members: the nearest one whose edge is wanted and free (the cache holds
+        the nearest member's edge, checked in step 4).
+        """
         q = self.tree.state(i)
-        d = self.primitives.distance(q, self.goal)
+        k, d = self._nearest_goal(q)
         if d <= max(self.problem.goal_tolerance, 1e-12):
             self.goal_links[i] = 0.0  # the vertex itself is in the goal region
+            self.goal_link_member[i] = k
             return True
-        if not self._goal_edge_wanted(float(self.tree.cost[i]), d):
-            return False  # out of range, or cannot improve the solution
-        free = cache.get(GOAL) if cache is not None else None
-        if free is None:
-            free = self.primitives.is_motion_valid(q, self.goal)
-        if free:
-            self.goal_links[i] = d
-        return bool(free)
+        if len(self.goals) == 1:
+            order, distances = [0], [d]
+        else:
+            distances = self.primitives.distances(self.goals, q)
+            order = np.argsort(distances, kind="stable").tolist()
+            distances = distances[order].tolist()
+        for rank, (k, d) in enumerate(zip(order, distances)):
+            if not self._goal_edge_wanted(float(self.tree.cost[i]), d):
+                return False  # out of range, or cannot improve the solution (nor can farther members)
+            free = cache.get(GOAL) if (cache is not None and rank == 0) else None
+            if free is None:
+                free = self.primitives.is_motion_valid(q, self.goals[k])
+            if free:
+                self.goal_links[i] = d
+                self.goal_link_member[i] = k
+                return True
+        return False
 
     def update_best(self) -> bool:
         """Best solution over all goal parents with their *current* costs; True if it improved."""
@@ -406,12 +458,16 @@ class RRTStar:
             self.best_cost = best
             if self.informed is not None:
                 self.informed.update(best)
-                if len(self._free_samples):  # buffered samples must lie in the new informed set
-                    keep = self.primitives.distances(self._free_samples, self.problem.start) + \
-                        self.primitives.distances(self._free_samples, self.goal) <= best
-                    self._free_samples = self._free_samples[keep]
+                self._refilter_free_samples()  # buffered samples must lie in the new informed set
             return True
         return False
+
+    def _cost_to_go(self, states: np.ndarray) -> np.ndarray:
+        """Admissible cost-to-go: max(0, distance to the nearest goal member − goal tolerance)."""
+        if len(self.goals) == 1 and self.problem.goal_tolerance == 0.0:
+            return self.primitives.distances(states, self.goals[0])
+        nearest = np.min(np.stack([self.primitives.distances(states, g) for g in self.goals]), axis=0)
+        return np.maximum(nearest - self.problem.goal_tolerance, 0.0)
 
     def prune(self) -> int:
         """Step 8: remove vertices with cost(v) + ‖v − goal‖ > c_best, and their subtrees.
@@ -423,7 +479,7 @@ class RRTStar:
         if not math.isfinite(self.best_cost):
             return 0
         alive = tree.nn.alive
-        f = tree.cost + self.primitives.distances(tree.states, self.goal)
+        f = tree.cost + self._cost_to_go(tree.states)
         doomed = np.flatnonzero(alive & (f > self.best_cost * (1.0 + 1e-9)))
         # never the best path itself (it passes the test, but guard against rounding)
         protected = set()
@@ -441,6 +497,7 @@ class RRTStar:
         tree.remove(sorted(closed))
         for v in closed:
             self.goal_links.pop(v, None)
+            self.goal_link_member.pop(v, None)
         return len(closed)
 
     def iterate(self) -> None:
@@ -469,8 +526,15 @@ class RRTStar:
             return None
         path = self.tree.path_to(self.best_vertex)
         if self.goal_links.get(self.best_vertex, 0.0) > 0.0:
-            path = np.vstack([path, self.goal])
+            path = np.vstack([path, self.goals[self.goal_link_member[self.best_vertex]]])
         return path
+
+    @property
+    def best_goal_index(self) -> int:
+        """Index in ``problem.goal_region`` of the member the best path reaches (-1: none yet)."""
+        if self.best_vertex < 0 or self.best_vertex not in self.goal_link_member:
+            return -1
+        return int(self.goal_members[self.goal_link_member[self.best_vertex]])
 
     def solve(self, termination: Termination) -> PlanResult:
         """Grow the tree until ``termination`` says stop (or the first solution, if configured)."""
@@ -487,15 +551,25 @@ class RRTStar:
             if not self.primitives.is_valid(self.problem.start):
                 return self._finish(result, Status.INVALID_START, start_time, checks0, rewires0, progress,
                                     "start configuration is invalid (in collision or out of bounds)")
-            if not self.primitives.is_valid(self.goal):
+            members_valid = self.primitives.valid(self.goals)
+            if not members_valid.any():
                 return self._finish(result, Status.INVALID_GOAL, start_time, checks0, rewires0, progress,
-                                    "goal configuration is invalid (in collision or out of bounds)")
+                                    invalid_goal_message(self.problem.goal_region))
+            if not members_valid.all():  # plan to the valid members only
+                self._use_goal_members(self.goal_members[members_valid])
             self._start_checked = True
-            if self.c_min <= self.problem.goal_tolerance:
-                self.goal_links[0] = 0.0
-            elif self.settings.connect_start_to_goal and self.primitives.is_motion_valid(
-                    self.problem.start, self.goal):
-                self.goal_links[0] = self.c_min  # a free straight line is the optimal path
+            k_goal, d_goal = self._nearest_goal(self.problem.start)
+            if d_goal <= self.problem.goal_tolerance:
+                self.goal_links[0], self.goal_link_member[0] = 0.0, k_goal
+            elif self.settings.connect_start_to_goal:
+                # free straight lines to the members (one checker call); the nearest free one wins
+                free = self.primitives.motions_valid(self.problem.start[None, :], self.goals)
+                if free.any():
+                    to_goals = self.primitives.distances(self.goals, self.problem.start)
+                    k_goal = int(np.flatnonzero(free)[np.argmin(to_goals[free])])
+                    self.goal_links[0], self.goal_link_member[0] = float(to_goals[k_goal]), k_goal
+                else:
+                    self.try_connect_goal(0)
             else:
                 self.try_connect_goal(0)
             self._record(result, progress, start_time)
@@ -542,6 +616,8 @@ class RRTStar:
         if status is Status.EXACT_SOLUTION:
             result.path = self.best_path()
             result.cost = self.best_cost
+            result.goal_index = self.best_goal_index
+            result.goal_name = self.problem.goal_region.names[result.goal_index]
             result.progress.append((result.time, progress.iterations, self.best_cost))
         result.message = message or ("solved" if status is Status.EXACT_SOLUTION
                                      else f"no solution before the termination condition ({status.value})")
