@@ -212,7 +212,7 @@ def _cs460_module(folder: Optional[Path] = None):
         raise ProblemError("CS460 problems need the CS460 scripts of the source tree (concepts/cs460.py), "
                            "not found next to this installation")
     module = sys.modules.get("robot_3r_bench_cs460")
-    if module is None:
+    if module is None or Path(module.__file__) != path:  # loaded once per process, from this folder
         spec = importlib.util.spec_from_file_location("robot_3r_bench_cs460", path)
         module = importlib.util.module_from_spec(spec)
         # the CS460 scripts import their siblings (project_env): their folder is on the path while loading
