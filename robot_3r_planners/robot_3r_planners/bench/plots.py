@@ -151,10 +151,19 @@ def target_table(records: Sequence[dict], problems: Sequence[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: Fewer seeds than this and the plot draws every run instead of median and quartiles: with 2
+#: seeds the 'inverted_cdf' median is the better run, the quartiles are the two runs, and one
+#: unsolved seed removes the band; single runs say more.
+MIN_SEEDS_FOR_QUARTILES = 5
+
+
 def plot_cost_vs_time(records: Sequence[dict], problem: str, path, dpi: int = 80) -> Optional[Path]:
     """Median and quartiles of the best cost over time per planner (top), success rate over time (bottom).
 
-    Uses the runs of the largest time limit of the problem. Returns the file, or None without runs.
+    Uses the runs of the largest time limit of the problem; with fewer than
+    MIN_SEEDS_FOR_QUARTILES seeds each run is drawn as its own thin line instead. The time axis
+    reaches the slowest run, so that a run that overshoots the limit (PRM* finishes its batch)
+    shows as solved, as it does in the tables. Returns the file, or None without runs.
     """
     import matplotlib
 
@@ -167,7 +176,10 @@ def plot_cost_vs_time(records: Sequence[dict], problem: str, path, dpi: int = 80
     budget = max(r["time_limit"] for r in runs)
     runs = [r for r in runs if r["time_limit"] == budget]
     planners = list(OrderedDict.fromkeys(r["planner"] for r in runs))
-    times = np.geomspace(min(1e-3, budget / 100), budget, 160)
+    seeds = len(runs) // max(1, len(planners))
+    each_run = seeds < MIN_SEEDS_FOR_QUARTILES
+    end = max([budget] + [float(r["time"]) for r in runs if r.get("time")])
+    times = np.geomspace(min(1e-3, budget / 100), end, 160)
     figure, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.4), sharex=True,
                                          gridspec_kw={"height_ratios": [2.2, 1]})
     palette = plt.get_cmap("tab10")
@@ -182,8 +194,17 @@ def plot_cost_vs_time(records: Sequence[dict], problem: str, path, dpi: int = 80
         q1, q2, q3 = (np.quantile(costs, q, axis=0, method="inverted_cdf") for q in (0.25, 0.5, 0.75))
         style = "-" if planner.startswith("ours.") else ("--" if planner.endswith("/edge") else ":")
         colour = palette(bases.index(planner.split("/")[0]) % 10)
-        shown = np.isfinite(q2)
-        if shown.any():
+        if each_run:
+            solved_runs = [row for row in costs if np.isfinite(row).any()]
+            for k, row in enumerate(solved_runs):
+                shown = np.isfinite(row)
+                highest = max(highest, float(np.max(row[shown])))
+                top.plot(times[shown], row[shown], style, color=colour, linewidth=1.0, alpha=0.85,
+                         label=f"{planner} ({len(solved_runs)}/{len(mine)} solved)" if k == 0 else None)
+            if not solved_runs:
+                top.plot([], [], style, color=colour, label=f"{planner} (0/{len(mine)} solved)")
+        elif np.isfinite(q2).any():
+            shown = np.isfinite(q2)
             highest = max(highest, float(np.max(q2[shown])))
             top.plot(times[shown], q2[shown], style, color=colour, label=planner, linewidth=1.6)
             band = np.isfinite(q3)
@@ -197,8 +218,13 @@ def plot_cost_vs_time(records: Sequence[dict], problem: str, path, dpi: int = 80
         top.text(times[0], best_known, " best known", va="bottom", fontsize=7)
         if highest > 0:  # a far-off first path must not squash the interesting range
             top.set_ylim(0.98 * best_known, min(highest * 1.02, 1.6 * best_known))
-    top.set_ylabel("best cost (rad), median & IQR")
-    top.set_title(f"{problem}: {len(runs) // max(1, len(planners))} seeds, time limit {budget:g} s\n"
+    if end > budget:
+        for axes in (top, bottom):
+            axes.axvline(budget, color="black", linewidth=0.8, alpha=0.4)
+        bottom.text(budget, 50, " time limit", fontsize=7, alpha=0.7)
+    top.set_ylabel("best cost (rad), each run" if each_run else "best cost (rad), median & IQR")
+    spread = (f"{seeds} seeds: each run drawn (too few seeds for quartiles)" if each_run else f"{seeds} seeds")
+    top.set_title(f"{problem}: {spread}, time limit {budget:g} s\n"
                   "solid: ours; dashed: OMPL + our batched edge check; dotted: OMPL + our per-state check",
                   fontsize=8)
     top.grid(True, alpha=0.3)
