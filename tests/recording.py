@@ -13,7 +13,11 @@ assert on what was actually published::
         messages = rec.stop()                    # SIGINT, file closed; {topic: [Recorded]}
         assert messages["/joint_states"][-1].msg.position == ...
 
-:func:`read_mcap` decodes any file with mcap_ros2 (the reader Foxglove's libraries use).
+:func:`read_mcap` decodes any file with mcap_ros2. Every recording the suite writes is also read
+by two readers that share nothing with our writer (:func:`check_recordings`): the TypeScript stack
+Foxglove's viewers are built on, and rosbags. ``Recording.stop()`` checks its file, and after each
+test every closed robot_3r_record file left in the test's ``tmp_path`` (scripts/demo's) is
+checked too; a failure there shows up as an error in the test's teardown.
 """
 from __future__ import annotations
 
@@ -48,6 +52,62 @@ def read_mcap(path) -> dict[str, list[Recorded]]:
             out.setdefault(channel.topic, []).append(
                 Recorded(message.log_time, decoded, schema.name))
     return out
+
+
+def check_recordings(paths) -> None:
+    """Assert that Foxglove's TypeScript stack and rosbags decode every message of each file.
+
+    The TypeScript reader is left out (silently) only where ``node`` is not installed at all;
+    with node present, missing npm packages are a failure that says to run scripts/bootstrap.
+    """
+    import shutil
+
+    from robot_3r_sim.mcap_check import read_with_rosbags, read_with_typescript
+
+    paths = [pathlib.Path(p) for p in paths]
+    if not paths:
+        return
+    results = [read_with_rosbags(p) for p in paths]
+    if shutil.which("node") is not None:
+        for path, ts in zip(paths, read_with_typescript(paths)):
+            assert ts.available, f"TypeScript reader: {ts.fatal}"
+            results.append(ts)
+    for result in results:
+        assert result.ok, f"{result.name} cannot read every message: {result.first_error}"
+
+
+def closed_recording(path) -> bool:
+    """True for a file robot_3r_record wrote and closed (its Header names the library and the
+    file ends with the MCAP magic); False for the broken files tests make on purpose."""
+    import struct
+
+    magic = b"\x89MCAP0\r\n"
+    try:
+        with open(path, "rb") as f:
+            head = f.read(64)
+            f.seek(0, 2)
+            if f.tell() < 2 * len(magic):
+                return False
+            f.seek(-len(magic), 2)
+            tail = f.read()
+    except OSError:
+        return False
+    if head[:8] != magic or tail != magic or head[8] != 0x01:
+        return False
+    profile_len, = struct.unpack_from("<I", head, 17)
+    start = 21 + profile_len + 4
+    return head[start:start + len(b"robot_3r_record")] == b"robot_3r_record"
+
+
+@pytest.fixture(autouse=True)
+def _recordings_in_tmp_path_are_readable(request):
+    """After each test that used ``tmp_path``, read its closed recordings with both readers."""
+    if "tmp_path" not in request.fixturenames:
+        yield
+        return
+    tmp = request.getfixturevalue("tmp_path")  # now, so that it is torn down after this check
+    yield
+    check_recordings(sorted(p for p in tmp.rglob("*.mcap") if closed_recording(p)))
 
 
 def mcap_channels(path) -> dict[str, dict]:
@@ -92,6 +152,7 @@ class Recording:
             assert code == 0, f"robot_3r_record exited with {code}:\n{self.process.output}"
             self.process.wait_for(r"^Wrote \d+ messages", timeout=5)
             self.messages = read_mcap(self.path)
+            check_recordings([self.path])
         return self.messages
 
 

@@ -88,7 +88,10 @@ def to_plain(value):
     if hasattr(value, "get_fields_and_field_types"):  # an rclpy message
         return {name: to_plain(getattr(value, name)) for name in value.get_fields_and_field_types()}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):  # a rosbags message
-        return {f.name: to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        # Its dataclass also lists __msgtype__ and the constants (UPPER_CASE: ROS field names
+        # are lower case, constants upper case).
+        return {f.name: to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)
+                if not f.name.startswith("__") and not f.name.isupper()}
     if isinstance(value, dict):
         return {k: to_plain(v) for k, v in value.items()}
     if isinstance(value, (bytes, bytearray)):
