@@ -128,6 +128,21 @@ def test_a_free_straight_line_to_any_member_is_taken_at_once():
     assert result.cost_first_solution == pytest.approx(2.0) and result.iterations == 50
 
 
+@pytest.mark.parametrize("planner_class", [RRT, RRTStar, InformedRRTStar])
+def test_a_vertex_connects_to_the_next_member_when_the_nearest_is_blocked(planner_class):
+    # start (0, 0); member "behind" (0.5, 0) sits behind a small box, member "open" (0, 0.6) not;
+    # both are within goal_connect_dist of the start, so step 7 (RRT: step 5) on the start vertex
+    # alone, with no iteration, must find the second one
+    space = euclidean_space([-1, -1], [1, 1])
+    primitives = make_primitives(space, valid_batch=box_checker([[0.2, -0.2]], [[0.3, 0.2]], 0.01), resolution=0.02)
+    region = GoalRegion([[0.5, 0.0], [0.0, 0.6]], ("behind", "open"))
+    problem = PlanningProblem.with_goal_region([0.0, 0.0], region, space.lower, space.upper)
+    planner = planner_class(problem, primitives, rng=0, connect_start_to_goal=False, goal_connect_dist=1.0)
+    result = planner.solve(iteration_limit(0))
+    assert result.solved and result.iterations == 0
+    assert result.goal_name == "open" and result.cost == pytest.approx(0.6)
+
+
 def test_rrt_stops_at_the_first_member_it_reaches():
     problem, primitives = wall_world()
     planner = RRT(problem, primitives, rng=1, connect_start_to_goal=False, goal_sample_rate=0.2)
