@@ -9,11 +9,13 @@ module imports nothing heavy; the console scripts point at it and it
    ends the process at once (nothing is open yet): exit status 0 for a ROS node, 130 for a tool;
 2. runs the module's ``main()``. A signal now raises ``KeyboardInterrupt`` in the main thread, the
    program's usual Ctrl+C path; if it escapes ``main`` the guard turns it into the same status.
-   Two exceptions: a ROS node that has no rclpy context yet has nothing to clean up and ends at
-   once; and a signal that arrives while a module is being imported is held back until that
-   import is done (libraries such as trimesh wrap their optional imports in
-   ``except BaseException``, which swallowed the Ctrl+C: the stack then started anyway). A ROS
-   program takes over with :func:`stop_on_signals` *before* ``rclpy.init`` (see there);
+   Not while a module is being imported, though: libraries such as trimesh wrap their optional
+   imports in ``except BaseException``, which swallowed the Ctrl+C (the stack then started
+   anyway). A signal during an import ends the process at once if it has no child processes
+   (nothing outside it to stop; that is always the case during start-up), and is otherwise
+   held back until the import is done. A ROS node without an rclpy context yet has nothing to
+   clean up either and ends at once. A ROS program takes over with :func:`stop_on_signals`
+   *before* ``rclpy.init`` (see there);
 3. after ``main`` returns, a signal ends the process at once with ``main``'s status (nothing is
    left to do but interpreter finalization).
 
@@ -87,6 +89,18 @@ def _has_ros_context() -> bool:
     return context is not None and getattr(context, "handle", None) is not None
 
 
+def _has_children() -> bool:
+    """Whether this process has child processes (Linux /proc; True when it cannot tell)."""
+    try:
+        for task in os.listdir("/proc/self/task"):
+            with open(f"/proc/self/task/{task}/children") as f:
+                if f.read().strip():
+                    return True
+    except OSError:
+        return True
+    return False
+
+
 def _redeliver(signum: int) -> None:
     """Re-send a held signal to the main thread until it is acted on (see ``_on_signal``)."""
     main = threading.main_thread().ident
@@ -106,6 +120,8 @@ def _on_signal(signum, frame):
         if _state["node"] and not _has_ros_context():
             exit_now(_state["status"])  # a ROS node before rclpy.init: nothing to clean up
         if _importing(frame):
+            if not _has_children():
+                exit_now(_state["status"])  # nothing outside this process to stop or wait for
             if phase == _RUNNING:
                 _state["phase"] = _HELD
                 threading.Thread(target=_redeliver, args=(signum,), daemon=True,
@@ -121,6 +137,18 @@ def _on_signal(signum, frame):
 def _install(handler) -> None:
     for sig in SIGNALS:
         signal.signal(sig, handler)
+
+
+def _forget_in_child() -> None:
+    """A forked child (a multiprocessing pool worker) is not the guarded program: Python's own
+    handling again (SIGINT raises KeyboardInterrupt, SIGTERM ends it), as without the guard."""
+    _state["phase"] = _DONE
+    for sig, default in ((signal.SIGINT, signal.default_int_handler), (signal.SIGTERM, signal.SIG_DFL)):
+        if signal.getsignal(sig) is _on_signal:
+            signal.signal(sig, default)
+
+
+os.register_at_fork(after_in_child=_forget_in_child)
 
 
 def stop_on_signals() -> threading.Event:

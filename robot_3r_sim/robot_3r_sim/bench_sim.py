@@ -83,8 +83,7 @@ def main(args=None) -> int:
 
     exe = os.path.join(os.path.dirname(sys.executable), "robot_3r_sim")
     argv = [exe] if os.path.exists(exe) else [sys.executable, "-P", "-m", "robot_3r_sim.sim_node"]
-    sim = subprocess.Popen(argv + ["--ros-args", "-p", f"publish_rate:={opts.rate}"],
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sim = None
     lines: list[str] = []
     ready = threading.Event()
 
@@ -94,8 +93,10 @@ def main(args=None) -> int:
             if "robot_3r_sim ready" in line:
                 ready.set()
 
-    threading.Thread(target=read, daemon=True).start()
-    rclpy.init()
+    # No rclpy signal handlers: Ctrl+C/SIGTERM is then a plain KeyboardInterrupt (from the start-up
+    # guard), not a context shut down under Node() or the spin thread (an RCLError traceback).
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node("bench_sim_client")
     stamps, arrivals = [], []
     lock = threading.Lock()
@@ -115,6 +116,10 @@ def main(args=None) -> int:
     spin = threading.Thread(target=executor.spin, daemon=True)
     spin.start()
     try:
+        # Started inside the try, so that the finally below stops it whenever Ctrl+C comes.
+        sim = subprocess.Popen(argv + ["--ros-args", "-p", f"publish_rate:={opts.rate}"],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        threading.Thread(target=read, daemon=True).start()
         if not ready.wait(30):
             print("bench_sim: robot_3r_sim did not start:\n" + "\n".join(lines), file=sys.stderr)
             return 1
@@ -182,11 +187,12 @@ def main(args=None) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-        sim.send_signal(2)
-        try:
-            sim.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            sim.kill()
+        if sim is not None:
+            sim.send_signal(2)
+            try:
+                sim.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                sim.kill()
 
 
 if __name__ == "__main__":

@@ -1,0 +1,309 @@
+"""Ctrl+C and SIGTERM at any moment of start-up and shutdown (issue 13 item 7), and output into a
+closed pipe (issue 16 item 9), for every executable, as real processes.
+
+Each case starts an executable in a session of its own, waits until the start-up guard
+(robot_3r_description/startup.py) is in place, signals it after a seeded random delay and then
+checks: exit within a generous bound, the promised exit status, no traceback on stdout or stderr
+and no process of its session left behind (bringup, the demo, the benchmark pool and bench_sim
+start children).
+
+Moments are counted from the guard's installation, seen as SIGTERM turning up in the process's
+caught-signal mask (/proc/PID/status SigCgt; Python alone does not catch SIGTERM). Before that the
+interpreter itself is starting (exec, ``site`` and the venv's .pth hooks: tens of ms); a signal
+there is Python's business, not ours (see startup.py). A table of every case is written to
+artifacts/startup_signals.md.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import os
+import random
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rosutil import NodeProcess, executable  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+SEED = int(os.environ.get("ROBOT_3R_SIGNAL_SEED", "13"))  # the moments below come from it
+STOP_BOUND = 6.0   # s from the signal to the exit that the tests accept (target: under 2 s)
+PARALLEL = 3       # independent processes signalled at the same time
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SIGTERM_BIT = 1 << (signal.SIGTERM - 1)
+BAD_OUTPUT = ("Traceback", "Fatal Python error", "Exception ignored", "KeyboardInterrupt")
+
+
+@dataclass
+class Outcome:
+    name: str
+    moment: str
+    sig: int
+    rc: int | None = None
+    guard_after: float = float("nan")  # s from spawn to the guard's handlers
+    exit_after: float = float("nan")   # s from the (first) signal to the exit
+    exited_before_signal: bool = False
+    leftovers: list = field(default_factory=list)
+    output: str = ""
+
+
+def _guard_installed(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("SigCgt:"):
+                    return bool(int(line.split()[1], 16) & SIGTERM_BIT)
+    except OSError:
+        pass
+    return False
+
+
+def _session(sid: int) -> list[str]:
+    """'pid command' of every live process in session ``sid``."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                stat = f.read()
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()  # state ppid pgrp session ...
+        if int(fields[3]) == sid and fields[0] != "Z":
+            found.append(f"{entry} {stat[stat.index('(') + 1:stat.rindex(')')]}")
+    return found
+
+
+def interrupt(name: str, argv: list[str], delay: float, sig: int = signal.SIGINT,
+              after_line: str | None = None, again_after: float | None = None,
+              env: dict | None = None, cwd: str | None = None) -> Outcome:
+    """Start ``argv``, signal it ``delay`` s after its guard is in place (or after a line matching
+    ``after_line``), again ``again_after`` s later if given; wait for the exit."""
+    full_env = dict(os.environ, PYTHONUNBUFFERED="1", **(env or {}))
+    outcome = Outcome(name, f"{'after /' + after_line + '/ ' if after_line else ''}+{delay:.2f} s"
+                      + (f", again +{again_after:.2f} s" if again_after is not None else ""), sig)
+    spawned = time.monotonic()
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, env=full_env, cwd=cwd, text=True,
+                            start_new_session=True)
+    lines: list[str] = []
+    seen = threading.Event()
+
+    def read():
+        for line in proc.stdout:
+            lines.append(line.rstrip("\n"))
+            if after_line and re.search(after_line, line):
+                seen.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        deadline = time.monotonic() + 60
+        while not _guard_installed(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.001)
+        outcome.guard_after = time.monotonic() - spawned
+        if after_line:
+            seen.wait(120)
+        time.sleep(delay)
+        outcome.exited_before_signal = proc.poll() is not None
+        signalled = time.monotonic()
+        if not outcome.exited_before_signal:
+            proc.send_signal(sig)
+            if again_after is not None:
+                time.sleep(again_after)
+                if proc.poll() is None:
+                    proc.send_signal(sig)
+        try:
+            outcome.rc = proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            outcome.rc = None
+        outcome.exit_after = time.monotonic() - signalled
+        quiet = time.monotonic() + 5  # children stopping right after the parent is fine
+        while _session(proc.pid) and time.monotonic() < quiet:
+            time.sleep(0.05)
+        outcome.leftovers = _session(proc.pid)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        proc.wait()
+        reader.join(5)
+    outcome.output = "\n".join(lines)
+    return outcome
+
+
+def _problems(outcome: Outcome, allowed: set[int]) -> list[str]:
+    found = []
+    if outcome.rc is None:
+        found.append("did not exit within 60 s")
+    elif outcome.rc not in allowed and not outcome.exited_before_signal:
+        found.append(f"exit status {outcome.rc}, expected {sorted(allowed)}")
+    if outcome.exit_after > STOP_BOUND and not outcome.exited_before_signal:
+        found.append(f"exit {outcome.exit_after:.2f} s after the signal")
+    for word in BAD_OUTPUT:
+        if word in outcome.output:
+            found.append(f"{word!r} in the output")
+    if outcome.leftovers:
+        found.append(f"left behind: {outcome.leftovers}")
+    return found
+
+
+_TABLE: list[tuple[Outcome, list[str]]] = []
+
+
+def run_cases(cases, allowed_by_name: dict[str, set[int]]) -> list[Outcome]:
+    """Run the ``interrupt`` argument tuples ``cases``, PARALLEL at a time; assert every outcome."""
+    with concurrent.futures.ThreadPoolExecutor(PARALLEL) as pool:
+        outcomes = list(pool.map(lambda kw: interrupt(**kw), cases))
+    failures = []
+    for outcome in outcomes:
+        problems = _problems(outcome, allowed_by_name[outcome.name])
+        _TABLE.append((outcome, problems))
+        if problems:
+            failures.append(f"{outcome.name} {signal.Signals(outcome.sig).name} at "
+                            f"{outcome.moment}: {'; '.join(problems)}\n"
+                            + "\n".join(outcome.output.splitlines()[-15:]))
+    assert not failures, "\n\n".join(failures)
+    return outcomes
+
+
+@pytest.fixture(scope="module", autouse=True)
+def table(artifacts_dir):
+    yield
+    rows = ["| executable | signal | moment | guard after spawn (s) | exit after signal (s) "
+            "| status | result |", "|---|---|---|---|---|---|---|"]
+    for o, problems in _TABLE:
+        result = "; ".join(problems) if problems else (
+            "exited before the signal" if o.exited_before_signal else "ok")
+        rows.append(f"| {o.name} | {signal.Signals(o.sig).name} | {o.moment} | {o.guard_after:.2f} "
+                    f"| {o.exit_after:.2f} | {o.rc} | {result} |")
+    interrupted = [o for o, _ in _TABLE if not o.exited_before_signal]
+    if interrupted:
+        slowest = max(interrupted, key=lambda o: o.exit_after)
+        rows.append(f"\n{len(_TABLE)} cases, {sum(not p for _, p in _TABLE)} passed; slowest exit "
+                    f"{slowest.exit_after:.2f} s ({slowest.name}, {slowest.moment}); load "
+                    f"{os.getloadavg()[0]:.1f}")
+    (artifacts_dir / "startup_signals.md").write_text("\n".join(rows) + "\n")
+
+
+def _exe(name: str) -> list[str]:
+    return [os.path.join(ROOT, "scripts", name[len("scripts/"):])] if name.startswith("scripts/") \
+        else [executable(name)]
+
+
+# --- robot_3r_bringup: 20 SIGINT moments in 0-3 s, SIGTERM, and during the shutdown ---------------
+
+@pytest.mark.slow
+def test_bringup_stops_cleanly_whenever_ctrl_c_comes():
+    rng = random.Random(SEED)
+    bringup = _exe("robot_3r_bringup")
+    moments = [0.0, 0.05] + sorted(round(rng.uniform(0.0, 3.0), 2) for _ in range(18))
+    cases = [dict(name="robot_3r_bringup", argv=bringup, delay=t) for t in moments]
+    cases += [dict(name="robot_3r_bringup", argv=bringup, delay=round(rng.uniform(0.0, 3.0), 2),
+                   sig=signal.SIGTERM) for _ in range(3)]
+    ready = r"^robot_3r_bringup: running "
+    cases += [dict(name="robot_3r_bringup", argv=bringup, delay=0.0, sig=signal.SIGTERM,
+                   after_line=ready)]
+    # a second Ctrl+C while the first one's shutdown runs (a terminal and `ros2 launch` both send one)
+    cases += [dict(name="robot_3r_bringup", argv=bringup, delay=round(rng.uniform(0.0, 0.5), 2),
+                   after_line=ready, again_after=round(rng.uniform(0.0, 0.3), 2)) for _ in range(3)]
+    outcomes = run_cases(cases, {"robot_3r_bringup": {0}})
+    assert sum(not o.exited_before_signal for o in outcomes) == len(cases)
+    # The signals that came after start-up really stopped a running stack.
+    assert all("robot_3r_bringup: stopped" in o.output for o in outcomes[-4:])
+
+
+# --- every other executable: a few moments each, 0.05 s among them --------------------------------
+
+def _other_cases(tmp_path):
+    """(name, argv, statuses it may exit with when interrupted, extra cases after a line)."""
+    mcap_dir = tmp_path / "rec"
+    mcap_dir.mkdir()
+    not_mcap = tmp_path / "notes.mcap"
+    not_mcap.write_text("not an MCAP file\n" * 1000)
+    return [
+        # ROS nodes: "0 on success or Ctrl+C" (README)
+        ("robot_3r_sim", [], {0}, r"robot_3r_sim ready"),
+        ("simple_obstacle_publisher", [], {0}, r"Published \d+ obstacle markers"),
+        ("robot_geom_publisher", [], {0}, r"Publishing robot geometry"),
+        ("robot_3r_record", ["-o", str(mcap_dir / "run.mcap")], {0}, r"^Recording to "),
+        ("sampling_based_planner", [], {0}, None),
+        ("informed_rrts_planner", [], {0}, None),
+        # 1 = interrupted before the goal succeeded (via_point_node.py's exit status); 0 before
+        # its rclpy context exists (the guard: nothing started yet)
+        ("via_point_trajectory", [], {0, 1}, None),
+        # tools: 130 = 128 + SIGINT when interrupted
+        ("robot_3r_param", ["--timeout", "20", "list", "/no_such_node"], {130}, None),
+        ("robot_3r_render", [str(not_mcap)], {130}, None),
+        ("robot_3r_bench", ["--quick", "--no-progress", "--out", str(tmp_path / "bench")], {130},
+         r"^robot_3r_bench: \d+ runs"),
+        ("scripts/demo", ["--out", str(tmp_path / "demo"), "--no-animation"], {130},
+         r"^\[demo\] planning"),
+        ("scripts/bench_sim", ["--duration", "5", "--goals", "1"], {130}, None),
+    ]
+
+
+@pytest.mark.slow
+def test_every_executable_stops_cleanly_whenever_ctrl_c_comes(tmp_path):
+    rng = random.Random(SEED + 1)
+    cases, allowed = [], {}
+    for name, args, statuses, running_line in _other_cases(tmp_path):
+        allowed[name] = statuses
+        argv = _exe(name) + args
+        for delay in (0.05, round(rng.uniform(0.1, 1.0), 2), round(rng.uniform(1.0, 2.5), 2)):
+            cases.append(dict(name=name, argv=argv, delay=delay))
+        cases.append(dict(name=name, argv=argv, delay=round(rng.uniform(0.1, 2.5), 2),
+                          sig=signal.SIGTERM))
+        if running_line:  # once it really runs (children started, file open, pool busy)
+            cases.append(dict(name=name, argv=argv, delay=round(rng.uniform(0.0, 0.5), 2),
+                              after_line=running_line))
+    outcomes = run_cases(cases, allowed)
+    for name in allowed:  # every executable was really interrupted, not only finished early
+        assert any(o.name == name and not o.exited_before_signal for o in outcomes), name
+    # The recorder's file is complete after its Ctrl+C (it closes with a summary).
+    recorded = [o for o in outcomes if o.name == "robot_3r_record" and "Wrote " in o.output]
+    assert recorded, "no recorder case reached 'Wrote N messages'"
+
+
+# --- output into a closed pipe: quiet, status 141 (or 0 when everything fit before the reader left)
+
+def _pipe(command: str) -> subprocess.CompletedProcess:
+    """Run ``command`` in bash; stdout is the pipeline's, the last line the writer's status."""
+    return subprocess.run(["bash", "-c", command + '; echo "status=${PIPESTATUS[0]}"'],
+                          capture_output=True, text=True, timeout=180, cwd=ROOT,
+                          env=dict(os.environ, PYTHONUNBUFFERED="1"))
+
+
+def _status(result: subprocess.CompletedProcess) -> int:
+    return int(result.stdout.strip().splitlines()[-1].split("=")[1])
+
+
+@pytest.mark.slow
+def test_closed_pipe_ends_quietly():
+    param = executable("robot_3r_param")
+    with NodeProcess(["simple_obstacle_publisher"]) as node:
+        node.wait_for(r"Published \d+ obstacle markers", timeout=60)
+        head = _pipe(f"{param} list /simple_obstacle_publisher | head -1")
+        gone = _pipe(f"{param} list /simple_obstacle_publisher | true")  # reader gone before
+        dump = _pipe(f"{param} dump /simple_obstacle_publisher | head -c 10")
+    assert head.stdout.splitlines()[0] == "  is_dense", head.stdout
+    assert _status(head) in (0, 141) and _status(dump) in (0, 141)
+    assert _status(gone) == 141
+    for result in (head, gone, dump):
+        assert result.stderr == "", result.stderr
+    # Printing executables that do not need a running node (--help via print, --list).
+    for command in ("robot_3r_bench --list", "sampling_based_planner --help",
+                    "via_point_trajectory --help"):
+        name, _, args = command.partition(" ")
+        result = _pipe(f"{executable(name)} {args} | true")
+        assert _status(result) == 141 and result.stderr == "", (command, result.stderr)
