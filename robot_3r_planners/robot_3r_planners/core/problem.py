@@ -69,7 +69,7 @@ class GoalRegion:
     tolerance: float = 0.0
 
     def __post_init__(self):
-        states = np.asarray(self.states, dtype=float)
+        states = np.array(self.states, dtype=float)  # a copy: it is made read-only below
         if states.ndim == 1:
             states = states[None, :]
         if states.ndim != 2 or len(states) == 0 or states.shape[1] == 0:
