@@ -74,6 +74,17 @@ REJECTIONS = [
      "Non-finite velocity inf of joint joint1 at point #0."),
     ("out of limits", raw([point((0, 0, 0), 1), point((0, 0, 3.2), 2)]),
      "Position 3.2000 of joint joint3 at point #1 is outside the URDF limits [-3.14, 3.14]."),
+    ("negative time", raw([point((0, 0, 0), -0.5), point((0.1, 0, 0), 1)]),
+     "time_from_start of point #0 is negative (-0.5 s): times count from the trajectory start "
+     "and must be >= 0."),
+    ("first bad size wins", raw([point((0, 0, 0), 1, (0, 0, 0), (0, 0)), point((0, 0), 2)]),
+     "Mismatch between joint_names size (3) and accelerations (2) at point #0."),
+    ("first non-finite wins", raw([point((0, 0, 0), 1, (0, 0, math.nan)),
+                                   point((math.inf, 0, 0), 2, (0, 0, 0))]),
+     "Non-finite velocity nan of joint joint3 at point #0."),
+    ("non-finite in incoming order", raw([point((0, math.nan, math.inf), 1)],
+                                         names=("joint3", "joint1", "joint2")),
+     "Non-finite position nan of joint joint1 at point #0."),
 ]
 
 
@@ -213,6 +224,25 @@ def test_too_fast_is_rejected_with_joint_and_speed(limits):
         "Trajectory needs 3.000 rad/s on joint joint3 (at t = 0.500 s), above the URDF velocity "
         "limit 1.25 rad/s")
     ex.check_feasibility(plan, limits, ex.hold((0, 0, 0)), enforce_velocity_limits=False)
+
+
+@pytest.mark.parametrize("peak, accepted", [(1.25, True), (1.26, False)])
+def test_velocity_limit_boundary(peak, accepted, limits):
+    """A rest-to-rest cubic over T peaks at 1.5 Δ/T (at T/2): exactly at the URDF limit of
+    1.25 rad/s it is accepted, at 1.26 rad/s rejected with the speed in the message."""
+    duration = 1.2
+    delta = peak * duration / 1.5
+    plan = plan_for([point((0, 0, 0), 0, (0, 0, 0)), point((delta, 0, 0), duration, (0, 0, 0))],
+                    limits=limits)
+    assert plan.peak_speed()[1] == pytest.approx(peak, abs=1e-12)
+    if accepted:
+        ex.check_feasibility(plan, limits, ex.hold((0, 0, 0)))
+        return
+    with pytest.raises(ex.GoalRejected) as info:
+        ex.check_feasibility(plan, limits, ex.hold((0, 0, 0)))
+    assert str(info.value).startswith(
+        "Trajectory needs 1.260 rad/s on joint joint1 (at t = 0.600 s), above the URDF velocity "
+        "limit 1.25 rad/s")
 
 
 def test_blend_speed_counts(limits):
@@ -368,3 +398,46 @@ def test_random_trajectories_pass_through_their_points_continuously(seed, limits
     _, peak, _ = plan.peak_speed()
     assert speeds.max() <= peak + 1e-9
     assert speeds.max() >= peak - 2e-2  # the dense grid gets close to the exact maximum
+
+
+def test_long_trajectory_across_chunks_matches_scipy(limits):
+    """9 000 points (the vectorised set-up works in chunks of ex.CHUNK) with fields that change
+    from point to point: samples match scipy per segment degree, the exact peak speed and
+    position extremes match a dense sampling, and a late take-up reuses the prepared segments."""
+    assert 9000 > 2 * ex.CHUNK
+    rng = np.random.default_rng(7)
+    k = 9000
+    times = np.cumsum(rng.uniform(0.005, 0.02, k))
+    q = np.cumsum(rng.uniform(-0.002, 0.002, (k, 3)), axis=0)
+    v = rng.uniform(-0.1, 0.1, (k, 3))
+    a = rng.uniform(-0.5, 0.5, (k, 3))
+    fields = np.repeat(rng.integers(0, 3, k // 500), 500)  # runs of p, p+v, p+v+a points
+    v[-1] = 0.0
+    pts = [point(q[i], times[i], v[i] if fields[i] else (), a[i] if fields[i] == 2 else ())
+           for i in range(k)]
+    tr = ex.validate_trajectory(raw(pts), JOINTS, limits, 0)
+    times = tr.times  # whole nanoseconds, as the message carries them
+    plan = ex.SplineTrajectory(tr, 0, int(round(times[0] * S)), ex.hold(q[0]))  # at point 0
+    degrees, _ = tr.point_segments
+    expected_degrees = np.where((fields[:-1] > 0) & (fields[1:] > 0),
+                                np.where((fields[:-1] == 2) & (fields[1:] == 2), 5, 3), 1)
+    np.testing.assert_array_equal(degrees, expected_degrees)
+    checks = rng.uniform(times[0], times[-1], 150)
+    for t in checks:
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        d = expected_degrees[i]
+        cols = [q[i:i + 2]] + ([v[i:i + 2]] if d > 1 else []) + ([a[i:i + 2]] if d == 5 else [])
+        ref = [BPoly.from_derivatives(times[i:i + 2], np.stack(cols, -1)[:, j, :]) for j in range(3)]
+        sample = plan.sample(float(t))
+        np.testing.assert_allclose(sample.positions, [r(t) for r in ref], atol=1e-12)
+        np.testing.assert_allclose(sample.velocities, [r(t, 1) for r in ref], atol=1e-9)
+    samples = [plan.sample(float(t)) for t in np.linspace(times[0], times[-1] - 1e-9, 3001)]
+    speeds = np.abs(np.array([s.velocities for s in samples]))
+    _, peak, _ = plan.peak_speed()
+    assert speeds.max() <= peak + 1e-9
+    lo, hi = plan.position_extremes()
+    positions = np.array([s.positions for s in samples])
+    assert np.all(lo <= positions.min(axis=0) + 1e-12) and np.all(hi >= positions.max(axis=0) - 1e-12)
+    late = ex.SplineTrajectory(tr, 0, int(round(times[4000] * S)), ex.hold(q[4000]))
+    assert late.trajectory.point_segments is tr.point_segments
+    assert len(late.segments) == len(plan.segments) == k - 1

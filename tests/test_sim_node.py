@@ -279,6 +279,11 @@ def reject_cases(q):
     m["too fast"] = (stamped(q, [0, 0, 1.0], dt=0.5),
                      "Trajectory needs 3.000 rad/s on joint joint3 (at t = 0.250 s), above the "
                      "URDF velocity limit 1.25 rad/s")
+    m["just over the velocity limit"] = (stamped(q, [0, 1.26 * 1.2 / 1.5, 0], dt=1.2),
+                                         "Trajectory needs 1.260 rad/s on joint joint2 (at t = "
+                                         "0.600 s), above the URDF velocity limit 1.25 rad/s")
+    m["negative time"] = (trajectory_to_msg(JOINTS, [-0.5, 1.0], [q, q]),
+                          "time_from_start of point #0 is negative (-0.5 s)")
     m["jump"] = (trajectory_to_msg(JOINTS, [0.0, 1.0], [q + [0.5, 0, 0], q + [0.5, 0, 0]]),
                  "Trajectory starts 0.5000 rad away from the current position of joint joint1")
     m["ends in the past"] = (trajectory_to_msg(JOINTS, [1.0], [q], stamp_ns=5 * S),
@@ -294,6 +299,17 @@ def test_rejections_are_refused_with_logged_reason(case, client, sim):
     handle = client.send(msg)
     assert not handle.accepted
     sim.wait_for(r"Rejected goal: " + re.escape(reason), timeout=10, start=mark)
+
+
+def test_peak_exactly_at_the_velocity_limit_is_accepted(client):
+    """The boundary partner of "just over the velocity limit": a rest-to-rest cubic whose peak
+    1.5 Δ/T is exactly the URDF limit 1.25 rad/s runs to the end."""
+    q0 = current_q(client)
+    step = -1.0 if q0[1] > 0 else 1.0  # 1 rad in 1.2 s, away from the nearer limit
+    handle = client.send(stamped(q0, [0, step, 0], dt=1.2))
+    assert handle.accepted
+    assert result_of(handle).status == GoalStatus.STATUS_SUCCEEDED
+    np.testing.assert_allclose(client.wait_states(2)[-1].position, q0 + [0, step, 0], atol=1e-12)
 
 
 def test_preemption_aborts_the_running_goal(client, sim):

@@ -88,6 +88,32 @@ def test_heuristic_velocity_is_zero_where_a_joint_turns_round():
     np.testing.assert_allclose(velocities[:, 0], [0.0, 0.0, -1.0, 0.0])
 
 
+@pytest.mark.parametrize("durations", [[1.0, 1.0], [1.0, 0.25], [0.3, 2.0]])
+def test_heuristic_pauses_where_the_slope_changes_sign(durations):
+    """Points [0, 1, 0.5]: the slopes +1/T_0 and −0.5/T_1 have opposite signs, so the joint
+    pauses at the middle via point whatever the durations (their average would not be 0)."""
+    points = np.array([[0.0], [1.0], [0.5]])
+    velocities = heuristic_via_velocities(points, durations)
+    assert velocities[1, 0] == 0.0
+    np.testing.assert_array_equal(velocities[[0, 2], 0], [0.0, 0.0])
+    # The sampled trajectory stands still there too.
+    result = via_point_trajectory(points, duration=durations, points_per_segment=5, smooth="heuristic")
+    middle = result.via_indices[1]
+    assert result.samples.positions[middle, 0] == pytest.approx(1.0, abs=1e-12)
+    assert result.samples.velocities[middle, 0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_heuristic_averages_the_slopes_where_a_joint_keeps_going():
+    """Same sign: the average of the adjacent slopes Δ_i/T_i, per joint and with unequal
+    durations; in the same via point another joint that turns round pauses."""
+    points = np.array([[0.0, 0.0], [1.0, 1.0], [3.0, 0.5]])
+    velocities = heuristic_via_velocities(points, [1.0, 0.5])
+    # joint 0: slopes 1 and 4 -> 2.5; joint 1: slopes 1 and -1 -> 0
+    np.testing.assert_allclose(velocities[1], [2.5, 0.0], atol=1e-15)
+    # A joint that stands still on one side arrives at rest (no overshoot past the via point).
+    assert heuristic_via_velocities(np.array([[0.0], [1.0], [1.0]]), [1.0, 1.0])[1, 0] == 0.0
+
+
 def test_rest_to_rest_peak_formulas():
     v, a = rest_to_rest_peaks([0.6, -1.2], 2.0)
     np.testing.assert_allclose(v, [0.45, 0.9])

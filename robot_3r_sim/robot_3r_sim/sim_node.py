@@ -17,9 +17,21 @@ Threads: a MultiThreadedExecutor with a ReentrantCallbackGroup runs the timers a
 callbacks in parallel; all shared state is guarded by one lock, and only one goal is ever active.
 An execute callback does not loop or sleep: it waits on an event that the update timer sets when
 the goal ends.
+
+What keeps ``/joint_states`` on time whatever arrives (issue 13):
+
+- a goal is prepared (validated, interpolated, checked for feasibility) in its goal callback, on
+  an executor thread and outside the lock; the update only takes the prepared spline up, O(1);
+- preemption decides the old goal's end at once and never waits for its execute callback;
+- the action services keep :data:`ACTION_QUEUE_DEPTH` requests, so a burst of 100 goals is
+  answered, every one accepted or rejected with a logged reason;
+- ``max_trajectory_points`` bounds what one goal may ask for;
+- :func:`keep_update_path_responsive` sets the interpreter's GIL switch interval and garbage
+  collector so that a thread deserialising a huge goal cannot hold the update timer up.
 """
 from __future__ import annotations
 
+import gc
 import sys
 import threading
 from dataclasses import dataclass, field
@@ -31,6 +43,7 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, qos_profile_services_default
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
@@ -64,7 +77,17 @@ PARAMETERS = (
     ParamDoc("joint_states_depth", 10,
              "history depth of the reliable /joint_states publisher (read-only, 1..10000); raise it "
              "(e.g. 200) when recording on a busy machine so no sample is overwritten"),
+    ParamDoc("max_trajectory_points", 100_000,
+             "goals and topic trajectories with more points are rejected (1..10000000); "
+             "100 000 points take a few seconds to accept, most of it rclpy's deserialisation"),
 )
+
+#: history depth of the action's goal, result and cancel services: holds a burst of 100 goals
+#: with their result and cancel requests (rclpy's default of 10 answered 12-16 of 50 goals)
+ACTION_QUEUE_DEPTH = 256
+
+#: a goal this long is frozen out of the garbage collector's full collections once prepared
+LARGE_GOAL_POINTS = 10_000
 
 
 class SimConfigError(ValueError):
@@ -73,6 +96,33 @@ class SimConfigError(ValueError):
 
 #: most missed update ticks re-published after a stall (see KinematicArmSim._missed_samples)
 MAX_CATCH_UP_SAMPLES = 100
+
+#: GIL switch interval of a simulator process, s (CPython's default is 0.005)
+SWITCH_INTERVAL = 0.001
+#: young (generation 1) collections before an automatic full one (CPython's default is 10)
+FULL_COLLECTION_THRESHOLD = 10_000
+
+
+def keep_update_path_responsive() -> None:
+    """Process-wide interpreter settings that keep the update timer on time (issue 13).
+
+    The update timer shares the GIL with the threads that prepare goals, and two CPython defaults
+    let a big goal hold it up for far longer than one 10 ms period:
+
+    - a thread that wants the GIL waits up to the switch interval (5 ms) for a busy thread to let
+      go, several times per update (timer dispatch, the callback, the publish): 1 ms here;
+    - a full garbage collection walks every tracked object with the GIL held. rclpy turns a
+      100 000-point goal into about 300 000 Python objects, and while it did so about eight full
+      collections ran, the last ones 0.3-0.5 s long. Full collections now wait for 10 000 young
+      collections instead of 10, and what is alive at start-up is frozen out of them
+      (``gc.freeze``; so is each large goal once prepared, see ``_on_goal``). Young collections
+      stay as they are: they only walk recent objects. Acyclic garbage is freed by reference
+      counting as always; only reference cycles wait longer.
+    """
+    sys.setswitchinterval(SWITCH_INTERVAL)
+    young, middle, _ = gc.get_threshold()
+    gc.set_threshold(young, middle, FULL_COLLECTION_THRESHOLD)
+    gc.freeze()
 
 
 @dataclass
@@ -85,7 +135,7 @@ class _Goal:
     executing: bool = False
     outcome: ex.Outcome | None = None
     done: threading.Event = field(default_factory=threading.Event)      # outcome decided
-    finished: threading.Event = field(default_factory=threading.Event)  # result handed over
+    concluded: bool = False  # the outcome was handed to rclpy (succeed/abort/canceled)
     feedback: tuple | None = None  # (stamp_ns, t_ns, desired, actual, error)
 
 
@@ -107,7 +157,10 @@ class KinematicArmSim(Node):
         if bad:
             raise SimConfigError(f"initial_positions {initial.tolist()}: " + "; ".join(bad))
 
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # the state the update timer uses
+        # Serialises goal state changes (accept/preempt/conclude); the update timer never takes
+        # it, so the rclpy calls made under it (status publishing) never delay an update.
+        self._transitions = threading.Lock()
         self._state = ex.hold(initial)
         self._pending: ex.Trajectory | None = None  # waiting for take-up by the next update
         self._plan: ex.SplineTrajectory | None = None
@@ -132,14 +185,21 @@ class KinematicArmSim(Node):
                                                callback_group=MutuallyExclusiveCallbackGroup())
         self._monitor_timer = self.create_timer(1.0 / monitor_rate, self._publish_feedback,
                                                 callback_group=group)
+        services = QoSProfile(history=qos_profile_services_default.history,
+                              depth=ACTION_QUEUE_DEPTH,
+                              reliability=qos_profile_services_default.reliability,
+                              durability=qos_profile_services_default.durability)
         self._server = ActionServer(
             self, FollowJointTrajectory, action_name, execute_callback=self._execute,
             goal_callback=self._on_goal, handle_accepted_callback=self._on_accepted,
-            cancel_callback=self._on_cancel, callback_group=group)
+            cancel_callback=self._on_cancel, callback_group=group,
+            goal_service_qos_profile=services, result_service_qos_profile=services,
+            cancel_service_qos_profile=services)
         controller = action_name.rsplit("/", 1)[0] if "/" in action_name.strip("/") else ""
         topic = f"{controller}/joint_trajectory" if controller else "joint_trajectory"
         self._topic_sub = self.create_subscription(JointTrajectory, topic, self._on_topic, 10,
                                                    callback_group=group)
+        keep_update_path_responsive()
         self.get_logger().info(
             f"robot_3r_sim ready: /joint_states at {rate:g} Hz, action {action_name}, topic "
             f"{topic}, start {initial.tolist()}")
@@ -173,6 +233,8 @@ class KinematicArmSim(Node):
         declare("enforce_velocity_limits", True)
         declare("joint_states_depth", 10, read_only=True, integer_range=[
             IntegerRange(from_value=1, to_value=10000, step=1)])
+        declare("max_trajectory_points", 100_000, integer_range=[
+            IntegerRange(from_value=1, to_value=10_000_000, step=1)])
 
     def _default_tolerances(self) -> ex.Tolerances:
         p = self.get_parameter
@@ -185,7 +247,17 @@ class KinematicArmSim(Node):
 
     # ------------------------------------------------------------------ acceptance
     def _check(self, msg: JointTrajectory) -> ex.Trajectory:
-        """Validate a trajectory and check it against the arm's state now (GoalRejected)."""
+        """Validate a trajectory and check it against the arm's state now (GoalRejected).
+
+        Everything expensive happens here, on the calling executor thread and without the lock:
+        validation, the segments between the points (kept with the trajectory for take-up),
+        the feasibility check on the exact spline.
+        """
+        limit = self.get_parameter("max_trajectory_points").value
+        if len(msg.points) > limit:
+            raise ex.GoalRejected(
+                f"Trajectory has {len(msg.points)} points, more than max_trajectory_points "
+                f"({limit}); send it in parts or raise the parameter.")
         raw = conv.trajectory_from_msg(msg)
         now = self.get_clock().now().nanoseconds
         allow_moving_end = self.get_parameter("allow_nonzero_velocity_at_trajectory_end").value
@@ -221,10 +293,20 @@ class KinematicArmSim(Node):
             return GoalResponse.REJECT
         with self._lock:
             self._prepared[id(goal_request)] = prepared
+        if len(goal_request.trajectory.points) >= LARGE_GOAL_POINTS:
+            gc.freeze()  # its objects stay out of full collections (keep_update_path_responsive)
         self.get_logger().info("Accepted new action goal")
         return GoalResponse.ACCEPT
 
     def _on_accepted(self, goal_handle) -> None:
+        """Make an accepted goal the active one, preempting the previous one (JTC semantics).
+
+        JTC aborts the old goal ("Current goal preempted by new incoming action.") before the new
+        one becomes active, and replaces the trajectory outright. Here the old goal's outcome is
+        decided and its ABORTED state set at once, then the new goal is executed; nothing waits
+        for the old goal's execute callback, which only hands its result over (at once, its
+        outcome being decided). Goal state changes are serialised by ``_transitions``.
+        """
         with self._lock:
             prepared = self._prepared.pop(id(goal_handle.request), None)
         outcome = None
@@ -235,25 +317,28 @@ class KinematicArmSim(Node):
                 prepared = (None, None)
                 outcome = ex.Outcome("aborted", ex.INVALID_GOAL, str(exc))
         goal = _Goal(goal_handle, *prepared, outcome=outcome)
-        if outcome is not None:
-            goal.done.set()
+        key = bytes(goal_handle.goal_id.uuid)
+        with self._transitions:
+            preempted = None
             with self._lock:
-                self._goals[bytes(goal_handle.goal_id.uuid)] = goal
+                self._goals[key] = goal
+                if outcome is not None:
+                    goal.done.set()
+                elif self._active is not None and self._active.outcome is None:
+                    # The arm keeps moving along the old trajectory until the new one is taken
+                    # up at the next update, which then starts from the current state (JTC:
+                    # replaced outright, no deceleration for the old goal).
+                    preempted = self._active
+                    self._finish(preempted, ex.PREEMPTED)
+            if preempted is not None:
+                self.get_logger().warning(ex.PREEMPTED_STRING)
+                self._conclude(preempted)
             goal_handle.execute()
-            return
-        with self._lock:
-            old = self._active
-            self._active = goal
-            self._goals[bytes(goal_handle.goal_id.uuid)] = goal
-            if old is not None and old.outcome is None:
-                # The arm keeps moving along the old trajectory until the new one is taken up
-                # at the next update, which then starts from the current state (JTC: replaced
-                # outright, no deceleration for the old goal).
-                self._finish(old, ex.PREEMPTED)
-        if old is not None:
-            self.get_logger().warning(ex.PREEMPTED_STRING)
-            old.finished.wait(2.0)  # JTC delivers the preempted result before starting the new goal
-        goal_handle.execute()
+            if outcome is None:
+                with self._lock:
+                    self._active = goal
+                    goal.executing = True
+                    self._pending = goal.trajectory
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
         self.get_logger().info("Got request to cancel goal")
@@ -277,35 +362,45 @@ class KinematicArmSim(Node):
             self._active = None
         goal.done.set()
 
+    def _conclude(self, goal: _Goal) -> None:
+        """Hand a decided outcome to rclpy once: succeed/abort/canceled (``_transitions`` held)."""
+        if goal.concluded:
+            return
+        goal.concluded = True
+        outcome, handle = goal.outcome, goal.handle
+        try:
+            if outcome.status == "succeeded":
+                handle.succeed()
+                self.get_logger().info(ex.SUCCESS_STRING)
+            elif outcome.status == "canceled":
+                handle.canceled()
+                self.get_logger().info("Canceled goal: holding position")
+            else:
+                handle.abort()
+                if outcome.error_code != ex.INVALID_GOAL:
+                    self.get_logger().error(f"{outcome.error_string}: {outcome.detail}")
+        except Exception as exc:  # the action server is going away (shutdown)
+            self.get_logger().debug(f"Could not set the goal's final state: {exc}")
+
     def _execute(self, goal_handle):
+        """Wait until the goal's outcome is decided (update timer, preemption, shutdown), then
+        hand its result over."""
         key = bytes(goal_handle.goal_id.uuid)
         with self._lock:
             goal = self._goals[key]
-            if goal.outcome is None:
-                goal.executing = True
-                self._pending = goal.trajectory
         while not goal.done.wait(0.5):
             if self._closing:
                 with self._lock:
-                    self._finish(goal, ex.Outcome("aborted", ex.INVALID_GOAL,
-                                                  "Simulator shutting down."))
-        outcome = goal.outcome
+                    if goal.outcome is None:
+                        self._finish(goal, ex.Outcome("aborted", ex.INVALID_GOAL,
+                                                      "Simulator shutting down."))
+        with self._transitions:
+            self._conclude(goal)
         result = FollowJointTrajectory.Result()
-        result.error_code = outcome.error_code
-        result.error_string = outcome.error_string
-        if outcome.status == "succeeded":
-            goal_handle.succeed()
-            self.get_logger().info(ex.SUCCESS_STRING)
-        elif outcome.status == "canceled":
-            goal_handle.canceled()
-            self.get_logger().info("Canceled goal: holding position")
-        else:
-            goal_handle.abort()
-            if outcome.error_code != ex.INVALID_GOAL:
-                self.get_logger().error(f"{outcome.error_string}: {outcome.detail}")
+        result.error_code = goal.outcome.error_code
+        result.error_string = goal.outcome.error_string
         with self._lock:
             self._goals.pop(key, None)
-        goal.finished.set()
         return result
 
     def _update(self) -> None:

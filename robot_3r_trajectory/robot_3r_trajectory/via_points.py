@@ -168,8 +168,9 @@ def heuristic_via_velocities(via_points, durations) -> np.ndarray:
 
     With the average slopes s_i = Δ_i / T_i of the segments on either side of an interior via
     point: v = (s_{i−1} + s_i) / 2 when both slopes have the same sign, else 0 (the joint turns
-    round there, so it pauses). Rest at the first and last via point. Velocity is continuous,
-    acceleration is not.
+    round there, so it pauses). A zero slope on either side counts as a change of sign: the
+    joint that stands still on one side arrives or leaves at rest instead of overshooting.
+    Rest at the first and last via point. Velocity is continuous, acceleration is not.
     """
     points = as_via_points(via_points)
     h = _as_durations(durations, points.shape[0] - 1)
