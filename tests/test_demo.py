@@ -70,3 +70,15 @@ def test_demo_plans_executes_records_and_draws(repo_root, tmp_path):
     np.testing.assert_allclose(recording.end, [1.5093, 0.6072, 1.4052], atol=1e-6)  # arm_ready
     assert len(recording.obstacles) == 2
     assert Image.open(tmp_path / "demo.gif").n_frames == 20
+    # the timings come with the machine they were measured on
+    assert re.search(r"machine: +\d+ CPUs, 1-min load average [0-9.]+ before the run, [0-9.]+ after", out)
+    # the picture: a real title, the goal star on top of the arm, the planned line over the executed band
+    png = Image.open(tmp_path / "demo.png")
+    assert png.info["Title"] == ("robot_3r demo: Informed RRT* to [1.51, 0.61, 1.41] (sparse scene)\n"
+                                 f"path cost {cost:.3f} rad, {waypoints} waypoints, seed 42")
+    pixels = np.asarray(png.convert("RGB")).astype(int)
+
+    def share(rgb, tolerance):
+        return float(np.mean(np.all(np.abs(pixels - np.array(rgb)) <= tolerance, axis=2)))
+    assert share((255, 193, 7), 20) > 1e-4         # render.GOAL_COLOR
+    assert share((0x4A, 0x14, 0x8C), 15) > 2e-4    # render.PLANNED_COLOR

@@ -185,10 +185,28 @@ def _planner_summary(log: str) -> dict:
     return summary
 
 
+def machine_line(load_before: float | None) -> str:
+    """CPU count and load, printed with the timings: they depend on both (a loaded 2-core box plans
+    several times slower than a quiet one)."""
+    cpus = os.cpu_count() or 1
+    if load_before is None:  # os.getloadavg is missing on some platforms
+        return f"{cpus} CPUs"
+    return (f"{cpus} CPUs, 1-min load average {load_before:.2f} before the run, "
+            f"{os.getloadavg()[0]:.2f} after")
+
+
+def _load_average() -> float | None:
+    try:
+        return os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return None
+
+
 def run_demo(args, goal: np.ndarray | None) -> int:
     from robot_3r_description.model import load_robot
 
     began = time.monotonic()
+    load_before = _load_average()
     deadline = began + args.timeout
     robot = load_robot()
     if goal is None:
@@ -265,8 +283,10 @@ def run_demo(args, goal: np.ndarray | None) -> int:
 
     from robot_3r_sim import render
     recording = render.load_recording(mcap_path)
-    written = [render.render_png(recording, robot, out / "demo.png",
-                                 title=f"robot_3r demo: Informed RRT* to {np.round(goal, 2).tolist()} ({scene})")]
+    title = f"robot_3r demo: Informed RRT* to {np.round(goal, 2).tolist()} ({scene} scene)"
+    if "cost" in planner_info and "waypoints" in planner_info:
+        title += f"\npath cost {planner_info['cost']:.3f} rad, {planner_info['waypoints']} waypoints, seed {args.seed}"
+    written = [render.render_png(recording, robot, out / "demo.png", title=title)]
     if not args.no_animation:
         written += render.render_animation(recording, robot, out, "demo", fps=args.fps,
                                            max_frames=args.max_frames)
@@ -292,6 +312,7 @@ def run_demo(args, goal: np.ndarray | None) -> int:
         print(f"  wrote             {os.path.relpath(path)}")
     print(f"  wall time:        {time.monotonic() - began:.1f} s "
           f"(stack {executed_at - began:.1f} s, drawing {time.monotonic() - executed_at:.1f} s)")
+    print(f"  machine:          {machine_line(load_before)}")
     return EXIT_OK if via_code == 0 else EXIT_FAILED
 
 
