@@ -76,6 +76,11 @@ def test_lab_parameters_and_defaults_of_both_nodes():
     assert sampling["connect_start_to_goal"].default is False
     assert informed["connect_start_to_goal"].default is False
     assert "connect_start_to_goal" in pp.PLANNING_PARAMETERS
+    # the lab is bound by iterations only: no wall-clock limit unless the user sets one
+    assert sampling["planning_time"].default == 0.0 and informed["planning_time"].default == 0.0
+    # after success a node keeps running and holds its latched path unless told to exit
+    assert sampling["exit_after_plan"].default is False and informed["exit_after_plan"].default is False
+    assert "exit_after_plan" not in pp.PLANNING_PARAMETERS
 
 
 @pytest.mark.parametrize("algorithm, informed", [("rrt_star", False), ("rrt", False), ("rrt_star", True)])

@@ -326,6 +326,7 @@ def test_colliding_goal_prints_lab_lines_and_exits_1(world):
     positions = [lines.index(text) for text in expected]
     assert positions == sorted(positions)
     assert "link3 is 0.020 m inside obstacle 1" in lines  # the checker says why
+    assert "default goal" not in lines  # the user chose this goal
     assert "Traceback" not in lines
 
 

@@ -2,7 +2,8 @@
 
 Both nodes (``sampling_based_planner`` and the Informed RRT* node ``informed_rrt_star``) declare the
 parameter set of the ENEE467 lab-5 planners with the lab's names and defaults, and a few additions
-(``planning_time``, ``connect_start_to_goal``, ``velocity_scaling``, ``input_timeout`` and, on
+(``planning_time``, ``connect_start_to_goal``, ``velocity_scaling``, ``exit_after_plan``,
+``input_timeout`` and, on
 the informed node, the alias ``use_goal_sampling`` that the manual's Exercise 1 command passes).
 Every parameter carries a ``ParameterDescriptor`` with a description (``ros2 param describe``
 prints it) and a range where one applies; rclpy enforces the ranges on every set.
@@ -48,6 +49,7 @@ __all__ = [
     "declare_planner_parameters",
     "default_params",
     "unknown_overrides",
+    "overridden_names",
     "read_planner_params",
     "validate_parameter_change",
     "format_vector",
@@ -175,8 +177,8 @@ _SPECS: tuple[ParamSpec, ...] = (
         low=0.001, high=1.0),
     ParamSpec(
         "rrts_max_iter", 300,
-        "Maximum number of RRT* iterations (samples drawn) per planning attempt. Planning also "
-        "stops when planning_time runs out.",
+        "Maximum number of RRT* iterations (samples drawn) per planning attempt. With "
+        "planning_time > 0 an attempt also stops when that time runs out.",
         low=1, high=10_000_000),
     ParamSpec(
         "rrts_connect_circle_dist", 20,
@@ -186,7 +188,7 @@ _SPECS: tuple[ParamSpec, ...] = (
         constraints="Must exceed 2 (1 + 1/d)^(1/d) = 2.20 for d = 3, the lab's assertion."),
     ParamSpec(
         "rrts_search_until_max_iter", False,
-        "Keep iterating after the first path is found, until rrts_max_iter or planning_time, "
+        "Keep iterating after the first path is found, until rrts_max_iter (or planning_time), "
         "rewiring the tree to shorten the path. When false an attempt returns its first path.",
         informed_default=True),
     ParamSpec(
@@ -262,9 +264,11 @@ _SPECS: tuple[ParamSpec, ...] = (
         "Status written by the planner: 'start' or 'goal' when that configuration was in "
         "collision in the last plan, '' otherwise. Values set from outside are overwritten."),
     ParamSpec(
-        "planning_time", 5.0,
-        "Wall-clock limit (seconds) of one planning attempt; the attempt also ends at "
-        "rrts_max_iter iterations. 0 means no time limit.",
+        "planning_time", 0.0,
+        "Wall-clock limit (seconds) of one planning attempt, on top of rrts_max_iter. 0 (the "
+        "default) means no time limit: an attempt runs exactly rrts_max_iter iterations, so a "
+        "seed gives the same path on any machine, however loaded. A limit > 0 makes the result "
+        "depend on the machine's speed.",
         low=0.0, high=3600.0),
     ParamSpec(
         "connect_start_to_goal", False,
@@ -279,6 +283,13 @@ _SPECS: tuple[ParamSpec, ...] = (
         "Fraction of the URDF joint velocity limit (1.25 rad/s) used to time the published "
         "JointTrajectory: each segment lasts as long as its slowest joint needs.",
         low=0.01, high=1.0),
+    ParamSpec(
+        "exit_after_plan", False,
+        "false (a ROS node's usual behaviour): after a successful plan keep running, holding the "
+        "latched path and markers for late subscribers, until Ctrl+C. true: exit with code 0 once "
+        "every subscription matched at that moment has acknowledged the latched path (at most "
+        "5 s after publishing); a subscriber that starts after the exit gets nothing, so start "
+        "the consumers (via_point_trajectory, a recorder) first."),
     ParamSpec(
         "input_timeout", 5.0,
         "Seconds to wait for /joint_states and /obstacle_markers before logging which one is "
@@ -357,6 +368,7 @@ class PlannerParams:
     planning_time: float
     connect_start_to_goal: bool
     velocity_scaling: float
+    exit_after_plan: bool
     input_timeout: float
     goal_config: tuple[float, float, float]
 
@@ -510,6 +522,12 @@ def check_value(spec: ParamSpec, value: Any, lower: Sequence[float],
 def _overrides(node) -> Mapping[str, Parameter]:
     """Values given with ``--ros-args -p`` or a params file (rclpy keeps them on the node)."""
     return getattr(node, "_parameter_overrides", {}) or {}
+
+
+def overridden_names(node) -> set[str]:
+    """Names given with ``--ros-args -p`` or a params file (e.g. to tell a default goal from a
+    chosen one)."""
+    return set(_overrides(node))
 
 
 def unknown_overrides(node) -> list[str]:

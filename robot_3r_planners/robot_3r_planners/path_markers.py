@@ -80,9 +80,12 @@ def waypoint_colors(index: int, count: int, link_names: Sequence[str]) -> list[t
     return colors
 
 
-def clear_markers(frame_id: str = "base_link") -> Marker:
-    """A DELETEALL marker (removes what this topic drew before)."""
-    return Marker(header=Header(frame_id=frame_id), action=Marker.DELETEALL)
+def clear_markers(frame_id: str = "base_link", stamp=None) -> Marker:
+    """A DELETEALL marker (removes what this topic drew before), stamped like its array."""
+    header = Header(frame_id=frame_id)
+    if stamp is not None:
+        header.stamp = stamp
+    return Marker(header=header, action=Marker.DELETEALL)
 
 
 def planned_jsp_path_markers(robot, path: np.ndarray, frame_id: str = "base_link",
@@ -93,7 +96,7 @@ def planned_jsp_path_markers(robot, path: np.ndarray, frame_id: str = "base_link
     robot_link_markers`, posed by forward kinematics) in namespace ``path_wp_<k>``, recoloured.
     """
     path = np.atleast_2d(np.asarray(path, dtype=float))
-    array = MarkerArray(markers=[clear_markers(frame_id)])
+    array = MarkerArray(markers=[clear_markers(frame_id, stamp)])
     names = [box.link for box in robot.link_boxes]
     for k, q in enumerate(path):
         boxes = robot_link_markers(robot, q, frame_id, stamp, ns=f"path_wp_{k}")
@@ -116,4 +119,4 @@ def ee_path_marker(points: np.ndarray, color: Sequence[float] = RRT_STAR_EE_COLO
     marker.color = _rgba(color)
     marker.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
                      for p in np.asarray(points, dtype=float)]
-    return MarkerArray(markers=[clear_markers(frame_id), marker])
+    return MarkerArray(markers=[clear_markers(frame_id, stamp), marker])

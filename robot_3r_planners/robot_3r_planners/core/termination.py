@@ -12,10 +12,19 @@ Example::
 
     stop = any_of(iteration_limit(300), time_limit(1.0))
     result = planner.solve(stop)
+
+A planner running in a worker thread is stopped from another thread with a :class:`CancelFlag`
+(OMPL's ``PlannerTerminationCondition::terminate()``): the ROS planner nodes plan that way, so Ctrl+C
+or a new request ends the running search within one iteration::
+
+    cancel = cancel_flag()
+    worker = threading.Thread(target=planner.solve, args=(iteration_limit(300) | cancel,))
+    worker.start(); ...; cancel.cancel(); worker.join()
 """
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 from typing import Callable, Optional
@@ -28,6 +37,8 @@ __all__ = [
     "cost_threshold",
     "exact_solution",
     "never",
+    "CancelFlag",
+    "cancel_flag",
     "any_of",
     "all_of",
     "as_termination",
@@ -131,6 +142,36 @@ def exact_solution() -> Termination:
 def never() -> Termination:
     """Never stop by itself; only useful combined with other conditions."""
     return _Function(lambda p: False, "never()")
+
+
+class CancelFlag(Termination):
+    """Stop once :meth:`cancel` has been called, from any thread.
+
+    The flag is a :class:`threading.Event`, so setting it in one thread and reading it in the
+    planner's thread needs no further locking. Once set it stays set: a cancelled search is over
+    (a new search gets a new flag).
+    """
+
+    description = "cancel_flag()"
+
+    def __init__(self):
+        self._event = threading.Event()
+
+    def cancel(self) -> None:
+        """Ask the planner to stop at its next termination check."""
+        self._event.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._event.is_set()
+
+    def __call__(self) -> bool:
+        return self._event.is_set()
+
+
+def cancel_flag() -> CancelFlag:
+    """A condition another thread can trip with ``.cancel()`` (OMPL ``ptc.terminate()``)."""
+    return CancelFlag()
 
 
 class _Combination(Termination):

@@ -67,7 +67,8 @@ class InformedRRTStarPlanner(PlannerNode):
         informed = session.planner.informed
         if session.first is result:
             log.info(f"Found a path on attempt {session.attempt}!")
-            log.info(f"Informed sampling initialized: c_min={informed.c_min:.3f}, b={informed.b}")
+            log.info(f"Informed sampling initialized: c_min={informed.c_min:.3f}, "
+                     f"b={informed.b:.3f}")
         elif improved:
             previous = session.results[-2].cost if len(session.results) > 1 else result.cost
             if f"{previous:.3f}" != f"{result.cost:.3f}":  # gains below the printed precision
@@ -92,10 +93,12 @@ class InformedRRTStarPlanner(PlannerNode):
             log.info(f"  [{i}] {format_vector(q, 3)}")
         log.info(RULE)
         log.info(f"Publishing final path with {len(final.path)} waypoints")
-        self.publish_path(final.path)
+        self.publish_path(final.path, session.best_stamp)
 
-    def on_stop_for_failure(self) -> None:
-        self.get_logger().error("Scheduling node shutdown due to repeated planning failures.")
+    def on_stop_for_failure(self, session: PlanSession, permanent: bool) -> None:
+        """The lab's closing line, said only when it is true (several attempts failed)."""
+        if not permanent and session.attempt > 1:
+            self.get_logger().error("Scheduling node shutdown due to repeated planning failures.")
 
 
 def main(args=None) -> int:

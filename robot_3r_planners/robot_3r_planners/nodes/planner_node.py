@@ -15,9 +15,19 @@ Data flow, one way::
         planned_jsp_path_markers, ee_path_marker (MarkerArray)   all latched (transient_local)
 
 Planning starts as soon as both inputs have arrived; while one is missing the node says which,
-every ``input_timeout`` seconds, and keeps waiting. A change of a planning parameter at run time
-(``goal_config``, ``rrts_*``, ...) starts a new plan from the current joint state. Each attempt runs
-inside one timer callback, so parameter services are answered between attempts.
+every ``input_timeout`` seconds, and keeps waiting. Each attempt's ``solve()`` runs in a worker
+thread (:class:`PlanJob`), so the executor thread stays free while it plans: parameter services
+answer, a change of a planning parameter (``goal_config``, ``rrts_*``, ...) cancels the running
+attempt and starts a new plan from the current joint state, and Ctrl+C stops the search at its next
+iteration (a :class:`~robot_3r_planners.core.termination.CancelFlag` in the termination condition)
+and exits 0. Everything that touches ROS (logging the lab's lines, publishing) happens on the
+executor thread; the worker only computes.
+
+An attempt is bound by ``rrts_max_iter`` iterations, and by wall-clock time only when the user sets
+``planning_time`` > 0: the lab's results then depend on the seed alone, never on the machine's load.
+
+After success the node keeps running and holds the latched path (``exit_after_plan:=true``: exit 0
+once the matched subscribers acknowledged it).
 
 Log lines reproduce the lab's (lab5_facts.md §4.5/§4.6), e.g. ``Found a path on attempt 1!``,
 ``Waypoint: [0. 0. 0.]``, ``Num waypoints: 20``, ``Path cost: 3.827``,
@@ -27,15 +37,20 @@ Log lines reproduce the lab's (lab5_facts.md §4.5/§4.6), e.g. ``Found a path o
 from __future__ import annotations
 
 import math
+import os
+import signal
 import sys
 import textwrap
+import threading
+import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 import rclpy
+from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
@@ -53,7 +68,8 @@ from robot_3r_planners.core.problem import PlanningProblem
 from robot_3r_planners.core.result import PlanResult
 from robot_3r_planners.core.rrt import RRT, RRTSettings
 from robot_3r_planners.core.rrt_star import InformedRRTStar, RRTStar, RRTStarSettings
-from robot_3r_planners.core.termination import any_of, iteration_limit, time_limit
+from robot_3r_planners.core.termination import (CancelFlag, Termination, any_of, cancel_flag,
+                                                 iteration_limit, time_limit)
 from robot_3r_planners.params import ParameterError, PlannerParams, format_vector
 
 __all__ = [
@@ -62,6 +78,7 @@ __all__ = [
     "SAMPLING_VARIANT",
     "INFORMED_VARIANT",
     "PlannerNode",
+    "PlanJob",
     "explain_no_path",
     "rrt_star_settings",
     "make_sampling_planner",
@@ -86,6 +103,20 @@ EE_PATH_STEP = 0.02
 #: which RViz displays with the default volatile durability need).
 TICK_PERIOD = 0.05
 MARKER_PERIOD = 1.0
+#: exit_after_plan: stay at least this long after publishing (a subscriber that is still being
+#: discovered gets matched, and then served the latched messages), and at most EXIT_ACK_TIMEOUT s
+#: waiting for every matched subscription to acknowledge them (reliable QoS).
+EXIT_LINGER_MIN = 1.0
+EXIT_ACK_TIMEOUT = 5.0
+#: How long Ctrl+C waits for the worker to leave solve() (one iteration takes milliseconds).
+CANCEL_JOIN_TIMEOUT = 1.0
+#: Longest time (s) the executor waits in one spin: how soon a Ctrl+C is seen at the latest.
+SPIN_TIMEOUT = 0.1
+
+#: TEST HOOK, not a user setting: seconds of sleep added to every batched call of the collision
+#: checker (``valid`` / ``valid_two``), to reproduce a slow or heavily loaded machine in tests
+#: (tests/test_planner_node_lifecycle.py). The real checker still does all its work, only later.
+TEST_CHECK_DELAY_ENV = "ROBOT_3R_TEST_CHECK_DELAY"
 
 
 @dataclass(frozen=True)
@@ -108,10 +139,24 @@ INFORMED_VARIANT = PlannerVariant(planner_params.INFORMED, "informed_rrt_star",
                                   path_markers.INFORMED_EE_COLOR)
 
 
+def _show_value(value, name: str) -> str:
+    """A parameter value for a log line: goal_config as a vector, floats to 4 significant digits."""
+    if name == "goal_config":
+        return format_vector(value, 4)
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
 def explain_no_path(params: PlannerParams, c_min: float, result: PlanResult) -> str:
     """Why an attempt ended without a path, in terms of the parameters (one line)."""
     eta = params.rrts_expand_dist
     resolution = params.rrts_path_resolution
+    if params.planning_time > 0 and result.iterations < params.rrts_max_iter:
+        return (f"planning_time {params.planning_time:.3g} s ran out after {result.iterations} "
+                f"iterations ({result.graph_states} tree nodes) before a node connected to the "
+                f"goal (rrts_max_iter = {params.rrts_max_iter}; planning_time:=0 removes the "
+                f"limit).")
     if eta < resolution:
         needed = int(math.ceil(c_min / eta))
         return (f"rrts_expand_dist {eta:.3f} rad is below rrts_path_resolution {resolution:.3f} "
@@ -120,10 +165,6 @@ def explain_no_path(params: PlannerParams, c_min: float, result: PlanResult) -> 
                 f"needs at least {needed} iterations that all extend straight toward it "
                 f"({result.iterations} iterations ran, {result.graph_states} tree nodes). Use "
                 f"rrts_expand_dist >= rrts_path_resolution (recommended 0.1 - 0.5 rad).")
-    if params.planning_time > 0 and result.iterations < params.rrts_max_iter:
-        return (f"planning_time {params.planning_time:g} s ran out after {result.iterations} "
-                f"iterations ({result.graph_states} tree nodes) before a node connected to the "
-                f"goal.")
     if params.use_goal_biased_sampling and params.rrts_goal_sample_rate >= 1.0:
         return (f"with rrts_goal_sample_rate 1.0 every sample lies near the goal, so the tree "
                 f"only grows straight toward it and cannot go around the obstacles in the way "
@@ -177,9 +218,11 @@ class PlanSession:
     goal: np.ndarray
     primitives: object
     rng: np.random.Generator
+    checker: Optional[ArmCollisionChecker] = None
     planner: Optional[RRTStar] = None
     attempt: int = 0
     best: Optional[PlanResult] = None
+    best_stamp: object = None  # node-clock time (builtin_interfaces/Time) the best path was found
     first: Optional[PlanResult] = None
     first_path: Optional[np.ndarray] = None
     results: list = field(default_factory=list)
@@ -191,6 +234,74 @@ class PlanSession:
     @property
     def max_attempts(self) -> int:
         return self.params.max_planning_attempts
+
+
+class PlanJob:
+    """One attempt's ``planner.solve(termination)`` in a worker thread.
+
+    The worker only computes: it never logs or publishes, so a Ctrl+C that shuts ROS down while it
+    runs cannot make it touch a dead context. The executor thread starts the job, polls
+    :meth:`done` and reads :attr:`result` (or :attr:`error`). :meth:`cancel` trips the
+    :class:`CancelFlag` that is part of the termination condition, so the search ends at its next
+    iteration.
+    """
+
+    def __init__(self, session: "PlanSession", planner, termination: Termination):
+        self.session = session
+        self.planner = planner
+        self.flag: CancelFlag = cancel_flag()
+        self.termination = any_of(termination, self.flag)
+        self.result: Optional[PlanResult] = None
+        self.error: Optional[BaseException] = None
+        self._thread = threading.Thread(target=self._run, name="planning", daemon=True)
+
+    def start(self) -> "PlanJob":
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        try:
+            self.result = self.planner.solve(self.termination)
+        except Exception as exc:  # reported by the executor thread  # noqa: BLE001
+            self.error = exc
+
+    def done(self) -> bool:
+        return not self._thread.is_alive()
+
+    @property
+    def cancelled(self) -> bool:
+        return self.flag.cancelled
+
+    def cancel(self, timeout: float = 0.0) -> bool:
+        """Ask the search to stop; wait up to ``timeout`` s for it. True once the worker is done."""
+        self.flag.cancel()
+        self._thread.join(timeout)
+        return self.done()
+
+
+class _SlowedChecker(ArmCollisionChecker):
+    """TEST HOOK (see TEST_CHECK_DELAY_ENV): the real checker, ``delay`` s slower per call."""
+
+    def __init__(self, *args, delay: float, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.delay = delay
+
+    def valid(self, qs, clearance=None):
+        time.sleep(self.delay)
+        return super().valid(qs, clearance)
+
+    def valid_two(self, qs, clearance, clearance_hi):
+        time.sleep(self.delay)
+        return super().valid_two(qs, clearance, clearance_hi)
+
+
+def _test_check_delay() -> float:
+    """The TEST HOOK's delay in seconds (0 when unset or unusable)."""
+    try:
+        delay = float(os.environ.get(TEST_CHECK_DELAY_ENV, "0") or 0)
+    except ValueError:
+        return 0.0
+    return delay if math.isfinite(delay) and delay > 0 else 0.0
 
 
 class PlannerNode(Node):
@@ -208,6 +319,8 @@ class PlannerNode(Node):
             self.get_logger().warning(
                 f"Parameter {name} given on the command line is not a parameter of "
                 f"{variant.node_name} and is ignored (see {variant.executable} --help).")
+        # the goal is "the default" until the user gives one (command line or at run time)
+        self._goal_given = "goal_config" in planner_params.overridden_names(self)
         self.add_pre_set_parameters_callback(
             planner_params.make_pre_set_callback(variant.params_variant))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -222,8 +335,11 @@ class PlannerNode(Node):
         self._waiting_since = self.get_clock().now()
         self._replan_requested = True
         self._session: Optional[PlanSession] = None
+        self._job: Optional[PlanJob] = None
         self._published_path: Optional[np.ndarray] = None
+        self._published_stamp = None
         self._marker_arrays: dict = {}
+        self._exit_started: Optional[float] = None  # monotonic time exit_after_plan began waiting
 
         ns = variant.topic_ns
         self.path_pub = self.create_publisher(JointTrajectory, f"{ns}/jsp_path", LATCHED_QOS)
@@ -242,6 +358,10 @@ class PlannerNode(Node):
         self.create_timer(MARKER_PERIOD, self._republish_markers)
         if self.params.verbose:
             self.get_logger().info(f"Random seed set to: {self.params.random_seed}")
+        if _test_check_delay() > 0:
+            self.get_logger().warning(
+                f"TEST HOOK {TEST_CHECK_DELAY_ENV}={_test_check_delay():.3g}: every collision "
+                "check sleeps that long (emulates a slow machine; unset it for real use).")
 
     # ------------------------------------------------------------------------------ inputs
     def _on_joint_state(self, msg: JointState) -> None:
@@ -290,17 +410,23 @@ class PlannerNode(Node):
     def _after_set_parameters(self, parameters: list[Parameter]) -> None:
         names = {p.name for p in parameters}
         self.params = planner_params.read_planner_params(self, self.variant.params_variant)
+        if "goal_config" in names:
+            self._goal_given = True
         changed = sorted(names & planner_params.PLANNING_PARAMETERS)
         if changed:
-            shown = ", ".join(
-                f"{p.name}={format_vector(p.value, 4) if p.name == 'goal_config' else p.value}"
-                for p in parameters if p.name in changed)
-            self.get_logger().info(f"Parameters changed ({shown}): planning again.")
+            shown = ", ".join(f"{p.name}={_show_value(p.value, p.name)}"
+                              for p in parameters if p.name in changed)
+            if self._job is not None and not self._job.done():
+                self._job.cancel()  # the worker stops at its next iteration; _tick then replans
+                self.get_logger().info(f"Parameters changed ({shown}): cancelling the running "
+                                       "plan and planning again.")
+            else:
+                self.get_logger().info(f"Parameters changed ({shown}): planning again.")
             self._session = None
             self._replan_requested = True
             self._waiting_since = self.get_clock().now()
         elif names & planner_params.DISPLAY_PARAMETERS and self._published_path is not None:
-            self.publish_path(self._published_path)
+            self.publish_path(self._published_path, self._published_stamp)
 
     def _set_status(self, proximity_alert: bool, start_goal_collision: str) -> None:
         self.set_parameters([Parameter("proximity_alert", value=bool(proximity_alert)),
@@ -308,10 +434,22 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------------------------ planning
     def _tick(self) -> None:
+        """Executor-thread state machine: collect a finished attempt, start the next one, wait
+        for inputs, or (exit_after_plan) wait for the subscribers before exiting."""
         if self.finished.done() or not self.context.ok():
             return
+        if self._job is not None:
+            if not self._job.done():
+                return
+            job, self._job = self._job, None
+            if not job.cancelled and job.session is self._session:
+                self._finish_attempt(job)
+            return  # a cancelled attempt's result is dropped; the next tick replans
+        if self._exit_started is not None:
+            self._check_exit()
+            return
         if self._session is not None:
-            self._run_attempt(self._session)
+            self._start_attempt(self._session)
             return
         if not self._replan_requested:
             return
@@ -328,19 +466,31 @@ class PlannerNode(Node):
         self._replan_requested = False
         self._begin_session()
 
-    def build_primitives(self, params: PlannerParams):
-        """Validity callbacks of the arm in the current scene (or none with check_collision off)."""
-        checker = (ArmCollisionChecker(self._scene, self.robot, clearance=params.clearance,
-                                       self_collision=True)
-                   if params.check_collision else None)
-        primitives = arm_primitives(checker, params.rrts_path_resolution, self.robot)
-        primitives.checker = checker  # kept for the "why in collision" explanations
-        return primitives
+    def cancel_planning(self, timeout: float = CANCEL_JOIN_TIMEOUT) -> bool:
+        """Stop a running attempt (Ctrl+C, shutdown); True once no worker is left running."""
+        job, self._job = self._job, None
+        self._session = None
+        return job is None or job.cancel(timeout)
+
+    def build_checker(self, params: PlannerParams) -> Optional[ArmCollisionChecker]:
+        """The arm's collision checker in the current scene (None with check_collision off)."""
+        if not params.check_collision:
+            return None
+        delay = _test_check_delay()
+        if delay > 0:
+            return _SlowedChecker(self._scene, self.robot, clearance=params.clearance,
+                                  self_collision=True, delay=delay)
+        return ArmCollisionChecker(self._scene, self.robot, clearance=params.clearance,
+                                   self_collision=True)
+
+    def build_primitives(self, params: PlannerParams, checker: Optional[ArmCollisionChecker]):
+        """Validity callbacks of the arm over ``checker`` (joint limits only without one)."""
+        return arm_primitives(checker, params.rrts_path_resolution, self.robot)
 
     @staticmethod
-    def _collision_report(q: np.ndarray, primitives, clearance: float) -> tuple[str, bool]:
+    def _collision_report(q: np.ndarray, checker: Optional[ArmCollisionChecker],
+                          clearance: float) -> tuple[str, bool]:
         """(why q is invalid, whether it is only too close: 0 <= distance < min_obs_dist)."""
-        checker = getattr(primitives, "checker", None)
         if checker is None:
             return "", False
         distance = checker.clearance(q)
@@ -357,15 +507,24 @@ class PlannerNode(Node):
             log.info(f"Start configuration (from {self.joint_state_sub.topic_name}): "
                      f"{format_vector(start, 3)}; {len(self._scene)} obstacles.")
         self._warn_about_settings(params)
-        primitives = self.build_primitives(params)
+        checker = self.build_checker(params)
+        primitives = self.build_primitives(params, checker)
         session = PlanSession(params=params, start=start, goal=goal, primitives=primitives,
-                              rng=np.random.default_rng(params.random_seed))
+                              rng=np.random.default_rng(params.random_seed), checker=checker)
         for which, q in (("Start", start), ("Goal", goal)):
             if not primitives.is_valid(q):
                 log.warning(f"{which} configuration {format_vector(q, 3)} is in collision!")
-                reason, too_close = self._collision_report(q, primitives, params.clearance)
+                reason, too_close = self._collision_report(q, checker, params.clearance)
                 if reason:
                     log.warning(f"  {reason}")
+                if which == "Goal" and not self._goal_given:
+                    log.warning(
+                        f"The default goal (def_group_state {params.def_group_state}, "
+                        f"{format_vector(goal, 4)}) is in collision in this scene "
+                        f"({len(self._scene)} obstacles on {self.scene_sub.topic_name}); give "
+                        f"another goal with --ros-args -p goal_config:=\"[j1, j2, j3]\" (radians), "
+                        f"or at run time: robot_3r_param set {self.get_fully_qualified_name()} "
+                        f"goal_config \"[j1, j2, j3]\".")
                 log.error(f"Could not find a path. {which} configuration in collision.")
                 self._set_status(too_close, which.lower())
                 self._planning_failed(session, permanent=True)
@@ -383,8 +542,8 @@ class PlannerNode(Node):
                         "none explores the rest of the joint space (epsilon = 1 is not "
                         "recommended; the path is found only if the way to the goal is clear).")
         if params.rrts_expand_dist < params.rrts_path_resolution:
-            log.warning(f"rrts_expand_dist {params.rrts_expand_dist:g} rad is below "
-                        f"rrts_path_resolution {params.rrts_path_resolution:g} rad: the tree "
+            log.warning(f"rrts_expand_dist {params.rrts_expand_dist:.4g} rad is below "
+                        f"rrts_path_resolution {params.rrts_path_resolution:.4g} rad: the tree "
                         "grows in tiny steps and a path is unlikely to be found.")
 
     def make_planner(self, session: PlanSession):
@@ -393,25 +552,32 @@ class PlannerNode(Node):
                                      self.robot.upper, session.primitives, session.params,
                                      session.rng, informed=False)
 
-    def _termination(self, params: PlannerParams):
-        """rrts_max_iter iterations, or planning_time seconds, or Ctrl+C, whichever comes first."""
-        def shutting_down() -> bool:
-            return not self.context.ok()
+    @staticmethod
+    def _termination(params: PlannerParams) -> Termination:
+        """rrts_max_iter iterations, and planning_time seconds only when the user set one.
 
-        conditions = [iteration_limit(params.rrts_max_iter), shutting_down]
+        Iterations alone bind the lab's runs, so that a seed gives the same path on any machine
+        (a wall-clock limit would cut a slow machine's search short). :class:`PlanJob` adds the
+        cancel flag (Ctrl+C, a new request).
+        """
         if params.planning_time > 0:
-            conditions.append(time_limit(params.planning_time))
-        return any_of(*conditions)
+            return any_of(iteration_limit(params.rrts_max_iter), time_limit(params.planning_time))
+        return iteration_limit(params.rrts_max_iter)
 
-    def _run_attempt(self, session: PlanSession) -> None:
-        params = session.params
-        log = self.get_logger()
+    def _start_attempt(self, session: PlanSession) -> None:
         session.attempt += 1
-        log.info(f"Planning attempt {session.attempt}/{session.max_attempts}")
-        planner = session.planner = self.make_planner(session)
-        result = planner.solve(self._termination(params))
-        if not self.context.ok():  # Ctrl+C arrived while planning: nothing more to say
+        self.get_logger().info(f"Planning attempt {session.attempt}/{session.max_attempts}")
+        session.planner = self.make_planner(session)
+        self._job = PlanJob(session, session.planner, self._termination(session.params)).start()
+
+    def _finish_attempt(self, job: PlanJob) -> None:
+        session, params, log = job.session, job.session.params, self.get_logger()
+        if job.error is not None:
+            log.error(f"Planning attempt {session.attempt} raised "
+                      f"{type(job.error).__name__}: {job.error}")
+            self._planning_failed(session, permanent=True)
             return
+        result = job.result
         session.results.append(result)
         if params.verbose:
             log.info(f"Iteration {result.iterations}, number of nodes in tree: "
@@ -425,6 +591,7 @@ class PlannerNode(Node):
                 session.first_path = np.array(result.path)
             if improved:
                 session.best = result
+                session.best_stamp = self.get_clock().now().to_msg()
             self.on_attempt_solved(session, result, improved)
         else:
             self.on_attempt_failed(session, result)
@@ -448,6 +615,8 @@ class PlannerNode(Node):
                 self._planning_failed(session, permanent=False)
             else:
                 self.on_session_complete(session)
+                if params.exit_after_plan:
+                    self._begin_exit()
 
     # -- hooks (the informed node overrides these) ------------------------------------------
     def on_attempt_solved(self, session: PlanSession, result: PlanResult, improved: bool) -> None:
@@ -459,7 +628,7 @@ class PlannerNode(Node):
         log.info(f"Num waypoints: {len(result.path)}")
         log.info(f"Path cost: {result.cost:.3f}")
         if improved:
-            self.publish_path(result.path)
+            self.publish_path(result.path, session.best_stamp)
 
     def on_attempt_failed(self, session: PlanSession, result: PlanResult) -> None:
         log = self.get_logger()
@@ -481,31 +650,79 @@ class PlannerNode(Node):
         if session.max_attempts == 1:
             log.error("Planning failed on single attempt. Stopping further planning.")
         elif permanent:
-            log.error("Planning failed: the start or goal configuration is in collision, so no "
-                      "attempt can succeed. Stopping further planning.")
+            log.error(f"Planning failed: no attempt can succeed ({self._why_permanent(session)}). "
+                      "Stopping further planning.")
         else:
-            log.error(f"Planning failed after {session.max_attempts} attempts. Stopping further "
+            attempts = "attempt" if session.attempt == 1 else "attempts"
+            log.error(f"Planning failed after {session.attempt} {attempts}. Stopping further "
                       "planning.")
         if session.params.stop_on_failure:
-            self.on_stop_for_failure()
+            self.on_stop_for_failure(session, permanent)
             log.error("Stopping node due to planning failure.")
             self.finished.set_result(EXIT_PLANNING_FAILED)
         else:
             log.info("stop_on_failure is false: the node keeps running; change a parameter "
                      "(e.g. goal_config) to plan again.")
 
-    def on_stop_for_failure(self) -> None:
-        """Hook: extra lines before the node stops after a failure."""
+    @staticmethod
+    def _why_permanent(session: PlanSession) -> str:
+        if session.attempt == 0:
+            return "the start or goal configuration is in collision"
+        return "the planner raised an error"
+
+    def on_stop_for_failure(self, session: PlanSession, permanent: bool) -> None:
+        """Hook: extra lines before the node stops after a failure (``permanent``: start or goal
+        in collision, or an error, so no attempt was or could be made)."""
+
+    # ------------------------------------------------------------------------------ exit_after_plan
+    def _begin_exit(self) -> None:
+        self._exit_started = time.monotonic()
+        self.get_logger().info(
+            f"exit_after_plan: exiting once every subscriber of {self.path_pub.topic_name} has "
+            f"the latched path ({self.path_pub.get_subscription_count()} matched now; at most "
+            f"{EXIT_ACK_TIMEOUT:.0f} s).")
+
+    def _outputs(self):
+        return (self.path_pub, self.ee_path_pub, self.waypoint_marker_pub, self.ee_marker_pub)
+
+    def _check_exit(self) -> None:
+        """exit_after_plan: exit 0 once every matched subscription acknowledged every latched
+        message (reliable QoS) and EXIT_LINGER_MIN has passed, or after EXIT_ACK_TIMEOUT."""
+        waited = time.monotonic() - self._exit_started
+        if waited < EXIT_LINGER_MIN:
+            return
+        acked = all(pub.wait_for_all_acked(Duration(seconds=0)) for pub in self._outputs())
+        if not acked and waited < EXIT_ACK_TIMEOUT:
+            return
+        count = self.path_pub.get_subscription_count()
+        if acked and count == 0:
+            self.get_logger().info(f"exit_after_plan: nobody subscribed to "
+                                   f"{self.path_pub.topic_name}; exiting (the latched path ends "
+                                   "with this process).")
+        elif acked:
+            self.get_logger().info(f"exit_after_plan: all {count} subscriber(s) of "
+                                   f"{self.path_pub.topic_name} have the path; exiting.")
+        else:
+            self.get_logger().warning(f"exit_after_plan: not every one of the {count} "
+                                      f"subscriber(s) acknowledged the path within "
+                                      f"{EXIT_ACK_TIMEOUT:.0f} s; exiting anyway.")
+        self.finished.set_result(EXIT_OK)
 
     # ------------------------------------------------------------------------------ outputs
-    def publish_path(self, path: np.ndarray) -> None:
-        """Publish the path as JointTrajectory and nav_msgs/Path, and (re)draw its markers."""
+    def publish_path(self, path: np.ndarray, stamp=None) -> None:
+        """Publish the path as JointTrajectory and nav_msgs/Path, and (re)draw its markers.
+
+        Every message carries ``stamp``, the node-clock time the path was planned (now if not
+        given), so a recording shows when each path was made.
+        """
         path = np.asarray(path, dtype=float)
         params = self.params
-        self._published_path = path
-        stamp = self.get_clock().now().to_msg()
+        if stamp is None:
+            stamp = self.get_clock().now().to_msg()
+        self._published_path, self._published_stamp = path, stamp
         self.path_pub.publish(conversions.path_to_joint_trajectory(
-            path, self.robot.joint_names, self.robot.velocity_limit, params.velocity_scaling))
+            path, self.robot.joint_names, self.robot.velocity_limit, params.velocity_scaling,
+            stamp=stamp))
         dense = conversions.densify_path(path, EE_PATH_STEP)
         tool = self.robot.fk(dense)[self.robot.tool_link]
         self.ee_path_pub.publish(conversions.ee_path_msg(tool, "base_link", stamp))
@@ -515,12 +732,12 @@ class PlannerNode(Node):
                 self.robot, path, "base_link", stamp)
         elif "waypoints" in self._marker_arrays:  # switched off: clear what was drawn
             self._marker_arrays["waypoints"] = MarkerArray(
-                markers=[path_markers.clear_markers()])
+                markers=[path_markers.clear_markers(stamp=stamp)])
         if params.show_ee_path:
             self._marker_arrays["ee"] = path_markers.ee_path_marker(
                 tool[:, :3, 3], self.variant.ee_color, "base_link", stamp)
         elif "ee" in self._marker_arrays:
-            self._marker_arrays["ee"] = MarkerArray(markers=[path_markers.clear_markers()])
+            self._marker_arrays["ee"] = MarkerArray(markers=[path_markers.clear_markers(stamp=stamp)])
         self._republish_markers()
         if params.verbose:
             count = sum(len(a.markers) for a in self._marker_arrays.values())
@@ -563,8 +780,10 @@ def _usage(executable: str, variant: PlannerVariant, description: str) -> str:
         "-p check_collision:=True",
         f"  (ROS 2 install: ros2 run robot_3r_planners {executable} --ros-args ...)",
         "",
-        "exit codes: 0 stopped by Ctrl+C, 1 planning failed with stop_on_failure, 2 bad parameter "
-        "or --ros-args.",
+        "after success the node keeps running and holds the latched path until Ctrl+C; with "
+        "-p exit_after_plan:=true it exits 0 once the matched subscribers got the path.",
+        "exit codes: 0 stopped by Ctrl+C (or exit_after_plan), 1 planning failed with "
+        "stop_on_failure, 2 bad parameter or --ros-args.",
     ]
     return "\n".join(lines)
 
@@ -588,7 +807,21 @@ def _rcl_error_line(exc: Exception) -> str:
 
 def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVariant,
                      description: str, args: Sequence[str] | None = None) -> int:
-    """main() of a planner node: init, spin until finished or Ctrl+C, shut down; the exit code."""
+    """main() of a planner node: init, spin until finished or Ctrl+C, shut down; the exit code.
+
+    Ctrl+C (SIGINT) at any moment ends the process with 0 and no traceback: rclpy's handler
+    shuts the context down and raises KeyboardInterrupt in this (the executor's) thread, which
+    cancels the worker's search (it stops at its next iteration) and cleans up. Further Ctrl+C
+    during that short clean-up are ignored, so a second one cannot interrupt it half-way.
+    """
+    try:
+        return _run_planner_node(node_factory, variant, description, args)
+    except KeyboardInterrupt:  # Ctrl+C before rclpy's handler was installed
+        return EXIT_OK
+
+
+def _run_planner_node(node_factory, variant: PlannerVariant, description: str,
+                      args: Sequence[str] | None) -> int:
     argv = list(sys.argv if args is None else args)
     executable = variant.executable
     if _wants_help(argv):
@@ -609,7 +842,13 @@ def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVa
     code = EXIT_OK
     try:
         node = node_factory()
-        rclpy.spin_until_future_complete(node, node.finished)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # spin_once with a timeout, never an unbounded wait: after Ctrl+C shuts the context down,
+        # rcl_wait may not wake again (its timers stop), and KeyboardInterrupt is only raised when
+        # this thread runs Python code.
+        while rclpy.ok() and not node.finished.done():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
         if node.finished.done():
             code = int(node.finished.result())
     except ParameterError as exc:
@@ -617,14 +856,25 @@ def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVa
         code = EXIT_USAGE
     except (KeyboardInterrupt, ExternalShutdownException):
         code = EXIT_OK
+    except Exception:  # noqa: BLE001
+        if rclpy.ok():
+            raise
+        # Ctrl+C shut ROS down under a call in progress (e.g. a publish while the node starts):
+        # rcl reports "context is invalid" before Python raises KeyboardInterrupt.
+        code = EXIT_OK
     finally:
-        try:
-            if node is not None:
-                node.destroy_node()
-        except KeyboardInterrupt:
-            # rclpy's SIGINT handler shuts the context down (spin ends with
-            # ExternalShutdownException) and then chains to Python's, whose KeyboardInterrupt
-            # can land here, during the clean-up: finish it without a traceback.
-            pass
+        _ignore_sigint()
+        if node is not None:
+            node.cancel_planning()
+            node.destroy_node()
         rclpy.try_shutdown()
+        _ignore_sigint()  # try_shutdown put back the handler that was there before rclpy's
     return code
+
+
+def _ignore_sigint() -> None:
+    """Ignore SIGINT from here on: the process is already on its way out."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread (main() called from a test thread)
+        pass
