@@ -244,6 +244,8 @@ def _main_exit(argv, capsys):
     (["--problems", "nope"], "unknown problem 'nope'"),
     (["--problem", "/nonexistent/p.yaml"], "unknown problem '/nonexistent/p.yaml'"),
     (["--frobnicate"], "unrecognized arguments: --frobnicate"),
+    (["--iterations", "0"], "argument --iterations: must be >= 1, got '0'"),
+    (["--cluster", "spark://head:7077"], "argument --cluster: expected ray, ray://auto or ray://HOST:PORT"),
 ])
 def test_bad_flags_are_one_line_and_exit_2(argv, message, tmp_path, capsys):
     code, lines = _main_exit(["--out", str(tmp_path), *argv], capsys)
@@ -270,3 +272,25 @@ def test_bad_problem_file_is_one_line(tmp_path, capsys):
     problem.write_text("goal: [1, 2\n")
     code, lines = _main_exit(["--problem", str(problem), "--out", str(tmp_path)], capsys)
     assert code == 2 and len(lines) == 1 and "cannot read the problem" in lines[0]
+
+
+def test_iteration_limit_makes_records_independent_of_the_pool(tmp_path):
+    """--iterations: the same seed gives the same path, cost and iterations on 1 or 2 workers, any load."""
+    problem = tmp_path / "my_dense.yaml"
+    problem.write_text(USER_PROBLEM)
+    planners = ["ours.RRTstar", "ours.PRMstar"]
+    records = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"jobs{jobs}"
+        completed = run(["robot_3r_bench", "--problem", str(problem), "--planners", *planners, "--budgets", "120",
+                         "--iterations", "2", "--seeds", "2", "--jobs", jobs, "--out", str(out), "--no-plots",
+                         "--no-progress"], timeout=300)
+        assert completed.returncode == 0, completed.stderr
+        records.append({(r["planner"], r["seed"]): r for r in read_jsonl(out / "runs.jsonl")})
+    one, two = records
+    assert set(one) == set(two) == {(p, s) for p in planners for s in (0, 1)}
+    for key, record in one.items():
+        assert record["max_iterations"] == 2 and record["iterations"] == 2, record["message"]
+        for name in ("path", "best_cost", "iterations", "solved", "graph_states", "status"):
+            assert record[name] == two[key][name], (key, name)
+    assert all(one[("ours.PRMstar", s)]["graph_states"] > 2 for s in (0, 1))  # it did grow its roadmap
