@@ -2,8 +2,9 @@
 
 Why: an executable's module imports rclpy, numpy, python-fcl ... before its ``main`` runs, and that
 takes 0.5-5 s on a loaded machine. A Ctrl+C in that time used to end in a ``KeyboardInterrupt``
-traceback, or was swallowed by some library's ``except:`` so that the stack started anyway. This
-module imports nothing heavy; the console scripts point at it and it
+traceback, or was swallowed (trimesh, imported through yourdfpy, wraps imports in ``except
+BaseException``) so that the stack started anyway. This module imports nothing heavy; the console
+scripts point at it and it
 
 1. installs SIGINT/SIGTERM handlers, *then* imports the real module. A signal during the import
    ends the process at once (nothing is open yet): exit status 0 for a ROS node, 130 for a tool;
@@ -18,6 +19,13 @@ module imports nothing heavy; the console scripts point at it and it
    *before* ``rclpy.init`` (see there);
 3. after ``main`` returns, a signal ends the process at once with ``main``'s status (nothing is
    left to do but interpreter finalization).
+
+rclpy: ``rclpy.init()`` with its default ``SignalHandlerOptions.ALL`` installs C handlers that shut
+every context down (from a helper thread) and then chain to the handler that was there before, the
+guard's; so a node that keeps rclpy's handlers still gets its ``KeyboardInterrupt``, with
+``ExternalShutdownException``/``RCLError`` possible from a spin that saw the context go first
+(the Python-level handler stays the guard's throughout; ``rclpy.shutdown()`` only removes rclpy's
+C handlers again).
 
 SIGTERM means the same as Ctrl+C everywhere. Only the first signal acts; later ones are ignored
 until that stop is done (``ros2 launch`` and a terminal both deliver Ctrl+C to a node, and a second
@@ -203,11 +211,20 @@ def _status(code) -> int:
 def run(module: str, interrupted: int, node: bool = False) -> int:
     """Run ``module.main()`` under the guard (see the module docstring); the exit status.
     ``node``: a ROS node, which a signal before its rclpy context exists ends at once."""
+    return run_main(lambda: importlib.import_module(module).main, interrupted, node)
+
+
+def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = False) -> int:
+    """Call ``load_main()`` (the import phase) and then the ``main`` it returns, under the guard.
+
+    A script run as ``python script.py`` (the concept scripts) gets the same Ctrl+C and closed-pipe
+    handling for its ``main`` with ``sys.exit(startup.run_main(lambda: main))``.
+    """
     _state.update(phase=_IMPORTING, status=interrupted, node=node)
     _install(_on_signal)
     status = interrupted
     try:
-        main = importlib.import_module(module).main
+        main = load_main()
         _state["phase"] = _RUNNING
         status = _status(main())
     except KeyboardInterrupt:  # a signal (or the program's own KeyboardInterrupt) escaped main
