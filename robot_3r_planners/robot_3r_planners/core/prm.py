@@ -142,14 +142,13 @@ class PRM:
         self.adjacency.extend([] for _ in range(len(states)))
         self.connect(first_new)
 
-    def goal_vertices(self) -> List[int]:
+    def goal_vertices(self, cost_to_go: Optional[np.ndarray] = None) -> List[int]:
         """The member vertices 1 … K and, with a goal tolerance, every vertex inside a member's ball."""
         members = list(range(1, 1 + len(self.goals)))
-        tolerance = self.problem.goal_tolerance
-        if tolerance <= 0.0:
+        if self.problem.goal_tolerance <= 0.0:
             return members
-        inside = np.flatnonzero(self._cost_to_go() <= 0.0)
-        return sorted(set(members) | {int(v) for v in inside})
+        h = self._cost_to_go() if cost_to_go is None else cost_to_go
+        return sorted(set(members) | {int(v) for v in np.flatnonzero(h <= 0.0)})
 
     def _cost_to_go(self) -> np.ndarray:
         """Admissible heuristic of every vertex: max(0, distance to the nearest member − tolerance)."""
@@ -160,7 +159,7 @@ class PRM:
     def query(self):
         """Step 3: A* from vertex 0 (start) to the goal vertices; (vertex list or None, cost)."""
         h = self._cost_to_go()
-        path, cost, _ = astar_graph(self.adjacency, 0, self.goal_vertices(), lambda v: float(h[v]))
+        path, cost, _ = astar_graph(self.adjacency, 0, self.goal_vertices(h), lambda v: float(h[v]))
         return path, cost
 
     def reached_member(self, vertex: int) -> int:
