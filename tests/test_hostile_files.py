@@ -342,3 +342,12 @@ def test_concept_scripts_exit_2_with_one_line(scene_corpus, tmp_path):
     assert result.returncode == 2 and time.monotonic() - start < RUN_BOUND_S
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "non-ASCII digit '１' (U+FF11)" in lines[0], result.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, fragment", [("dev_zero", "is a device, not a regular file"),
+                                            ("laughs_name.yaml", "cannot parse URDF: ")])
+def test_robot_geom_publisher_exits_2_with_one_line(scene_corpus, name, fragment):
+    case = dataclasses.replace(scene_corpus[name], fragment=fragment)
+    _run_one_line(["robot_geom_publisher", "--ros-args", "-p", f"urdf_file:={case.path}"], case,
+                  "robot_geom_publisher")

@@ -15,6 +15,7 @@ parser's event stream (libyaml's when available): no recursion, so nesting depth
 input; anchors, aliases and tags other than the plain ones are refused; the number of values is
 capped; duplicate mapping keys are an error (PyYAML silently keeps the last one). Every problem is a
 :class:`InputFileError` with one line naming the file and, where known, the line and column.
+Scalars are str, int, float, bool or None; a date is kept as its text.
 
 Numbers: YAML 1.1 (PyYAML's schema) reads ``1e300``, ``1E-3`` and even ``1.0e300`` as *strings*; it
 wants a dot and a signed exponent (``1.0e+300``). Users write JSON-style numbers, so plain scalars
@@ -41,7 +42,7 @@ MAX_BYTES = 1 << 20
 #: Deepest nesting of lists/mappings. A scene needs 3 (boxes -> box -> centre), a problem 4.
 MAX_DEPTH = 32
 #: Most values (scalars, lists and mappings, keys included) in one file. This bounds the time spent
-#: building the value: about 3 µs per value on a loaded 2-core machine.
+#: building the value: 3-10 µs per value on a busy 2-core machine (libyaml's events, then Python).
 MAX_NODES = 100_000
 #: Longest integer literal: Python's int('9' * 10**6) is quadratic (and refused from 3.11 on).
 MAX_INT_DIGITS = 100
@@ -81,7 +82,7 @@ def _size(n: int) -> str:
 
 
 def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) -> str:
-    """The text of a small UTF-8 file, or a InputFileError saying why it cannot be one.
+    """The text of a small UTF-8 file, or an InputFileError saying why it cannot be one.
 
     Refused: a missing or unreadable path, a directory, anything but a regular file (a FIFO would
     block, ``/dev/zero`` never ends), more than ``max_bytes`` bytes, a NUL byte (a binary file),
@@ -105,7 +106,7 @@ def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) 
         raise InputFileError(name, f"is {kind}, not a regular file")
     if info.st_size > max_bytes:
         raise InputFileError(name, f"file too large ({info.st_size} bytes; the limit is "
-                            f"{_size(max_bytes)})")
+                                   f"{_size(max_bytes)})")
     try:
         # O_NONBLOCK: should the path have become a FIFO since stat, open must not block.
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
@@ -122,7 +123,7 @@ def read_text_file(path, max_bytes: int = MAX_BYTES, source: str | None = None) 
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputFileError(name, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
-                            f"{exc.start})") from None
+                                   f"{exc.start})") from None
     return text[1:] if text.startswith("\ufeff") else text
 
 
