@@ -1,0 +1,307 @@
+"""Fault injection against the simulator over real DDS: a huge goal, a burst of goals.
+
+What a hostile or careless client does must not stall ``/joint_states`` (issue 13): the simulator
+prepares a trajectory (validation, interpolation set-up, feasibility) on the goal's executor
+thread, never on the update path and never under the lock the update timer takes, and
+preemption never waits on an executor thread.
+
+The watcher is a real, separate subscriber: the MCAP recorder records ``/joint_states`` while the
+test sends goals, and the assertions are made on the recorded stamps. The stamps are the
+simulator's update times, so a stalled update timer shows as a stamp gap however late the
+samples arrive; the recorder's receive times (MCAP ``log_time``) are reported as well, and
+bounded loosely, because the simulator re-publishes the samples of missed ticks after a stall
+(they would hide a stall in the stamps once a trajectory runs).
+
+Bounds. The target is a largest stamp gap of 30 ms (three update periods at 100 Hz). Other
+processes on a loaded 2-core machine (a parallel test run) starve any process of the CPU now and
+then for tens of milliseconds, which says nothing about the simulator. So each test first
+records a control window of the same simulator left alone for :data:`CONTROL_S` seconds, and
+the largest gap under fault must stay within ``max(30 ms, 3 × the control's largest gap)``: on a
+quiet machine that is the 30 ms target, under load it follows the measured noise (for the
+huge goal, one gap may be longer: rclpy's own take of the request, see the test). The old
+failures (stamp gaps of 0.4-7 s, 1 s for ten goals at once) fail either way. The largest
+receive gap must stay ≤ 1 s. The figures (both windows, the load average) go to
+``artifacts/sim_faults.json`` and the test output.
+"""
+from __future__ import annotations
+
+import json
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+FollowJointTrajectory = pytest.importorskip("control_msgs.action").FollowJointTrajectory
+
+from action_msgs.msg import GoalStatus  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import qos_profile_services_default  # noqa: E402
+
+from robot_3r_sim._cli import spin_until, stop_executor  # noqa: E402
+from robot_3r_sim.action_client import SafeActionClient  # noqa: E402
+from robot_3r_sim.conversions import time_to_ns, trajectory_to_msg  # noqa: E402
+from rosutil import NodeProcess  # noqa: E402
+
+pytestmark = [pytest.mark.ros]
+
+ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
+JOINTS = ["joint1", "joint2", "joint3"]
+MAX_STAMP_GAP_MS = 30.0
+NOISE_FACTOR = 3.0
+CONTROL_S = 3.0
+MAX_RECEIVE_GAP_MS = 1000.0
+RCLPY_TAKE_MS = 300.0
+BURST = 100
+FIGURES: dict = {}
+
+
+def _deep(depth: int):
+    """The services' default QoS with a deeper history: a burst client needs it too (its reply
+    reader would otherwise keep only the last 10 answers)."""
+    profile = qos_profile_services_default
+    return type(profile)(history=profile.history, depth=depth, reliability=profile.reliability,
+                         durability=profile.durability)
+
+
+class Client:
+    """Test-side node with an action client whose services hold a burst, spun in a thread."""
+
+    def __init__(self):
+        self.node = Node("sim_faults_client")
+        deep = _deep(4 * BURST)
+        self.action = SafeActionClient(self.node, FollowJointTrajectory, ACTION,
+                                       goal_service_qos_profile=deep,
+                                       result_service_qos_profile=deep,
+                                       cancel_service_qos_profile=deep)
+        self.executor = MultiThreadedExecutor(num_threads=3)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=spin_until, args=(self.executor, self._stop),
+                                       daemon=True)
+        self.thread.start()
+
+    def shutdown(self):
+        self._stop.set()
+        self.thread.join(timeout=2.0)
+        stop_executor(self.executor, [self.node])
+        self.node.destroy_node()
+
+
+def wait(future, timeout=60.0):
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    assert done.wait(timeout), "future timed out"
+    return future.result()
+
+
+@pytest.fixture(scope="module")
+def sim():
+    # A deep /joint_states history, so that the recorder misses no sample even when it lags.
+    proc = NodeProcess(["robot_3r_sim", "--ros-args", "-p", "joint_states_depth:=2000"])
+    proc.wait_for("robot_3r_sim ready", timeout=30)
+    yield proc
+    proc.stop()
+
+
+@pytest.fixture(scope="module")
+def client(sim):
+    rclpy.init()
+    c = Client()
+    assert c.action.wait_for_server(timeout_sec=30), "action server not discovered"
+    yield c
+    c.shutdown()
+    rclpy.try_shutdown()
+    path = pytest.importorskip("pathlib").Path(__file__).resolve().parent.parent / "artifacts"
+    path.mkdir(exist_ok=True)
+    (path / "sim_faults.json").write_text(json.dumps(FIGURES, indent=2) + "\n")
+
+
+def gaps(recorded, start_ns: int, end_ns: int) -> tuple[float, float, int, float]:
+    """(largest stamp gap ms, largest receive gap ms, samples, second largest stamp gap ms) of
+    the states stamped in the window."""
+    rows = [(time_to_ns(r.msg.header.stamp), r.log_time) for r in recorded]
+    rows = [row for row in rows if start_ns <= row[0] <= end_ns]
+    assert len(rows) > 10, "no /joint_states recorded in the window"
+    stamps = np.array(sorted(row[0] for row in rows), dtype=np.int64)
+    received = np.array(sorted(row[1] for row in rows), dtype=np.int64)
+    assert np.all(np.diff(stamps) > 0), "repeated /joint_states stamps"
+    steps = np.sort(np.diff(stamps))[::-1] * 1e-6
+    return (float(steps[0]), float(np.diff(received).max()) * 1e-6, len(rows),
+            float(steps[1]) if steps.size > 1 else 0.0)
+
+
+def stamp_bound(control_gap_ms: float) -> float:
+    """The largest stamp gap allowed under fault: 30 ms, or 3 × what the machine's own noise gave
+    the idle simulator in the control window (see the module docstring)."""
+    return max(MAX_STAMP_GAP_MS, NOISE_FACTOR * control_gap_ms)
+
+
+def load_figure() -> float:
+    with open("/proc/loadavg") as f:
+        return float(f.read().split()[0])
+
+
+def huge_trajectory(points: int, q0):
+    """``points`` points 10 ms apart with positions and velocities (cubic Hermite segments):
+    a slow sine around the current position (≤ 0.04 rad/s), at rest at the end."""
+    t = 0.01 * np.arange(1, points + 1)
+    w = 2 * np.pi / 50.0
+    positions = np.asarray(q0, float) + 0.3 * np.sin(w * t)[:, None] * [1.0, -0.5, 0.25]
+    velocities = 0.3 * w * np.cos(w * t)[:, None] * [1.0, -0.5, 0.25]
+    velocities[-1] = 0.0
+    return trajectory_to_msg(JOINTS, t, positions, velocities)
+
+
+def control_window(client) -> tuple[int, int]:
+    """(start, end) stamps of CONTROL_S seconds in which the test leaves the simulator alone
+    (a measurement interval, not a synchronisation)."""
+    start = client.node.get_clock().now().nanoseconds
+    time.sleep(CONTROL_S)
+    return start, client.node.get_clock().now().nanoseconds
+
+
+def figures(name: str, recorded, control, window, **extra) -> dict:
+    """Gaps of the control and the fault window; stored in FIGURES[name] and printed."""
+    control_gap, control_receive, _, _ = gaps(recorded, *control)
+    stamp_gap, receive_gap, samples, second_gap = gaps(recorded, *window)
+    FIGURES[name] = dict(extra, max_stamp_gap_ms=round(stamp_gap, 2),
+                         second_stamp_gap_ms=round(second_gap, 2),
+                         max_receive_gap_ms=round(receive_gap, 2), samples=samples,
+                         control_max_stamp_gap_ms=round(control_gap, 2),
+                         control_max_receive_gap_ms=round(control_receive, 2),
+                         stamp_bound_ms=round(stamp_bound(control_gap), 2), load1=load_figure())
+    print(f"\n{name}:", FIGURES[name])
+    return FIGURES[name]
+
+
+@pytest.mark.slow
+def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim, mcap_recorder):
+    """A 100 000-point goal (positions and velocities, 1000 s): accepted (in seconds, not a
+    minute), executed (feedback follows the trajectory), canceled; /joint_states keep their rate
+    from before the goal is sent to the end of the cancel."""
+    rec = mcap_recorder(["/joint_states"])
+    rec.wait_for_message("/joint_states")
+    control = control_window(client)
+    msg = huge_trajectory(100_000, [0.0, 0.0, 0.0])
+    mark = len(sim.lines)
+    window_start = client.node.get_clock().now().nanoseconds
+    sent = time.monotonic()
+    feedback = []
+    first_feedback = threading.Event()
+
+    def on_feedback(item):
+        feedback.append(item.feedback)
+        first_feedback.set()
+
+    handle = wait(client.action.send_goal_async(FollowJointTrajectory.Goal(trajectory=msg),
+                                                feedback_callback=on_feedback), timeout=240)
+    accept_s = time.monotonic() - sent
+    assert handle.accepted, sim.output[-2000:]
+    # Executing: feedback arrives and follows the trajectory's first seconds.
+    assert first_feedback.wait(60), "no feedback from the running 100 000-point goal"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and feedback[-1].desired.time_from_start.sec < 2:
+        time.sleep(0.05)
+    desired = feedback[-1].desired
+    t = desired.time_from_start.sec + desired.time_from_start.nanosec * 1e-9
+    assert t >= 2.0
+    np.testing.assert_allclose(desired.positions[0], 0.3 * np.sin(2 * np.pi / 50.0 * t), atol=1e-3)
+    cancel = wait(handle.cancel_goal_async())
+    assert len(cancel.goals_canceling) == 1
+    assert wait(handle.get_result_async()).status == GoalStatus.STATUS_CANCELED
+    window_end = client.node.get_clock().now().nanoseconds
+    time.sleep(0.3)  # let the last samples of the window reach the recorder
+    recorded = rec.stop()["/joint_states"]
+    f = figures("huge_goal", recorded, control, (window_start, window_end), points=100_000,
+                accept_s=round(accept_s, 3))
+    assert "Accepted new action goal" in "\n".join(sim.lines[mark:])
+    # One gap may be longer, the moment rclpy takes the request: it turns the 7 MB of CDR into
+    # C structures inside one call that holds the GIL (about 1-2 µs a point, 0.1-0.2 s here;
+    # rclpy.serialization.deserialize_message of this message shows the same stall in any
+    # process). Nothing in the simulator runs then; every other gap must meet the bound.
+    assert f["max_stamp_gap_ms"] <= RCLPY_TAKE_MS, f
+    assert f["second_stamp_gap_ms"] <= f["stamp_bound_ms"], f
+    assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
+    assert accept_s < 120.0  # generous: seconds here; it took minutes under load before issue 13
+
+
+def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim, mcap_recorder):
+    """100 goals at once, every fifth one invalid (NaN): every goal gets an answer, the valid
+    ones preempt one another (only one goal is ever active: exactly one succeeds, every other
+    accepted one is aborted as preempted), and the update timer keeps its rate."""
+    rec = mcap_recorder(["/joint_states"])
+    rec.wait_for_message("/joint_states")
+    control = control_window(client)
+    mark = len(sim.lines)
+    goals = []
+    for k in range(BURST):
+        target = [0.2 + 0.001 * k, -0.1, 0.1]
+        if k % 5 == 4:
+            target[1] = float("nan")
+        goals.append(FollowJointTrajectory.Goal(
+            trajectory=trajectory_to_msg(JOINTS, [1.5], [target], [[0.0, 0.0, 0.0]])))
+    window_start = client.node.get_clock().now().nanoseconds
+    futures = [client.action.send_goal_async(goal) for goal in goals]
+    handles = [wait(f, timeout=120) for f in futures]
+    accepted = [h for h in handles if h.accepted]
+    rejected = len(handles) - len(accepted)
+    results = [wait(h.get_result_async(), timeout=120) for h in accepted]
+    window_end = client.node.get_clock().now().nanoseconds
+    time.sleep(0.3)
+    recorded = rec.stop()["/joint_states"]
+    f = figures("burst", recorded, control, (window_start, window_end), goals=BURST,
+                answered=len(handles), accepted=len(accepted), rejected=rejected)
+    assert len(handles) == BURST
+    assert rejected == BURST // 5 and len(accepted) == BURST - BURST // 5
+    statuses = [r.status for r in results]
+    assert statuses.count(GoalStatus.STATUS_SUCCEEDED) == 1, statuses
+    for r in results:
+        if r.status != GoalStatus.STATUS_SUCCEEDED:
+            assert r.status == GoalStatus.STATUS_ABORTED
+            assert (r.result.error_code, r.result.error_string) == (
+                FollowJointTrajectory.Result.INVALID_GOAL,
+                "Current goal preempted by new incoming action.")
+    # Every rejection is logged with its reason.
+    reasons = [line for line in sim.lines[mark:]
+               if "Rejected goal: Non-finite position nan of joint joint2" in line]
+    assert len(reasons) == rejected
+    assert f["max_stamp_gap_ms"] <= f["stamp_bound_ms"], f
+    assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
+
+
+def test_point_limit_rejects_with_a_reason():
+    """``max_trajectory_points``: one point more than the limit is refused, and the log says so
+    (a second simulator, renamed, with a small limit)."""
+    argv = ["robot_3r_sim", "--ros-args", "-p", "max_trajectory_points:=50",
+            "-p", "action_name:=/limit_test/follow_joint_trajectory",
+            "-r", "__node:=limit_sim", "-r", "/joint_states:=/limit_joint_states"]
+    with NodeProcess(argv) as proc:
+        proc.wait_for("robot_3r_sim ready", timeout=30)
+        node = Node("limit_client")
+        action = SafeActionClient(node, FollowJointTrajectory, "/limit_test/follow_joint_trajectory")
+        executor = MultiThreadedExecutor(num_threads=2)
+        executor.add_node(node)
+        stop = threading.Event()
+        thread = threading.Thread(target=spin_until, args=(executor, stop), daemon=True)
+        thread.start()
+        try:
+            assert action.wait_for_server(timeout_sec=30)
+            t = 0.02 * np.arange(1, 52)
+            positions = np.zeros((51, 3))
+            too_many = trajectory_to_msg(JOINTS, t, positions)
+            handle = wait(action.send_goal_async(FollowJointTrajectory.Goal(trajectory=too_many)))
+            assert not handle.accepted
+            proc.wait_for(r"Rejected goal: Trajectory has 51 points, more than "
+                          r"max_trajectory_points \(50\)", timeout=10)
+            just = trajectory_to_msg(JOINTS, t[:50], positions[:50])
+            handle = wait(action.send_goal_async(FollowJointTrajectory.Goal(trajectory=just)))
+            assert handle.accepted
+            assert wait(handle.get_result_async()).status == GoalStatus.STATUS_SUCCEEDED
+        finally:
+            stop.set()
+            thread.join(timeout=2.0)
+            stop_executor(executor, [node])
+            node.destroy_node()
