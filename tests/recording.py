@@ -82,6 +82,8 @@ def closed_recording(path) -> bool:
     import struct
 
     magic = b"\x89MCAP0\r\n"
+    if not pathlib.Path(path).is_file():  # a FIFO would block the open
+        return False
     try:
         with open(path, "rb") as f:
             head = f.read(64)

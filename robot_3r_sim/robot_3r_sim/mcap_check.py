@@ -117,6 +117,8 @@ def typescript_unavailable() -> str | None:
     """Why the TypeScript reader cannot run here (None when it can)."""
     if shutil.which("node") is None:
         return "node is not on PATH (install Node.js >= 18)"
+    if not CHECKER_JS.is_file():
+        return f"{CHECKER_JS} is not installed with the package"
     if node_modules() is None:
         return ("its npm packages are not installed (scripts/bootstrap puts them into "
                 f"{pathlib.Path(sys.prefix) / 'tools' / 'node'}; or set ROBOT_3R_NODE_TOOLS)")

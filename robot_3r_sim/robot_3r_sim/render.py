@@ -115,6 +115,18 @@ def load_recording(path, joint_names=None) -> Recording:
     by record): a recording cut short by a crash is drawn from the messages that survive, and
     ``recording.recovered`` says how many that were.
     """
+    from .mcap_io import McapFileError, scan_mcap
+
+    path = pathlib.Path(path)
+    try:  # before the heavy imports: a bad file is refused at once
+        scan = scan_mcap(path)
+    except McapFileError as exc:
+        raise RecordingError(str(exc)) from None
+    except OSError as exc:
+        raise RecordingError(f"cannot read {path}: {exc.strerror}") from None
+    if not scan.messages and not scan.intact:  # e.g. the magic followed by garbage
+        raise RecordingError(f"{path} is not a readable MCAP file: {scan.describe()}")
+
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
@@ -123,18 +135,7 @@ def load_recording(path, joint_names=None) -> Recording:
     from robot_3r_description.model import JOINT_NAMES
     from robot_3r_planners.markers import scene_from_marker_array
 
-    from .mcap_io import McapFileError, scan_mcap
-
     names = list(joint_names or JOINT_NAMES)
-    path = pathlib.Path(path)
-    try:
-        scan = scan_mcap(path)
-    except McapFileError as exc:
-        raise RecordingError(str(exc)) from None
-    except OSError as exc:
-        raise RecordingError(f"cannot read {path}: {exc.strerror}") from None
-    if not scan.messages and not scan.intact:  # e.g. the magic followed by garbage
-        raise RecordingError(f"{path} is not a readable MCAP file: {scan.describe()}")
     recording = Recording(path)
     if not scan.intact:
         recording.recovered = f"recovered {len(scan.messages)} messages from {path} ({scan.describe()})"
@@ -499,16 +500,14 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     source = pathlib.Path(args.mcap)
-    if not source.exists():
-        parser.error(f"no such file: {source}")
     out_dir = pathlib.Path(args.output_dir) if args.output_dir else source.parent
     stem = args.stem or source.stem
     try:
-        from robot_3r_description.model import load_robot
-        robot = load_robot()
-        recording = load_recording(source)
+        recording = load_recording(source)  # first: a bad file is refused in well under a second
         if recording.recovered:
             print(f"robot_3r_render: {recording.recovered}", flush=True)
+        from robot_3r_description.model import load_robot
+        robot = load_robot()
         written = [render_png(recording, robot, out_dir / f"{stem}.png", title=args.title)]
         if not args.no_animation:
             written += render_animation(recording, robot, out_dir, stem, fps=args.fps, max_frames=args.max_frames,
