@@ -133,6 +133,11 @@ def test_definitions_resolve_nested_and_same_package_types():
 @pytest.mark.parametrize("argv, message", [
     (["--type", "nope_msgs/msg/Nothing"], "--type nope_msgs/msg/Nothing: no nope_msgs/msg/Nothing.msg"),
     (["--discovery-period", "0"], "--discovery-period must be > 0"),
+    (["--chunk-interval", "0"], "--chunk-interval must be in (0, 60] s, got 0.0"),
+    (["--chunk-interval", "nan"], "--chunk-interval must be in (0, 60] s, got nan"),
+    (["--chunk-size", "10"], "--chunk-size must be 1024..67108864 bytes, got 10"),
+    (["--check", "a.mcap", "/joint_states"], "--check and --recover do not record"),
+    (["--check", "a.mcap", "--recover", "b.mcap"], "argument --recover: not allowed with argument --check"),
 ])
 def test_bad_flags_exit_2(argv, message):
     proc = run(["robot_3r_record"] + argv, timeout=60)
