@@ -59,11 +59,11 @@ def test_missing_file_is_a_usage_error(tmp_path):
     assert result.stderr.strip().splitlines()[-1] == f"robot_3r_render: error: no such file: {tmp_path / 'nope.mcap'}"
 
 
-def test_a_file_that_is_not_mcap_is_one_line_and_exit_1(tmp_path):
+def test_a_file_that_is_not_mcap_is_one_line_and_exit_2(tmp_path):
     bogus = tmp_path / "notes.mcap"
     bogus.write_text("this is not an MCAP file\n")
     result = run(["robot_3r_render", str(bogus), "-o", str(tmp_path)], timeout=60)
-    assert result.returncode == 1
+    assert result.returncode == 2  # bad input
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "is not a readable MCAP file" in lines[0]
     assert not list(tmp_path.glob("*.png"))
