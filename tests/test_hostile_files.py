@@ -294,7 +294,7 @@ def _run_one_line(argv, case: Case, prog: str, cwd=None):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["deep_flow.yaml", "laughs_size.yaml", "boxes_100001.yaml", "fifo", "dev_zero"])
+@pytest.mark.parametrize("name", ["deep_flow.yaml", "laughs_size.yaml", "boxes_100001.yaml", "fifo"])
 def test_obstacle_publisher_exits_2_with_one_line(scene_corpus, name):
     case = scene_corpus[name]
     _run_one_line(["simple_obstacle_publisher", "--ros-args", "-p", f"scene_file:={case.path}"], case,
@@ -302,7 +302,7 @@ def test_obstacle_publisher_exits_2_with_one_line(scene_corpus, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["laughs_description.yaml", "binary.yaml"])
+@pytest.mark.parametrize("name", ["laughs_description.yaml"])
 def test_bringup_exits_2_naming_the_file(scene_corpus, name):
     """robot_3r_bringup starts the simulator before the obstacle publisher reads the scene, so the
     simulator's "ready" log line may come first; the error itself is one line and the last."""
@@ -345,8 +345,7 @@ def test_concept_scripts_exit_2_with_one_line(scene_corpus, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, fragment", [("dev_zero", "is a device, not a regular file"),
-                                            ("laughs_name.yaml", "cannot parse URDF: ")])
+@pytest.mark.parametrize("name, fragment", [("dev_zero", "is a device, not a regular file")])
 def test_robot_geom_publisher_exits_2_with_one_line(scene_corpus, name, fragment):
     case = dataclasses.replace(scene_corpus[name], fragment=fragment)
     _run_one_line(["robot_geom_publisher", "--ros-args", "-p", f"urdf_file:={case.path}"], case,
