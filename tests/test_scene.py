@@ -40,11 +40,13 @@ def test_dense_scene_is_the_labs_ring():
 
 def test_round_trip_through_yaml(tmp_path):
     scene = Scene("mine", (Box(3, (0.1, 0.2, 0.3), (1.0, 2.0, 0.5), (0.1, 0.2, 0.3, 0.4), name="wall"),
-                           Box(7, (-1.0, 0.0, 0.25), (0.5, 0.5, 0.5))), "a test scene")
+                           Box(7, (-1.0, 0.0, 0.25), (0.5, 0.5, 0.5)),
+                           # repr(1e-05) is '1e-05': text in YAML 1.1, a number for our loader
+                           Box(9, (1e-05, -2e-07, 3e+20), (1e-05, 0.5, 0.5))), "a test scene")
     path = tmp_path / "mine.yaml"
     path.write_text(scene_to_yaml(scene))
     back = load_scene(str(path))
-    assert back.name == "mine" and back.description == "a test scene" and back.ids == (3, 7)
+    assert back.name == "mine" and back.description == "a test scene" and back.ids == (3, 7, 9)
     assert back.box(3).name == "wall" and back.box(3).label == "wall"
     np.testing.assert_array_equal(back.box(7).color, DEFAULT_COLOR)
     for a, b in zip(scene, back):
