@@ -202,6 +202,7 @@ def _recorded_file(node, mcap_recorder) -> pathlib.Path:
     return rec.path
 
 
+@pytest.mark.slow
 @needs_node
 def test_check_reports_channels_counts_and_the_foxglove_error(node, mcap_recorder, tmp_path):
     good = _recorded_file(node, mcap_recorder)

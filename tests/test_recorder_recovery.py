@@ -210,6 +210,7 @@ def _chunk_messages(path, chunk_index) -> int:
     return sum(isinstance(r, Message) for r in breakup_chunk(chunk))
 
 
+@pytest.mark.slow
 def test_render_draws_a_truncated_recording(tmp_path, artifacts_dir):
     """A recording of the simulator cut in the middle: the PNG is drawn from what survives."""
     path = tmp_path / "sim.mcap"
