@@ -407,7 +407,7 @@ def test_help_lists_parameters():
     proc = run(["robot_3r_sim", "--help"], timeout=60)
     assert proc.returncode == 0
     for name in ("publish_rate", "initial_positions", "action_name", "action_monitor_rate",
-                 "enforce_velocity_limits", "example:"):
+                 "enforce_velocity_limits", "max_trajectory_points", "example:"):
         assert name in proc.stdout
 
 
