@@ -35,7 +35,8 @@ from rosutil import NodeProcess, executable  # noqa: E402
 pytestmark = pytest.mark.ros
 
 SEED = int(os.environ.get("ROBOT_3R_SIGNAL_SEED", "13"))  # the moments below come from it
-STOP_BOUND = 6.0   # s from the signal to the exit that the tests accept (target: under 2 s)
+STOP_BOUND = 8.0   # s from the signal to the exit that the tests accept (target: under 2 s; the
+                   # start-up cases take 0.0-1.5 s even at load 20, a running demo stops 4 nodes)
 PARALLEL = 3       # independent processes signalled at the same time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIGTERM_BIT = 1 << (signal.SIGTERM - 1)
@@ -225,12 +226,27 @@ def test_bringup_stops_cleanly_whenever_ctrl_c_comes():
 
 # --- every other executable: a few moments each, 0.05 s among them --------------------------------
 
+def _short_recording(path) -> None:
+    """A few seconds of the running stack, recorded by robot_3r_record (for robot_3r_render)."""
+    from recording import Recording
+
+    rec = Recording(path, None, ["--discovery-period", "0.05"])
+    try:
+        with NodeProcess(["robot_3r_bringup"]) as stack:
+            stack.wait_for(r"robot_3r_sim ready", timeout=90)
+            rec.wait_for_topic("/joint_states")
+            rec.wait_for_message("/obstacle_markers")
+        rec.stop()
+    finally:
+        rec.process.stop()
+
+
 def _other_cases(tmp_path):
     """(name, argv, statuses it may exit with when interrupted, extra cases after a line)."""
     mcap_dir = tmp_path / "rec"
     mcap_dir.mkdir()
-    not_mcap = tmp_path / "notes.mcap"
-    not_mcap.write_text("not an MCAP file\n" * 1000)
+    recording = tmp_path / "short.mcap"
+    _short_recording(recording)
     return [
         # ROS nodes: "0 on success or Ctrl+C" (README)
         ("robot_3r_sim", [], {0}, r"robot_3r_sim ready"),
@@ -244,11 +260,13 @@ def _other_cases(tmp_path):
         ("via_point_trajectory", [], {0, 1}, None),
         # tools: 130 = 128 + SIGINT when interrupted
         ("robot_3r_param", ["--timeout", "20", "list", "/no_such_node"], {130}, None),
-        ("robot_3r_render", [str(not_mcap)], {130}, None),
+        ("robot_3r_render", [str(recording), "-o", str(tmp_path / "render")], {130}, None),
         ("robot_3r_bench", ["--quick", "--no-progress", "--out", str(tmp_path / "bench")], {130},
          r"^robot_3r_bench: \d+ runs"),
+        # its children (bringup, recorder, planner, via_point_trajectory) start right after this
+        # line; Ctrl+C while the planner plans is test_planner_nodes' business
         ("scripts/demo", ["--out", str(tmp_path / "demo"), "--no-animation"], {130},
-         r"^\[demo\] planning"),
+         r"^\[demo\] scene "),
         ("scripts/bench_sim", ["--duration", "5", "--goals", "1"], {130}, None),
     ]
 

@@ -18,7 +18,7 @@ scripts point at it and it
    clean up either and ends at once. A ROS program takes over with :func:`stop_on_signals`
    *before* ``rclpy.init`` (see there);
 3. after ``main`` returns, a signal ends the process at once with ``main``'s status (nothing is
-   left to do but interpreter finalization).
+   left to do but interpreter finalization); from the atexit stage on signals are ignored.
 
 rclpy: ``rclpy.init()`` with its default ``SignalHandlerOptions.ALL`` installs C handlers that shut
 every context down (from a helper thread) and then chain to the handler that was there before, the
@@ -27,9 +27,12 @@ guard's; so a node that keeps rclpy's handlers still gets its ``KeyboardInterrup
 (the Python-level handler stays the guard's throughout; ``rclpy.shutdown()`` only removes rclpy's
 C handlers again).
 
-SIGTERM means the same as Ctrl+C everywhere. Only the first signal acts; later ones are ignored
-until that stop is done (``ros2 launch`` and a terminal both deliver Ctrl+C to a node, and a second
-``KeyboardInterrupt`` inside clean-up code would skip the rest of the clean-up). A signal during
+SIGTERM means the same as Ctrl+C everywhere. A repeated signal within a second of the first is
+ignored (``ros2 launch`` and a terminal both deliver Ctrl+C to a node, and a second
+``KeyboardInterrupt`` inside clean-up code would skip the rest of it); a later one interrupts the
+clean-up, as in plain Python. A ``KeyboardInterrupt`` lost inside a finalizer ("Exception
+ignored", e.g. in multiprocessing's pool) is raised again. Programs that took over with
+:func:`stop_on_signals` decide themselves (ours ignore repeats: their stop is bounded). A signal during
 the interpreter's own start-up (before this module runs, the first few tens of ms) is handled by
 Python itself.
 
@@ -48,6 +51,7 @@ and imports no robot_3r package by name: the module to run comes from the entry 
 """
 from __future__ import annotations
 
+import atexit
 import importlib
 import os
 import select
@@ -64,8 +68,9 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 # Where the guarded program is; read by the signal handler (which runs in the main thread,
 # between two bytecodes of whatever the main thread is doing).
 _IMPORTING, _RUNNING, _HELD, _STOPPING, _DONE = "importing", "running", "held", "stopping", "done"
-_state = {"phase": _DONE, "status": 0, "node": False}
+_state = {"phase": _DONE, "status": 0, "node": False, "signum": signal.SIGINT, "since": 0.0}
 REDELIVERY_PERIOD = 0.05  # s between re-sends of a held signal
+REPEAT_GRACE = 1.0  # s after a Ctrl+C during which another one is the same Ctrl+C
 
 
 def exit_now(status: int) -> None:
@@ -131,15 +136,35 @@ def _on_signal(signum, frame):
             if not _has_children():
                 exit_now(_state["status"])  # nothing outside this process to stop or wait for
             if phase == _RUNNING:
-                _state["phase"] = _HELD
-                threading.Thread(target=_redeliver, args=(signum,), daemon=True,
-                                 name="robot_3r held signal").start()
+                _hold(signum)
             return
-        _state["phase"] = _STOPPING
+        _state.update(phase=_STOPPING, signum=signum, since=time.monotonic())
         raise KeyboardInterrupt
     if phase == _STOPPING:
-        return  # the program is already stopping
+        if time.monotonic() - _state["since"] < REPEAT_GRACE:
+            return  # the same Ctrl+C delivered twice (terminal and parent), or too soon
+        _state["since"] = time.monotonic()  # a deliberate second Ctrl+C: as Python would
+        raise KeyboardInterrupt
     exit_now(_state["status"])  # importing the program's module (nothing to clean up) or done
+
+
+def _hold(signum: int) -> None:
+    _state["phase"] = _HELD
+    threading.Thread(target=_redeliver, args=(signum,), daemon=True,
+                     name="robot_3r held signal").start()
+
+
+def _on_unraisable(unraisable) -> None:
+    """A KeyboardInterrupt raised inside a finalizer (``__del__``, a weakref callback during garbage
+    collection: multiprocessing's pool has some) is printed as "Exception ignored" and lost; the
+    program would run on. Hold it and raise it again once the main thread is out of there."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt) and _state["phase"] == _STOPPING:
+        _hold(_state["signum"])
+        return
+    _previous_unraisablehook(unraisable)
+
+
+_previous_unraisablehook = sys.unraisablehook
 
 
 def _install(handler) -> None:
@@ -222,6 +247,7 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
     """
     _state.update(phase=_IMPORTING, status=interrupted, node=node)
     _install(_on_signal)
+    sys.unraisablehook = _on_unraisable
     status = interrupted
     try:
         main = load_main()
@@ -236,6 +262,10 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
     finally:
         _state.update(phase=_DONE, status=status)
         _install(_on_signal)  # the program may have installed its own handlers
+        # Late in interpreter finalization Python resets its handlers to SIG_DFL, and a signal
+        # then killed the process (status -2 instead of ``status``): ignore signals from the
+        # atexit stage on (this callback runs first of all, atexit runs them last-in first-out).
+        atexit.register(_install, signal.SIG_IGN)
     try:
         sys.stdout.flush()
     except BrokenPipeError:
