@@ -201,7 +201,8 @@ def test_a_planner_that_raises_is_a_crash_record_on_the_cluster(ray_address, use
 
 @needs_ray
 def test_a_task_that_raises_on_the_worker_becomes_a_failed_record(ray_address, tmp_path):
-    """The Ray task itself raising (its problem cannot be built on the worker) gives a record, not a crash."""
+    """The Ray task itself raising (its problem cannot be built on the worker), or its worker dying,
+    gives a "Crash" record with the error, not a crashed sweep."""
     script = textwrap.dedent(f"""\
         import dataclasses, json
         from robot_3r_planners.bench import cluster, runner
@@ -210,17 +211,23 @@ def test_a_task_that_raises_on_the_worker_becomes_a_failed_record(ray_address, t
         # the same problem with a start far outside the joint limits: build_setup raises on the worker
         broken = cluster.ProblemPayload(spec=dataclasses.replace(spec, name="broken", start=[10.0, 0.0, 0.0]),
                                         scene=payload.scene)
+        # CS460 scripts whose import ends the worker process outright (no exception to catch)
+        cs460 = runner.load_problem("cs460_env4_arm")
+        shipped = cluster.make_payload(cs460, runner.build_setup(cs460))
+        dying = cluster.ProblemPayload(spec=dataclasses.replace(cs460, name="dying"),
+                                       files=dict(shipped.files, **{{"cs460.py": "import os\\nos._exit(3)\\n"}}))
         tasks = [runner.Task("dense_g1", "ours.RRT", 30.0, 0, max_iterations=300),
-                 runner.Task("broken", "ours.RRT", 30.0, 0, max_iterations=300)]
+                 runner.Task("broken", "ours.RRT", 30.0, 0, max_iterations=300),
+                 runner.Task("dying", "ours.RRT", 30.0, 0, max_iterations=300)]
         records = []
-        cluster.run_tasks(tasks, {{"dense_g1": payload, "broken": broken}}, {ray_address!r}, records.append,
-                          progress=False)
+        cluster.run_tasks(tasks, {{"dense_g1": payload, "broken": broken, "dying": dying}}, {ray_address!r},
+                          records.append, progress=False)
         print(json.dumps(records))
         """)
     completed = run([sys.executable, "-c", script], timeout=300, cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
     records = {r["problem"]: r for r in json.loads(completed.stdout.strip().splitlines()[-1])}
-    assert set(records) == {"dense_g1", "broken"}
+    assert set(records) == {"dense_g1", "broken", "dying"}
     failed = records["broken"]
     assert set(RECORD_FIELDS) <= set(failed)
     assert failed["status"] == "Crash" and failed["solved"] is False and failed["valid"] is False
@@ -228,6 +235,9 @@ def test_a_task_that_raises_on_the_worker_becomes_a_failed_record(ray_address, t
     assert "\n" not in failed["message"]
     assert failed["planner"] == "ours.RRT" and failed["seed"] == 0 and failed["time_limit"] == 30.0
     assert records["dense_g1"]["status"] != "Crash", records["dense_g1"]["message"]
+    died = records["dying"]  # the worker process died: Ray's error, one line, no retry
+    assert died["status"] == "Crash" and died["path"] is None and died["scene"] == "Env4.txt"
+    assert "Error" in died["message"] and "\n" not in died["message"], died["message"]
 
 
 @needs_ray

@@ -169,12 +169,14 @@ def run_tasks(tasks: Sequence[runner.Task], payloads: Dict[str, ProblemPayload],
     """
     import ray
 
-    _connect(ray, address, cpus, logs)
     pending: Dict[object, runner.Task] = {}
     try:
+        _connect(ray, address, cpus, logs)
         if on_start is not None:
             on_start(int(ray.cluster_resources().get("CPU", 0)))
-        remote = ray.remote(num_cpus=1, max_calls=1)(run_payload_task)
+        # max_calls=1: a fresh worker per run; max_retries=0: a run whose worker died is a Crash record,
+        # not silently run again (its seed would crash it again)
+        remote = ray.remote(num_cpus=1, max_calls=1, max_retries=0)(run_payload_task)
         refs = {name: ray.put(payload) for name, payload in payloads.items()}
         bar = runner.ProgressBar(len(tasks)) if progress else None
         # longest budgets first, as the local pool: the cluster stays busy until the end
