@@ -274,6 +274,7 @@ def test_bad_problem_file_is_one_line(tmp_path, capsys):
     assert code == 2 and len(lines) == 1 and "cannot read the problem" in lines[0]
 
 
+@pytest.mark.slow
 def test_iteration_limit_makes_records_independent_of_the_pool(tmp_path):
     """--iterations: the same seed gives the same path, cost and iterations on 1 or 2 workers, any load."""
     problem = tmp_path / "my_dense.yaml"
