@@ -10,7 +10,8 @@ Data flow, one way::
     /joint_states (JointState) ──► start q, matched by joint name ─┐
     /obstacle_markers (MarkerArray, latched) ──► Scene ────────────┤
     parameters ──► PlannerParams (frozen) ─────────────────────────┴─► plan session
-        attempt 1..max_planning_attempts: RRTStar.solve(iterations | wall-clock time)
+        attempt 1..max_planning_attempts, in a worker thread:
+        RRTStar.solve(rrts_max_iter iterations [| planning_time] | cancel flag)
     ──► <ns>/jsp_path (JointTrajectory), <ns>/ee_path (nav_msgs/Path),
         planned_jsp_path_markers, ee_path_marker (MarkerArray)   all latched (transient_local)
 
