@@ -78,7 +78,7 @@ def test_help_lists_parameters_and_an_example():
         assert name in result.stdout
     assert "via_point_trajectory --ros-args" in result.stdout
     assert result.stdout.startswith("usage: via_point_trajectory [-h] [--ros-args -p NAME:=VALUE ...]\n")
-    assert "planner_path_timeout" in result.stdout and "(default 60.0)" in result.stdout
+    assert "planner_path_timeout" in result.stdout and "(default 120.0)" in result.stdout
 
 
 @pytest.mark.parametrize("param, message", [

@@ -7,7 +7,7 @@ Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the la
    path of the manual's Section 3), or ``planner`` = the latest trajectory_msgs/JointTrajectory
    on a planner's ``jsp_path`` topic (``planner_path_topic``, transient_local), as a real stack
    consumes the planner's output online. It waits at most ``planner_path_timeout`` s (default
-   60, 0 = forever) for that path, says every 10 s what it waits for, and exits 1 with the reason
+   120, 0 = forever) for that path, says every 10 s what it waits for, and exits 1 with the reason
    when the time is up.
 2. :func:`robot_3r_trajectory.via_points.via_point_trajectory` builds the piecewise cubic (each
    segment rest to rest over ``trajectory_duration`` s, ``points_per_segment`` samples; or the
@@ -71,11 +71,12 @@ DENSE_POINTS_PER_SEGMENT = 25
 
 #: Timer ticks (s) to wait for /obstacle_markers before sending without a clearance check.
 OBSTACLE_WAIT_TICKS = 2
-#: Default of planner_path_timeout (s). The Informed RRT* node's default plan (10 attempts) took
-#: 1.4 s on a quiet machine and 7 s on a loaded one, plus a few seconds of start-up; 60 s also
-#: leaves time to type the planner's command in a second terminal, and a script that forgot to
-#: start a planner still fails within a minute.
-PLANNER_PATH_TIMEOUT = 60.0
+#: Default of planner_path_timeout (s). The Informed RRT* node's default plan (10 attempts) takes
+#: about 1.5 s on a quiet 2-core machine but 26 s under a load average of 15, after a start-up of
+#: up to 20 s there (measured with scripts/demo, which starts planner and this node together);
+#: 120 s covers that twice over and leaves time to type the planner's command in a second
+#: terminal, while a script that forgot to start a planner still fails within two minutes.
+PLANNER_PATH_TIMEOUT = 120.0
 #: Period (s) of the "still waiting for a planned path" line.
 PATH_WAIT_LOG_PERIOD = 10.0
 
@@ -493,7 +494,7 @@ Parameters (--ros-args -p name:=value):
   marker_frame             frame of the via_point_markers (default world)
   via_points_source        default | planner (default default)
   planner_path_topic       inf_smpb_planner/jsp_path | smpb_planner/jsp_path (default the informed one)
-  planner_path_timeout     seconds to wait for the planned path, then exit 1; 0 = forever (default 60.0)
+  planner_path_timeout     seconds to wait for the planned path, then exit 1; 0 = forever (default 120.0)
   smooth                   continuous-velocity spline instead of rest-to-rest segments (default false)
   time_from_limits         shortest segment durations within the URDF limits (default false)
   clearance_warning        warn below this obstacle distance in m (default 0.1)
