@@ -8,7 +8,14 @@ The whole stack runs as real ROS 2 processes on a private DDS domain:
 3. ``informed_rrts_planner`` — Informed RRT* from the arm's state to the goal (default arm_ready),
    publishes the path on ``inf_smpb_planner/jsp_path``;
 4. ``via_point_trajectory`` with ``via_points_source:=planner`` — turns the planned waypoints into
-   rest-to-rest cubic segments timed from the URDF limits and sends them to the simulator.
+   rest-to-rest cubic segments timed from the URDF limits (``--timing`` chooses the spline or
+   TOPP-RA instead) and sends them to the simulator.
+
+With ``--cartesian X Y Z`` there is no planner: ``via_point_trajectory`` with
+``via_points_source:=cartesian`` moves the tool on a straight line from where it is to (X, Y, Z)
+(frame ``world``, m), on the IK branch of the arm's start, timed by TOPP-RA unless ``--timing``
+says otherwise. The summary names the time parameterisation, and the IK branch and the fraction
+of the line for a Cartesian run.
 
 Then ``out/demo.png`` (obstacles, arm at start and goal, planned and executed end-effector paths)
 and ``out/demo.gif`` (plus ``out/demo.mp4`` with imageio-ffmpeg) are drawn from the recording by
@@ -34,6 +41,16 @@ from robot_3r_description.expr import AngleExpressionError, parse_angle, shield_
 #: lab's arm_ready is inside post 4 there (lab5_facts.md, surprise 7).
 DENSE_DEFAULT_GOAL = (-1.5, 0.6, 1.4)
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+#: --timing -> (via_point_trajectory parameters, the summary's words)
+TIMINGS = ("cubic", "spline", "toppra")
+TIMING_PARAMETERS = {
+    "cubic": (["time_parameterization:=cubic", "time_from_limits:=true"],
+              "rest-to-rest cubics timed from the URDF limits"),
+    "spline": (["time_parameterization:=spline", "time_from_limits:=true"],
+               "clamped cubic spline timed from the URDF limits"),
+    "toppra": (["time_parameterization:=toppra"],
+               "TOPP-RA, time-optimal within the velocity and joint_limits.yaml acceleration limits"),
+}
 
 
 class DemoError(RuntimeError):
@@ -54,12 +71,21 @@ def build_parser() -> argparse.ArgumentParser:
                "  scripts/demo\n"
                "  scripts/demo --dense\n"
                "  scripts/demo --goal 1.2 0.5 'pi/3' --seed 7\n"
-               "  scripts/demo --goal -pi/2 0.6 1.4 --dense --out /tmp/run",
+               "  scripts/demo --goal -pi/2 0.6 1.4 --dense --out /tmp/run\n"
+               "  scripts/demo --timing toppra\n"
+               "  scripts/demo --cartesian 0.4 0.3 1.5",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--dense", action="store_true", help="the 10-post ring instead of the lab's 2 posts")
     parser.add_argument("--goal", nargs=3, metavar=("Q1", "Q2", "Q3"), default=None,
                         help="goal joint angles in rad, numbers or expressions such as pi/3 "
                              f"(default: arm_ready, or {list(DENSE_DEFAULT_GOAL)} with --dense)")
+    parser.add_argument("--cartesian", nargs=3, metavar=("X", "Y", "Z"), type=float, default=None,
+                        help="instead of planning: move the tool on a straight line to (X, Y, Z) in frame "
+                             "world, metres (via_points_source:=cartesian)")
+    parser.add_argument("--timing", choices=TIMINGS, default=None,
+                        help="time parameterisation of the trajectory: cubic (rest-to-rest, from the URDF "
+                             "limits), spline (smooth, from the limits) or toppra (time-optimal); default "
+                             "cubic, toppra with --cartesian")
     parser.add_argument("--seed", type=int, default=42, help="planner random_seed (default: 42)")
     parser.add_argument("--out", type=pathlib.Path, default=None, help="output folder (default: out/)")
     parser.add_argument("--fps", type=float, default=10.0, help="animation frames per second (default: 10)")
@@ -209,12 +235,15 @@ def run_demo(args, goal: np.ndarray | None) -> int:
     load_before = _load_average()
     deadline = began + args.timeout
     robot = load_robot()
-    if goal is None:
-        goal = np.array(DENSE_DEFAULT_GOAL) if args.dense else np.array(robot.named_states["arm_ready"])
-    if not robot.within_limits(goal):
-        raise ValueError(f"goal {np.round(goal, 4).tolist()} is outside the joint limits "
-                         f"[{robot.lower.min():.2f}, {robot.upper.max():.2f}] rad")
-    _check_goal(goal, args.dense)
+    target = None if args.cartesian is None else np.array(args.cartesian, dtype=float)
+    timing = args.timing or ("toppra" if target is not None else "cubic")
+    if target is None:
+        if goal is None:
+            goal = np.array(DENSE_DEFAULT_GOAL) if args.dense else np.array(robot.named_states["arm_ready"])
+        if not robot.within_limits(goal):
+            raise ValueError(f"goal {np.round(goal, 4).tolist()} is outside the joint limits "
+                             f"[{robot.lower.min():.2f}, {robot.upper.max():.2f}] rad")
+        _check_goal(goal, args.dense)
 
     out = (args.out or pathlib.Path("out")).resolve()
     logs = out / "logs"
@@ -224,7 +253,9 @@ def run_demo(args, goal: np.ndarray | None) -> int:
         mcap_path.unlink()
     env = ros_environment()
     scene = "dense" if args.dense else "sparse"
-    print(f"[demo] scene {scene}, goal {np.round(goal, 4).tolist()}, seed {args.seed}, "
+    what = (f"goal {np.round(goal, 4).tolist()}, seed {args.seed}" if target is None
+            else f"Cartesian target {np.round(target, 4).tolist()} m")
+    print(f"[demo] scene {scene}, {what}, timing {timing}, "
           f"ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']}; logs in {os.path.relpath(logs)}")
 
     children: list[Child] = []
@@ -243,20 +274,26 @@ def run_demo(args, goal: np.ndarray | None) -> int:
                                     # keep every joint state for the recording, even on a busy machine
                                     "--ros-args", "-p", "joint_states_depth:=200"])
         recorder = start("recorder", ["robot_3r_record", "-o", str(mcap_path), "--discovery-period", "0.05"])
-        planner = start("planner", ["informed_rrts_planner", "--ros-args",
-                                    "-p", f"goal_config:={_float_list(goal)}",
-                                    "-p", f"random_seed:={int(args.seed)}",
-                                    # The manual's Exercise 1 command: goal-biased first tree, then
-                                    # informed refinement (uniform sampling alone leaves a long
-                                    # first path that 10 x 300 iterations cannot fully straighten).
-                                    "-p", "use_goal_biased_sampling:=true"])
-        via = start("via_point_trajectory", ["via_point_trajectory", "--ros-args",
-                                             "-p", "via_points_source:=planner",
-                                             "-p", "time_from_limits:=true"])
+        planner = None if target is not None else start("planner", [
+            "informed_rrts_planner", "--ros-args",
+            "-p", f"goal_config:={_float_list(goal)}",
+            "-p", f"random_seed:={int(args.seed)}",
+            # The manual's Exercise 1 command: goal-biased first tree, then
+            # informed refinement (uniform sampling alone leaves a long
+            # first path that 10 x 300 iterations cannot fully straighten).
+            "-p", "use_goal_biased_sampling:=true"])
+        source = (["via_points_source:=planner"] if target is None else
+                  ["via_points_source:=cartesian", f"cartesian_target:={_float_list(target)}"])
+        via_argv = ["via_point_trajectory", "--ros-args"]
+        for parameter in source + TIMING_PARAMETERS[timing][0]:
+            via_argv += ["-p", parameter]
+        via = start("via_point_trajectory", via_argv)
         recorder.wait_for(r"^Recording /joint_states ", deadline)
-        print("[demo] planning with Informed RRT* ...")
+        print("[demo] planning with Informed RRT* ..." if planner is not None else
+              "[demo] following the straight tool line ...")
         while via.proc.poll() is None:
-            if planner.proc.poll() is not None and "Publishing final path" not in planner.output():
+            if planner is not None and planner.proc.poll() is not None and \
+                    "Publishing final path" not in planner.output():
                 raise DemoError(f"the planner stopped without a path; see {planner.log_path}")
             if bringup.proc.poll() is not None:
                 raise DemoError(f"the simulator stopped; see {bringup.log_path}")
@@ -266,7 +303,8 @@ def run_demo(args, goal: np.ndarray | None) -> int:
         via_code = via.proc.returncode
         via_log = via.output()
         results = re.findall(r"\] \[via_point_trajectory_node\]: (Goal successfully reached!|"
-                             r"Trajectory goal rejected.*|Trajectory execution.*|The trajectory collides.*)$",
+                             r"Trajectory goal rejected.*|Trajectory execution.*|The trajectory collides.*|"
+                             r"Cartesian .*)$",
                              via_log, re.MULTILINE)
         result_line = results[-1] if results else f"exit code {via_code}"
         recorder.stop()
@@ -276,24 +314,37 @@ def run_demo(args, goal: np.ndarray | None) -> int:
         stop_all(children)
     executed_at = time.monotonic()
 
-    planner_info = _planner_summary((logs / "planner.log").read_text(errors="replace"))
+    planner_info = {} if planner is None else _planner_summary((logs / "planner.log").read_text(errors="replace"))
     via_log = (logs / "via_point_trajectory.log").read_text(errors="replace")
     built = re.search(r"through (\d+) via points: (\d+) points over ([0-9.]+) s", via_log)
+    line = re.search(r"Cartesian path to .*\((\d+) steps of ([0-9.e-]+) m on ([\w/]+)\): fraction ([0-9.]+)",
+                     via_log)
     clearance = re.search(r"Minimum obstacle clearance along the trajectory: ([0-9.]+) m", via_log)
 
     from robot_3r_sim import render
     recording = render.load_recording(mcap_path)
-    title = f"robot_3r demo: Informed RRT* to {np.round(goal, 2).tolist()} ({scene} scene)"
+    title = (f"robot_3r demo: Informed RRT* to {np.round(goal, 2).tolist()} ({scene} scene)" if target is None
+             else f"robot_3r demo: Cartesian line to {np.round(target, 3).tolist()} m ({scene} scene)")
     if "cost" in planner_info and "waypoints" in planner_info:
         title += f"\npath cost {planner_info['cost']:.3f} rad, {planner_info['waypoints']} waypoints, seed {args.seed}"
     written = [render.render_png(recording, robot, out / "demo.png", title=title)]
     if not args.no_animation:
         written += render.render_animation(recording, robot, out, "demo", fps=args.fps,
                                            max_frames=args.max_frames)
-    final_error = float(np.max(np.abs(recording.end - goal)))
+    if target is None:
+        final_error = f"{float(np.max(np.abs(recording.end - goal))):.2e} rad"
+    else:
+        final_error = f"{float(np.linalg.norm(robot.tool_positions(recording.end)[0] - target)):.2e} m (tool)"
 
     print("[demo] summary")
-    print(f"  planner:          informed_rrts_planner (Informed RRT*, seed {args.seed})")
+    if planner is not None:
+        print(f"  planner:          informed_rrts_planner (Informed RRT*, seed {args.seed})")
+    else:
+        print(f"  Cartesian target: {np.round(target, 4).tolist()} m (frame world), no planner")
+    if line:
+        print(f"  Cartesian line:   fraction {float(line.group(4)):.3f} of {line.group(1)} steps of "
+              f"{float(line.group(2)):g} m")
+        print(f"  IK branch:        {line.group(3)} (the start configuration's)")
     if "cost" in planner_info:
         print(f"  path cost:        {planner_info['cost']:.3f} rad")
     if "waypoints" in planner_info:
@@ -301,13 +352,14 @@ def run_demo(args, goal: np.ndarray | None) -> int:
     if "planning_time" in planner_info:
         print(f"  planning time:    {planner_info['planning_time']:.2f} s "
               f"({planner_info.get('attempts', '?')} attempts)")
+    print(f"  timing:           {timing} ({TIMING_PARAMETERS[timing][1]})")
     if built:
         print(f"  trajectory:       {built.group(2)} points over {float(built.group(3)):.2f} s "
-              f"(rest-to-rest cubics timed from the URDF limits)")
+              f"({TIMING_PARAMETERS[timing][1]})")
     if clearance:
         print(f"  min clearance:    {float(clearance.group(1)):.3f} m")
     print(f"  execution:        {result_line}")
-    print(f"  final joint error: {final_error:.2e} rad")
+    print(f"  final {'joint' if target is None else 'tool'} error: {final_error}")
     for path in [mcap_path] + written:
         print(f"  wrote             {os.path.relpath(path)}")
     print(f"  wall time:        {time.monotonic() - began:.1f} s "
@@ -320,6 +372,11 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(shield_negative_angles(list(sys.argv[1:] if argv is None else argv)))
     goal = _parse_goal(parser, args.goal)
+    if args.cartesian is not None:
+        if args.goal is not None:
+            parser.error("--cartesian and --goal exclude each other (a tool line needs no planned goal)")
+        if not all(np.isfinite(args.cartesian)):
+            parser.error(f"--cartesian must be three finite numbers (m), got {args.cartesian}")
     if args.seed < 0:
         parser.error("--seed must be >= 0")
     if not (np.isfinite(args.fps) and args.fps > 0):
