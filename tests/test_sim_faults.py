@@ -235,6 +235,7 @@ def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim
     assert accept_s < 40.0  # seconds here; 45-55 s (minutes under load) before issue 13
 
 
+@pytest.mark.slow
 def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim, mcap_recorder):
     """100 goals at once, every fifth one invalid (NaN): every goal gets an answer, the valid
     ones preempt one another (only one goal is ever active: each accepted goal is aborted as
