@@ -20,10 +20,13 @@ What this module adds around the library, and why:
    (TOPP-RA's, exact) and accelerations. ``toppra``'s constant-acceleration parametrizer has a
    discontinuous s̈ at every grid point, and a quintic through samples that straddle such a jump
    (what the simulator, as joint_trajectory_controller, runs between points carrying
-   accelerations) overshoots it; the accelerations sent are therefore the central differences of
-   the sampled velocities, which average the jump instead.
+   accelerations) overshoots it; the acceleration sent with each sample is therefore the mean of
+   TOPP-RA's acceleration over the sample's own period, (q̇(t + h/2) − q̇(t − h/2)) / h (over the
+   half period inside the trajectory at both ends), which averages a jump instead; for a smooth
+   stretch it differs from q̈(t) by O(h²).
 3. **The guarantee.** The trajectory returned is the piecewise quintic through those samples,
-   exactly what the simulator executes. Its peak |q̇| and |q̈| are measured on 1 ms sub-samples;
+   exactly what the simulator executes. Its peak |q̇| and |q̈| are measured on 201 sub-samples
+   of every segment (0.05 ms apart);
    TOPP-RA enforces the limits only at its grid points, and the interpolation adds a little, so
    when a peak exceeds a limit the whole trajectory is slowed down by the factor
    k = max(max_j |q̇_j|/v_max,j, sqrt(max_j |q̈_j|/a_max,j)) (time t → k t divides velocities by k
@@ -47,8 +50,11 @@ __all__ = ["SAMPLE_PERIOD", "CHECK_PERIOD", "ToppraUnavailable", "TimeOptimalTra
 
 #: Time between the points sent to the controller (s): 100 points per second of motion.
 SAMPLE_PERIOD = 0.01
-#: Sub-sampling period (s) of the limit check (the issue's 1 ms).
+#: The issue's check period (s): the tests sample the result at 1 ms.
 CHECK_PERIOD = 1e-3
+#: Sub-samples per segment of the limit check (ends included), and segments per vectorised chunk.
+SUBSAMPLES = 201
+CHUNK = 500
 #: The limits are met with this relative margin so that the simulator's exact peak (it finds the
 #: roots of q⃛) cannot land above a limit that the 1 ms sub-samples just met.
 LIMIT_MARGIN = 1e-3
@@ -117,21 +123,25 @@ def _quintic_coefficients(samples: TrajectorySamples) -> np.ndarray:
 
 
 def peak_ratios(samples: TrajectorySamples, velocity_limit, acceleration_limit,
-                check_period: float = CHECK_PERIOD) -> tuple[np.ndarray, np.ndarray]:
-    """Peak |q̇| and |q̈| per joint of the piecewise quintic through ``samples``, sub-sampled at
-    ``check_period`` (every segment at least at both ends and its middle), divided by the limits."""
+                per_segment: int = SUBSAMPLES) -> tuple[np.ndarray, np.ndarray]:
+    """Peak |q̇| and |q̈| per joint of the piecewise quintic through ``samples``, divided by the limits.
+
+    Every segment is evaluated at ``per_segment`` evenly spaced times, both ends included (0.05 ms
+    apart for 10 ms segments, so a peak between two of them is missed by at most max|q⁗|·δ²/8).
+    """
     coefficients = _quintic_coefficients(samples)
     durations = np.diff(samples.times)
-    per_segment = max(3, int(math.ceil(float(durations.max()) / check_period)) + 1)
-    tau = durations[:, None] * np.linspace(0.0, 1.0, per_segment)[None, :]     # (S, m)
     k = np.arange(coefficients.shape[1])
-    # q̇ = Σ k c_k τ^(k−1), q̈ = Σ k (k−1) c_k τ^(k−2), for all segments and sub-samples at once
-    powers = tau[:, :, None] ** np.maximum(k - 1, 0)[None, None, :]             # (S, m, 6)
-    velocity = np.einsum("smk,skn->smn", powers * k, coefficients)
-    powers = tau[:, :, None] ** np.maximum(k - 2, 0)[None, None, :]
-    acceleration = np.einsum("smk,skn->smn", powers * (k * (k - 1)), coefficients)
-    v_peak = np.abs(velocity).max(axis=(0, 1))
-    a_peak = np.abs(acceleration).max(axis=(0, 1))
+    v_peak = np.zeros(coefficients.shape[2])
+    a_peak = np.zeros(coefficients.shape[2])
+    for first in range(0, durations.size, CHUNK):
+        c, h = coefficients[first:first + CHUNK], durations[first:first + CHUNK]
+        tau = h[:, None] * np.linspace(0.0, 1.0, per_segment)[None, :]            # (S, m)
+        # q̇ = Σ k c_k τ^(k−1), q̈ = Σ k (k−1) c_k τ^(k−2), for all segments and sub-samples at once
+        powers = tau[:, :, None] ** np.maximum(k - 1, 0)[None, None, :]            # (S, m, 6)
+        v_peak = np.maximum(v_peak, np.abs(np.einsum("smk,skn->smn", powers * k, c)).max(axis=(0, 1)))
+        powers = tau[:, :, None] ** np.maximum(k - 2, 0)[None, None, :]
+        a_peak = np.maximum(a_peak, np.abs(np.einsum("smk,skn->smn", powers * (k * (k - 1)), c)).max(axis=(0, 1)))
     return v_peak / velocity_limit, a_peak / acceleration_limit
 
 
@@ -174,7 +184,9 @@ def toppra_trajectory(waypoints, velocity_limit, acceleration_limit, *,
     v = np.asarray(timed(times, 1), float)
     q[0], q[-1] = points[0], points[-1]  # exact ends (the spline passes through them)
     v[0] = v[-1] = 0.0
-    a = np.gradient(v, times, axis=0)  # one-sided differences at the ends
+    h = times[1] - times[0]
+    left, right = np.clip(times - h / 2, 0.0, optimal), np.clip(times + h / 2, 0.0, optimal)
+    a = (np.asarray(timed(right, 1), float) - np.asarray(timed(left, 1), float)) / (right - left)[:, None]
     samples = TrajectorySamples(times, q, v, a)
     v_ratio, a_ratio = peak_ratios(samples, v_max, a_max)
     stretch = max(1.0, float(v_ratio.max()), float(np.sqrt(a_ratio.max()))) * (1.0 + LIMIT_MARGIN)
