@@ -347,6 +347,16 @@ def _horner(c: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out
 
 
+def _one_signed(c: np.ndarray) -> np.ndarray:
+    """Rows of ascending power coefficients ``c`` (M, d+1) whose polynomial is certainly nonzero
+    on [0, 1]: all Bernstein coefficients b_j = Σ_{k≤j} C(j,k)/C(d,k) a_k of one strict sign."""
+    d = c.shape[1] - 1
+    to_bernstein = np.array([[math.comb(j, k) / math.comb(d, k) if k <= j else 0.0
+                              for k in range(d + 1)] for j in range(d + 1)])
+    b = c @ to_bernstein.T
+    return np.all(b > 0.0, axis=1) | np.all(b < 0.0, axis=1)
+
+
 def _stationary_points(c: np.ndarray) -> np.ndarray:
     """Candidates for the extremes on [0, 1] of polynomials in s with ascending rows ``c`` (M, d+1).
 
@@ -365,6 +375,10 @@ def _stationary_points(c: np.ndarray) -> np.ndarray:
     size = np.abs(dc).max(axis=1)
     nonzero = np.abs(dc) > 1e-12 * size[:, None]
     top = np.where(nonzero.any(axis=1), d1 - 2 - np.argmax(nonzero[:, ::-1], axis=1), 0)
+    # A polynomial lies in the convex hull of its Bernstein coefficients on [0, 1]: where they
+    # all have one sign the derivative has no root there, and only the ends count. That spares
+    # the root finding for almost every short segment of a dense trajectory.
+    top = np.where(_one_signed(dc), 0, top)
     linear = np.flatnonzero(top == 1)
     if linear.size:  # c0 + c1 s = 0
         out[linear, 0] = np.clip(-dc[linear, 0] / dc[linear, 1], 0.0, 1.0)
