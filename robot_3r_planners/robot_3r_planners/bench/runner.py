@@ -50,14 +50,14 @@ __all__ = ["ProblemSpec", "ProblemError", "BenchSetup", "Task", "OURS", "OMPL_PL
 
 PROBLEMS_DIR = Path(__file__).resolve().parent / "problems"
 #: Our planners (robot_3r_planners.core); names follow OMPL's class names.
-OURS = ("ours.RRT", "ours.RRTstar", "ours.InformedRRTstar", "ours.PRMstar")
+OURS = ("ours.RRT", "ours.RRTConnect", "ours.RRTstar", "ours.InformedRRTstar", "ours.PRMstar")
 #: OMPL's planners compared (PyPI ``ompl``, geometric planners).
 OMPL_PLANNERS = ("RRTConnect", "RRTstar", "InformedRRTstar", "BITstar", "PRMstar")
 #: How OMPL gets our checker: "state" = per-state validity checker + OMPL's DiscreteMotionValidator;
 #: "edge" = a MotionValidator that checks each edge with one batched call of our checker.
 OMPL_CHECKERS = ("state", "edge")
 #: Planners that stop at their first solution (the rest are anytime and use the whole budget).
-FIRST_SOLUTION_PLANNERS = ("ours.RRT", "RRTConnect")
+FIRST_SOLUTION_PLANNERS = ("ours.RRT", "ours.RRTConnect", "RRTConnect")
 
 
 #: Largest problem file read (bytes); the shipped ones are under 1 kB.
@@ -357,12 +357,15 @@ def applicable(planner: str, setup: BenchSetup) -> Optional[str]:
 
 
 def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float, max_iterations: Optional[int] = None) -> dict:
-    from ..core import PRMStar, RRT, InformedRRTStar, RRTStar, any_of, iteration_limit, time_limit
+    from ..core import PRMStar, RRT, InformedRRTStar, RRTConnect, RRTStar, any_of, iteration_limit, time_limit
 
     settings = setup.spec.settings
     if planner == "ours.RRT":
         options = dict(settings.get("rrt", {}))
         instance = RRT(setup.problem, setup.primitives, rng=seed, **options)
+    elif planner == "ours.RRTConnect":  # no settings group: its defaults come from the space
+        options = {}
+        instance = RRTConnect(setup.problem, setup.primitives, rng=seed)
     elif planner in ("ours.RRTstar", "ours.InformedRRTstar"):
         options = dict(settings.get("rrt_star", {}))
         cls = RRTStar if planner == "ours.RRTstar" else InformedRRTStar

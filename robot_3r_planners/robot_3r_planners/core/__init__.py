@@ -10,7 +10,9 @@ from .problem import (GoalRegion, PlanningProblem, Primitives, Space, euclidean_
                       se2_space, torus_space, unit_ball_volume)
 from .result import PlanResult, Status, path_cost
 from .rrt import RRT, RRTSettings
+from .rrt_connect import RRTConnect, RRTConnectSettings
 from .rrt_star import InformedRRTStar, RRTStar, RRTStarSettings, rrt_star_gamma, rrt_star_k, rrt_star_radius
+from .simplify import PathSimplifier, SimplifyReport, simplify_path, simplify_result
 from .termination import (SearchProgress, Termination, all_of, any_of, cost_threshold, exact_solution,
                           iteration_limit, never, time_limit)
 
@@ -23,6 +25,8 @@ __all__ = [
     "unit_ball_volume",
     "PlanResult", "Status", "path_cost",
     "RRT", "RRTSettings",
+    "RRTConnect", "RRTConnectSettings",
+    "PathSimplifier", "SimplifyReport", "simplify_path", "simplify_result",
     "InformedRRTStar", "RRTStar", "RRTStarSettings", "rrt_star_gamma", "rrt_star_k", "rrt_star_radius",
     "SearchProgress", "Termination", "all_of", "any_of", "cost_threshold", "exact_solution", "iteration_limit",
     "never", "time_limit",

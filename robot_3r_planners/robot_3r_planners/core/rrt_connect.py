@@ -1,0 +1,249 @@
+"""RRT-Connect: two trees, one from the start and one from the goal, joined by a greedy CONNECT.
+
+Paper: J. J. Kuffner, S. M. LaValle, "RRT-Connect: An efficient approach to single-query path
+planning", ICRA 2000. The paper's procedures, as named there (and in OMPL's ``RRTConnect``):
+
+``RRT_CONNECT_PLANNER(q_init, q_goal)``
+    T_a ← tree rooted at q_init, T_b ← tree rooted at q_goal; then, once per iteration:
+
+    1. ``RANDOM_CONFIG``  q_rand, uniform over the space (no goal bias: the goal tree is the bias)
+    2. ``EXTEND(T_a, q_rand)``  one step of at most η from T_a's nearest vertex toward q_rand;
+       returns *Trapped* (edge in collision), *Advanced* (q_new added) or *Reached* (q_new = q_rand)
+    3. ``CONNECT(T_b, q_new)``  if step 2 was not Trapped: EXTEND T_b toward q_new over and over
+       until it is no longer *Advanced*; *Reached* means the trees meet at q_new
+    4. ``PATH(T_a, T_b)``  on Reached: root of the start tree … q_new … root of the goal tree
+    5. ``SWAP(T_a, T_b)``  the trees exchange roles, so both explore and both connect
+
+EXTEND steps by η = ``expand_dist`` (OMPL ``range``); left unset it is OMPL's default
+0.2 × the space's maximum extent (``Space.maximum_extent``), derived from the space, not a scene.
+CONNECT's steps lie on one straight line (each new vertex is the nearest to q_new, being η
+closer than the previous nearest), so their edges are checked in one batched call and the valid
+prefix is added: the same tree as edge-by-edge EXTENDs, with fewer calls of the checker.
+
+Goal regions (``problem.goal_region``, e.g. every collision-free IK branch of one tool position):
+the goal tree is a forest with one root per valid member, as OMPL's RRTConnect adds every goal
+state it samples to its goal tree. CONNECT from the start side therefore reaches the *nearest*
+branch of the forest, whichever member's it is; the result names the member whose root the path
+ends at (``goal_index``, ``goal_name``). The path ends at the member itself, also when the region
+has a tolerance (a member is always in its own ball).
+
+RRT-Connect is not asymptotically optimal: it returns its first path (simplify it with
+``core.simplify``, as OMPL and MoveIt do).
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import time
+from dataclasses import dataclass
+from typing import List, Optional
+
+import numpy as np
+
+from .problem import PlanningProblem, Primitives, invalid_goal_message
+from .result import PlanResult, Status, path_cost
+from .sampling import UniformSampler
+from .termination import SearchProgress, Termination, as_termination
+from .tree import NO_PARENT, Tree
+
+__all__ = ["RRTConnectSettings", "RRTConnect", "ExtendStatus", "default_range"]
+
+
+def default_range(space) -> float:
+    """OMPL's default steer range of the RRT family: 0.2 × the space's maximum extent."""
+    return 0.2 * space.maximum_extent
+
+
+class ExtendStatus(enum.Enum):
+    """Outcome of EXTEND / CONNECT (Kuffner & LaValle 2000)."""
+
+    TRAPPED = "trapped"
+    ADVANCED = "advanced"
+    REACHED = "reached"
+
+
+@dataclass(frozen=True)
+class RRTConnectSettings:
+    #: η, the longest edge one EXTEND adds (OMPL ``range``); None → 0.2 × maximum extent (OMPL)
+    expand_dist: Optional[float] = None
+    #: try the straight start → goal edge first (a free line is the path, no tree needed)
+    connect_start_to_goal: bool = True
+
+    def __post_init__(self):
+        if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
+            raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
+
+    def replace(self, **changes) -> "RRTConnectSettings":
+        return dataclasses.replace(self, **changes)
+
+
+class RRTConnect:
+    """Kuffner & LaValle's RRT-Connect; ``solve(termination)`` returns at the first path or when told to stop."""
+
+    name = "RRTConnect"
+
+    def __init__(self, problem: PlanningProblem, primitives: Primitives,
+                 settings: Optional[RRTConnectSettings] = None, rng=None, **overrides):
+        if problem.dimension != primitives.dimension:
+            raise ValueError("problem and primitives have different dimensions")
+        self.problem = problem
+        self.primitives = primitives
+        self.settings = (settings or RRTConnectSettings()).replace(**overrides)
+        self.rng = np.random.default_rng(rng)
+        self.expand_dist = (default_range(primitives.space) if self.settings.expand_dist is None
+                            else float(self.settings.expand_dist))
+        self.sampler = UniformSampler(primitives.space)
+        self.start_tree = Tree(primitives.space, problem.start)
+        self.goal_tree: Optional[Tree] = None  # rooted at the valid goal members in solve()
+        #: goal-tree root vertex → index of its member in problem.goal_region
+        self.root_member: dict = {}
+
+    # -- the named steps -----------------------------------------------------------------------
+    def random_config(self) -> np.ndarray:
+        """RANDOM_CONFIG: a uniform sample of the space."""
+        return self.sampler.sample(self.rng)
+
+    def extend(self, tree: Tree, q) -> "tuple[ExtendStatus, int]":
+        """EXTEND(T, q): one step of at most η from T's nearest vertex toward q.
+
+        Returns the status and the vertex now standing at the step's end (-1 when Trapped).
+        """
+        i_near = tree.nn.nearest(q)
+        q_near = tree.state(i_near)
+        if self.primitives.distance(q_near, q) <= 1e-12:
+            return ExtendStatus.REACHED, i_near  # q is a vertex already: no zero-length edge
+        q_new = self.primitives.steer(q_near, q, self.expand_dist)
+        if not self.primitives.is_motion_valid(q_near, q_new):
+            return ExtendStatus.TRAPPED, -1
+        i_new = tree.add(q_new, i_near, tree.cost[i_near] + self.primitives.distance(q_near, q_new))
+        reached = self.primitives.distance(q_new, q) <= 1e-12
+        return (ExtendStatus.REACHED if reached else ExtendStatus.ADVANCED), i_new
+
+    def connect(self, tree: Tree, q) -> "tuple[ExtendStatus, int]":
+        """CONNECT(T, q): EXTEND T toward q until it is no longer Advanced.
+
+        The repeated steps go from T's nearest vertex straight toward q, η at a time, so all their
+        edges are checked in one batched call; the vertices up to the first invalid edge are added.
+        Returns the status and the last vertex added (or the nearest one, -1 if none was added).
+        """
+        i_near = tree.nn.nearest(q)
+        q_near = tree.state(i_near)
+        d = self.primitives.distance(q_near, q)
+        if d <= 1e-12:
+            return ExtendStatus.REACHED, i_near
+        steps = int(math.ceil(d / self.expand_dist * (1.0 - 1e-12)))
+        fractions = np.minimum(np.arange(1, steps + 1) * self.expand_dist / d, 1.0)
+        states = np.atleast_2d(self.primitives.interpolate(q_near, q, fractions))
+        states[-1] = q  # the last step ends exactly at q
+        chain = np.vstack([q_near[None, :], states])
+        ok = self.primitives.motions_valid(chain[:-1], chain[1:])
+        valid_steps = steps if ok.all() else int(np.argmin(ok))
+        i = i_near
+        for k in range(valid_steps):
+            i = tree.add(chain[k + 1], i, tree.cost[i] + self.primitives.distance(chain[k], chain[k + 1]))
+        if valid_steps == steps:
+            return ExtendStatus.REACHED, i
+        return (ExtendStatus.ADVANCED if valid_steps > 0 else ExtendStatus.TRAPPED), i
+
+    def path(self, tree_a: Tree, i_a: int, tree_b: Tree, i_b: int) -> "tuple[np.ndarray, int]":
+        """PATH(T_a, T_b): start … meeting state … goal member, and that member's index.
+
+        ``i_a`` and ``i_b`` stand at the same state (the meeting point), one in each tree.
+        """
+        if tree_a is self.goal_tree:
+            tree_a, i_a, tree_b, i_b = tree_b, i_b, tree_a, i_a
+        to_meeting = tree_a.path_to(i_a)
+        from_meeting = tree_b.path_to(i_b)[::-1]  # meeting state … goal root
+        root = i_b
+        while tree_b.parent[root] != NO_PARENT:
+            root = tree_b.parent[root]
+        return np.vstack([to_meeting, from_meeting[1:]]), self.root_member[root]
+
+    def iterate(self) -> Optional[tuple]:
+        """One iteration: steps 1–3 (the caller swaps); (path, member) once the trees meet."""
+        q_rand = self.random_config()
+        status, i_new = self.extend(self.tree_a, q_rand)
+        if status is ExtendStatus.TRAPPED:
+            return None
+        q_new = self.tree_a.state(i_new)
+        status, i_other = self.connect(self.tree_b, q_new)
+        if status is ExtendStatus.REACHED:
+            return self.path(self.tree_a, i_new, self.tree_b, i_other)
+        return None
+
+    def swap(self) -> None:
+        """SWAP(T_a, T_b)."""
+        self.tree_a, self.tree_b = self.tree_b, self.tree_a
+
+    # -- driver --------------------------------------------------------------------------------
+    def _root_goal_tree(self, members: np.ndarray) -> None:
+        region = self.problem.goal_region
+        space = self.primitives.space
+        self.goal_tree = Tree(space, region.states[members[0]])
+        self.root_member = {0: int(members[0])}
+        for k in members[1:]:
+            self.root_member[self.goal_tree.add(region.states[k], NO_PARENT, 0.0)] = int(k)
+        self.tree_a, self.tree_b = self.start_tree, self.goal_tree
+
+    def _direct(self, members: np.ndarray) -> Optional[tuple]:
+        """The straight start → member edge, nearest free member first (one batched check)."""
+        region = self.problem.goal_region
+        goals = region.states[members]
+        free = self.primitives.motions_valid(self.problem.start[None, :], goals)
+        if not free.any():
+            return None
+        distances = self.primitives.distances(goals, self.problem.start)
+        k = int(np.flatnonzero(free)[np.argmin(distances[free])])
+        return np.vstack([self.problem.start, goals[k]]), int(members[k])
+
+    def _graph_size(self) -> "tuple[int, int]":
+        trees: List[Tree] = [self.start_tree] + ([self.goal_tree] if self.goal_tree is not None else [])
+        states = sum(len(t) for t in trees)
+        roots = 1 + (len(self.root_member) if self.goal_tree is not None else 0)
+        return states, states - roots
+
+    def solve(self, termination: Termination) -> PlanResult:
+        termination = as_termination(termination)
+        start_time = time.perf_counter()
+        progress = SearchProgress(start_time=start_time)
+        termination.start(progress)
+        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
+        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
+        region = self.problem.goal_region
+        if not self.primitives.is_valid(self.problem.start):
+            status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
+        elif not (members_valid := self.primitives.valid(region.states)).any():
+            status, message = Status.INVALID_GOAL, invalid_goal_message(region)
+        else:
+            members = np.flatnonzero(members_valid)
+            if self.goal_tree is None:
+                self._root_goal_tree(members)
+            found = self._direct(members) if self.settings.connect_start_to_goal else None
+            while found is None:
+                if termination():
+                    break
+                progress.iterations += 1
+                found = self.iterate()
+                self.swap()
+            if found is not None:
+                path, member = found
+                status, message = Status.EXACT_SOLUTION, "solved"
+                result.path = path
+                result.goal_index = member
+                result.goal_name = region.names[member]
+                result.cost = path_cost(path, self.primitives.distance)
+                result.time_first_solution = time.perf_counter() - start_time
+                result.iterations_first_solution = progress.iterations
+                result.cost_first_solution = result.cost
+                result.progress.append((result.time_first_solution, progress.iterations, result.cost))
+            else:
+                status, message = Status.TIMEOUT, "no solution before the termination condition (timeout)"
+        result.status = status
+        result.message = message
+        result.time = time.perf_counter() - start_time
+        result.iterations = progress.iterations
+        result.graph_states, result.graph_motions = self._graph_size()
+        result.state_checks = self.primitives.state_checks - checks0[0]
+        result.motion_checks = self.primitives.motion_checks - checks0[1]
+        return result
