@@ -86,4 +86,5 @@ def plot(segment, samples, peak_times, peak_values, args):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from robot_3r_description import startup  # Ctrl+C and a closed pipe end quietly
+    sys.exit(startup.run_main(lambda: main))

@@ -160,4 +160,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from robot_3r_description import startup  # Ctrl+C and a closed pipe end quietly
+    sys.exit(startup.run_main(lambda: main))

@@ -325,3 +325,12 @@ def test_closed_pipe_ends_quietly():
         name, _, args = command.partition(" ")
         result = _pipe(f"{executable(name)} {args} | true")
         assert _status(result) == 141 and result.stderr == "", (command, result.stderr)
+
+
+def test_concept_script_into_a_closed_pipe_ends_quietly():
+    """A concept script run as ``python script.py`` (not a console script) gets the same handling."""
+    script = os.path.join(ROOT, "concepts", "random_sampling.py")
+    result = _pipe(f"{sys.executable} {script} --num_samples 200000 | head -1")
+    assert result.stdout.startswith("Sampled config: ["), result.stdout
+    assert _status(result) == 141, result.stdout
+    assert "Traceback" not in result.stderr and "BrokenPipeError" not in result.stderr, result.stderr

@@ -165,7 +165,16 @@ def main(args=None) -> int:
             parser.error("--foxglove needs the foxglove-sdk package: pip install foxglove-sdk")
 
     # Imported here so that --help and usage errors answer fast.
-    from robot_3r_description.scene import SceneError
+    from robot_3r_description.scene import SceneError, load_scene
+
+    # A bad scene file is one line and exit 2 before any node starts (not after the simulator's log).
+    scene_file = opts.scene_file if opts.scene_file is not None else ros_parameter_values(ros).get("scene_file")
+    if values["launch_planning_nodes"] and scene_file and scene_file.strip():
+        try:
+            load_scene(scene_file.strip())
+        except SceneError as exc:
+            print(f"robot_3r_bringup: error: {exc}", file=sys.stderr)
+            return 2
     from robot_3r_planners.nodes.obstacle_publisher import ObstaclePublisher
     from robot_3r_planners.nodes.robot_geom_publisher import RobotGeomPublisher
     from .sim_node import KinematicArmSim, SimConfigError
