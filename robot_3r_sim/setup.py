@@ -18,6 +18,8 @@ setup(
     name=PACKAGE,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'tests']),
+    # The TypeScript MCAP checker that robot_3r_record --check runs with node.
+    package_data={PACKAGE: ['mcap_check.cjs']},
     data_files=[
         # Also register the lab's package name robot_3r_bringup, so that the manual's
         # `ros2 launch robot_3r_bringup robot_3r_bringup.launch.py ...` works unchanged.
