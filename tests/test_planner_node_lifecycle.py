@@ -119,9 +119,11 @@ def test_exit_after_plan_exits_0_once_the_subscriber_has_the_stamped_path(world,
     topics = {"/smpb_planner/jsp_path": JointTrajectory, "/smpb_planner/ee_path": Path,
               "/planned_jsp_path_markers": MarkerArray}
     early = listener(topics)  # subscribed before the path exists
-    world()
+    # as a script would: consumer first, then the planner, which plans once its inputs come
     node = planner("sampling_based_planner", GOAL_ARG, "use_goal_biased_sampling:=True",
                    "exit_after_plan:=True")
+    node.wait_for(r"Initializing", timeout=120)
+    world()
     assert node.wait_exit(timeout=120) == 0, node.output
     out = node.output
     assert "Path cost" in out and "Traceback" not in out

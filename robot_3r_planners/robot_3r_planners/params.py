@@ -287,9 +287,10 @@ _SPECS: tuple[ParamSpec, ...] = (
         "exit_after_plan", False,
         "false (a ROS node's usual behaviour): after a successful plan keep running, holding the "
         "latched path and markers for late subscribers, until Ctrl+C. true: exit with code 0 once "
-        "every subscription matched at that moment has acknowledged the latched path (at most "
-        "5 s after publishing); a subscriber that starts after the exit gets nothing, so start "
-        "the consumers (via_point_trajectory, a recorder) first."),
+        "every subscriber on the ROS graph has acknowledged the latched path (at least 1 s "
+        "after publishing and 3 s after start-up, for discovery; at most 5 s after publishing); "
+        "a subscriber that starts after the exit gets nothing, so start the consumers "
+        "(via_point_trajectory, a recorder) first."),
     ParamSpec(
         "input_timeout", 5.0,
         "Seconds to wait for /joint_states and /obstacle_markers before logging which one is "

@@ -104,10 +104,12 @@ EE_PATH_STEP = 0.02
 #: which RViz displays with the default volatile durability need).
 TICK_PERIOD = 0.05
 MARKER_PERIOD = 1.0
-#: exit_after_plan: stay at least this long after publishing (a subscriber that is still being
-#: discovered gets matched, and then served the latched messages), and at most EXIT_ACK_TIMEOUT s
-#: waiting for every matched subscription to acknowledge them (reliable QoS).
+#: exit_after_plan: stay at least EXIT_LINGER_MIN s after publishing and EXIT_DISCOVERY_MIN s after
+#: the node started (DDS discovery of subscribers that were already running: a plan can finish
+#: before they are matched), and at most EXIT_ACK_TIMEOUT s after publishing waiting for every
+#: subscription the ROS graph knows to be matched and to acknowledge the latched messages.
 EXIT_LINGER_MIN = 1.0
+EXIT_DISCOVERY_MIN = 3.0
 EXIT_ACK_TIMEOUT = 5.0
 #: How long Ctrl+C waits for the worker to leave solve() (one iteration takes milliseconds).
 CANCEL_JOIN_TIMEOUT = 1.0
@@ -341,6 +343,7 @@ class PlannerNode(Node):
         self._published_stamp = None
         self._marker_arrays: dict = {}
         self._exit_started: Optional[float] = None  # monotonic time exit_after_plan began waiting
+        self._created = time.monotonic()
 
         ns = variant.topic_ns
         self.path_pub = self.create_publisher(JointTrajectory, f"{ns}/jsp_path", LATCHED_QOS)
@@ -686,13 +689,20 @@ class PlannerNode(Node):
     def _outputs(self):
         return (self.path_pub, self.ee_path_pub, self.waypoint_marker_pub, self.ee_marker_pub)
 
+    def _delivered(self, pub) -> bool:
+        """Every subscription of ``pub``'s topic in the graph is matched and has acknowledged."""
+        known = self.count_subscribers(pub.topic_name)
+        return pub.get_subscription_count() >= known and \
+            pub.wait_for_all_acked(Duration(seconds=0))
+
     def _check_exit(self) -> None:
-        """exit_after_plan: exit 0 once every matched subscription acknowledged every latched
-        message (reliable QoS) and EXIT_LINGER_MIN has passed, or after EXIT_ACK_TIMEOUT."""
-        waited = time.monotonic() - self._exit_started
-        if waited < EXIT_LINGER_MIN:
+        """exit_after_plan: exit 0 once every subscriber has every latched message (reliable
+        QoS) and the minimum linger has passed, or after EXIT_ACK_TIMEOUT."""
+        now = time.monotonic()
+        waited = now - self._exit_started
+        if waited < EXIT_LINGER_MIN or now - self._created < EXIT_DISCOVERY_MIN:
             return
-        acked = all(pub.wait_for_all_acked(Duration(seconds=0)) for pub in self._outputs())
+        acked = all(self._delivered(pub) for pub in self._outputs())
         if not acked and waited < EXIT_ACK_TIMEOUT:
             return
         count = self.path_pub.get_subscription_count()
