@@ -10,7 +10,14 @@ topic                        type                                 drawn as
 /obstacle_markers            visualization_msgs/MarkerArray       obstacle boxes
 <planner>/jsp_path           trajectory_msgs/JointTrajectory      planned end-effector path (FK along
                                                                   the straight joint-space edges)
-/via_point_markers           visualization_msgs/MarkerArray       via points (magenta)
+/via_point_markers           visualization_msgs/MarkerArray       via points (magenta); its EE line
+                                                                  as the "Cartesian line" when it is
+                                                                  straight (via_points_source
+                                                                  cartesian)
+/tool_goal_marker            visualization_msgs/MarkerArray       the planners' tool goal
+                                                                  (goal_position), a cross
+/goal_point                  geometry_msgs/PointStamped           a clicked tool goal (frame world),
+                                                                  a cross (tool_goal_marker wins)
 ===========================  ===================================  ==================================
 
 and writes ``<stem>.png`` (3-D view: obstacles, arm at start and goal, planned and executed
@@ -48,6 +55,11 @@ ANIMATION_MARGIN = 0.5
 PLANNED_COLOR = "#4a148c"
 EXECUTED_COLOR = "#1f5fd0"
 GOAL_COLOR = "#ffc107"
+TOOL_TARGET_COLOR = "#e65100"
+CARTESIAN_COLOR = "#00897b"
+#: An EE line whose points all lie this close (m) to the chord from its first to its last point is
+#: drawn as a Cartesian line (the via-point node samples a straight tool line at mm steps).
+STRAIGHT_TOLERANCE = 1e-4
 # Drawing order (the axes' computed_zorder is off, so these hold): boxes, then the paths, then
 # the markers, so that neither the arm at the goal nor a post hides the goal star.
 _Z_BOXES, _Z_EXECUTED, _Z_PLANNED, _Z_MARKERS = 1, 2, 3, 4
@@ -79,7 +91,19 @@ class Recording:
     planned_path: np.ndarray | None = None                 # (K, 3) joint-space waypoints
     planned_topic: str | None = None
     via_ee_points: np.ndarray | None = None                # (M, 3) magenta spheres
+    via_ee_path: np.ndarray | None = None                  # (L, 3) the via-point node's EE line
+    tool_target: np.ndarray | None = None                  # (3,) tool goal in world, metres
     recovered: str | None = None                           # the file was damaged: what was kept
+
+    @property
+    def cartesian_line(self) -> np.ndarray | None:
+        """The via-point node's EE line if it is a straight tool line (a Cartesian path), else None."""
+        line = self.via_ee_path
+        if line is None or len(line) < 2 or np.linalg.norm(line[-1] - line[0]) < 1e-6:
+            return None
+        chord = (line[-1] - line[0]) / np.linalg.norm(line[-1] - line[0])
+        offsets = (line - line[0]) - np.outer((line - line[0]) @ chord, chord)
+        return line if float(np.max(np.linalg.norm(offsets, axis=1))) <= STRAIGHT_TOLERANCE else None
 
     @property
     def start(self) -> np.ndarray:
@@ -127,6 +151,7 @@ def load_recording(path, joint_names=None) -> Recording:
     if not scan.messages and not scan.intact:  # e.g. the magic followed by garbage
         raise RecordingError(f"{path} is not a readable MCAP file: {scan.describe()}")
 
+    from geometry_msgs.msg import PointStamped
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
@@ -147,7 +172,7 @@ def load_recording(path, joint_names=None) -> Recording:
             raise RecordingError(f"{path}: a message on {topic} is not a valid {cls.__name__}") from None
 
     stamps, rows = [], []
-    obstacle_msg = path_msg = via_msg = None
+    obstacle_msg = path_msg = via_msg = goal_marker_msg = goal_point_msg = None
     for message in sorted(scan.messages, key=lambda m: m.log_time):
         channel = scan.channels[message.channel_id]
         schema = scan.schemas.get(channel.schema_id)
@@ -162,6 +187,10 @@ def load_recording(path, joint_names=None) -> Recording:
             obstacle_msg = (message, channel.topic)
         elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("via_point_markers"):
             via_msg = (message, channel.topic)
+        elif kind == "visualization_msgs/msg/MarkerArray" and channel.topic.endswith("tool_goal_marker"):
+            goal_marker_msg = (message, channel.topic)
+        elif kind == "geometry_msgs/msg/PointStamped" and channel.topic.endswith("goal_point"):
+            goal_point_msg = (message, channel.topic)
         elif kind == "trajectory_msgs/msg/JointTrajectory" and channel.topic.endswith("jsp_path"):
             path_msg = (message, channel.topic)
             recording.planned_topic = channel.topic
@@ -184,6 +213,20 @@ def load_recording(path, joint_names=None) -> Recording:
         if spheres:
             recording.via_ee_points = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
                                                 for m in spheres])
+        lines = [m for m in markers if m.type == m.LINE_STRIP and len(m.points) >= 2]
+        if lines:
+            recording.via_ee_path = np.array([[p.x, p.y, p.z] for p in lines[0].points])
+    if goal_point_msg is not None:
+        point = decode(goal_point_msg[0], PointStamped, goal_point_msg[1])
+        target = np.array([point.point.x, point.point.y, point.point.z])
+        if point.header.frame_id.lstrip("/") in ("", "world") and np.all(np.isfinite(target)):
+            recording.tool_target = target
+    if goal_marker_msg is not None:  # what the planner accepted, rather than what was clicked
+        spheres = [m for m in decode(goal_marker_msg[0], MarkerArray, goal_marker_msg[1]).markers
+                   if m.type == m.SPHERE and m.action == m.ADD]
+        if spheres:
+            p = spheres[0].pose.position
+            recording.tool_target = np.array([p.x, p.y, p.z])
     return recording
 
 
@@ -305,6 +348,10 @@ def describe_recording(recording: Recording) -> str:
         parts.append(f"via-point trajectory through {len(recording.via_ee_points)} via points")
     else:
         parts.append("recorded motion")
+    if recording.cartesian_line is not None:
+        parts.append(f"Cartesian line of {np.linalg.norm(recording.cartesian_line[-1] - recording.cartesian_line[0]):.3f} m")
+    if recording.tool_target is not None:
+        parts.append("tool target [" + ", ".join(f"{v:.3f}" for v in recording.tool_target) + "]")
     if recording.obstacles:
         parts.append(f"{len(recording.obstacles)} obstacles")
     parts.append(f"{end - start:.1f} s")
@@ -321,7 +368,8 @@ def render_png(recording: Recording, robot, out_path, title: str | None = None) 
     goal = recording.planned_path[-1] if recording.planned_path is not None else recording.end
     planned = _planned_ee_path(robot, recording.planned_path) if recording.planned_path is not None else None
     fig = plt.figure(figsize=(7.0, 6.0), dpi=100)
-    bounds = _view_bounds(recording, robot, (planned, recording.via_ee_points))
+    target = None if recording.tool_target is None else recording.tool_target[None, :]
+    bounds = _view_bounds(recording, robot, (planned, recording.via_ee_points, recording.cartesian_line, target))
     title = title or describe_recording(recording)
     ax = _setup_axes(fig, title, bounds)
     # One collection for every box face: mplot3d sorts faces by depth only within a collection.
@@ -347,6 +395,12 @@ def render_png(recording: Recording, robot, out_path, title: str | None = None) 
                label="start", zorder=_Z_MARKERS)
     ax.scatter(*robot.tool_positions(goal)[0], color=GOAL_COLOR, edgecolors="k", linewidths=1.0, marker="*",
                s=260, depthshade=False, label="goal", zorder=_Z_MARKERS + 1)
+    if recording.cartesian_line is not None:
+        ax.plot(*recording.cartesian_line.T, color=CARTESIAN_COLOR, linewidth=2.0, label="Cartesian line",
+                zorder=_Z_PLANNED)
+    if target is not None:  # over the star: the star is where the tool got, the cross where it was sent
+        ax.scatter(*target[0], color=TOOL_TARGET_COLOR, marker="x", s=140, linewidths=2.0, depthshade=False,
+                   label="tool target", zorder=_Z_MARKERS + 2)
     ax.legend(loc="upper left", fontsize=8)
     out_path = pathlib.Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
