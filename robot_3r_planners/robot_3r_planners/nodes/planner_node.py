@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 import sys
 import textwrap
 import threading
@@ -55,6 +54,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
@@ -62,6 +62,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.model import load_robot
+from robot_3r_description.startup import stop_on_signals
 from robot_3r_planners import conversions, markers, params as planner_params, path_markers
 from robot_3r_planners.collision import ArmCollisionChecker
 from robot_3r_planners.arm_problem import arm_primitives
@@ -113,7 +114,7 @@ EXIT_DISCOVERY_MIN = 3.0
 EXIT_ACK_TIMEOUT = 5.0
 #: How long Ctrl+C waits for the worker to leave solve() (one iteration takes milliseconds).
 CANCEL_JOIN_TIMEOUT = 1.0
-#: Longest time (s) the executor waits in one spin: how soon a Ctrl+C is seen at the latest.
+#: Longest time (s) the executor waits in one spin: how late a Ctrl+C is seen at the latest.
 SPIN_TIMEOUT = 0.1
 
 #: TEST HOOK, not a user setting: seconds of sleep added to every batched call of the collision
@@ -820,14 +821,15 @@ def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVa
                      description: str, args: Sequence[str] | None = None) -> int:
     """main() of a planner node: init, spin until finished or Ctrl+C, shut down; the exit code.
 
-    Ctrl+C (SIGINT) at any moment ends the process with 0 and no traceback: rclpy's handler
-    shuts the context down and raises KeyboardInterrupt in this (the executor's) thread, which
-    cancels the worker's search (it stops at its next iteration) and cleans up. Further Ctrl+C
-    during that short clean-up are ignored, so a second one cannot interrupt it half-way.
+    SIGINT/SIGTERM only set an Event, taken over from the start-up guard before ``rclpy.init``
+    (:func:`robot_3r_description.startup.stop_on_signals`; rclpy's own handlers, which shut the
+    context down under whatever runs, stay out). The spin checks it every SPIN_TIMEOUT s, so Ctrl+C
+    at any moment (while the node is built, waits, plans or publishes) cancels the worker's search,
+    which stops at its next iteration, and ends in the same clean shutdown with exit code 0.
     """
     try:
         return _run_planner_node(node_factory, variant, description, args)
-    except KeyboardInterrupt:  # Ctrl+C before rclpy's handler was installed
+    except KeyboardInterrupt:  # Ctrl+C before the signals were taken over
         return EXIT_OK
 
 
@@ -844,21 +846,19 @@ def _run_planner_node(node_factory, variant: PlannerVariant, description: str,
               f"after --ros-args, e.g. --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\")",
               file=sys.stderr)
         return EXIT_USAGE
+    stop = stop_on_signals()
     try:
-        rclpy.init(args=argv)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rclpy's RCLError for malformed --ros-args  # noqa: BLE001
         print(f"{executable}: error: invalid --ros-args: {_rcl_error_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     node = None
     code = EXIT_OK
+    executor = SingleThreadedExecutor()
     try:
         node = node_factory()
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
-        # spin_once with a timeout, never an unbounded wait: after Ctrl+C shuts the context down,
-        # rcl_wait may not wake again (its timers stop), and KeyboardInterrupt is only raised when
-        # this thread runs Python code.
-        while rclpy.ok() and not node.finished.done():
+        while not stop.is_set() and not node.finished.done():
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
         if node.finished.done():
             code = int(node.finished.result())
@@ -867,25 +867,10 @@ def _run_planner_node(node_factory, variant: PlannerVariant, description: str,
         code = EXIT_USAGE
     except (KeyboardInterrupt, ExternalShutdownException):
         code = EXIT_OK
-    except Exception:  # noqa: BLE001
-        if rclpy.ok():
-            raise
-        # Ctrl+C shut ROS down under a call in progress (e.g. a publish while the node starts):
-        # rcl reports "context is invalid" before Python raises KeyboardInterrupt.
-        code = EXIT_OK
     finally:
-        _ignore_sigint()
+        executor.shutdown(timeout_sec=0)
         if node is not None:
             node.cancel_planning()
             node.destroy_node()
         rclpy.try_shutdown()
-        _ignore_sigint()  # try_shutdown put back the handler that was there before rclpy's
     return code
-
-
-def _ignore_sigint() -> None:
-    """Ignore SIGINT from here on: the process is already on its way out."""
-    try:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread (main() called from a test thread)
-        pass
