@@ -37,7 +37,7 @@ import enum
 import math
 import time
 from dataclasses import dataclass
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
 import numpy as np
 
@@ -104,7 +104,7 @@ class RRTConnect:
         """RANDOM_CONFIG: a uniform sample of the space."""
         return self.sampler.sample(self.rng)
 
-    def extend(self, tree: Tree, q) -> "tuple[ExtendStatus, int]":
+    def extend(self, tree: Tree, q) -> Tuple[ExtendStatus, int]:
         """EXTEND(T, q): one step of at most η from T's nearest vertex toward q.
 
         Returns the status and the vertex now standing at the step's end (-1 when Trapped).
@@ -120,7 +120,7 @@ class RRTConnect:
         reached = self.primitives.distance(q_new, q) <= 1e-12
         return (ExtendStatus.REACHED if reached else ExtendStatus.ADVANCED), i_new
 
-    def connect(self, tree: Tree, q) -> "tuple[ExtendStatus, int]":
+    def connect(self, tree: Tree, q) -> Tuple[ExtendStatus, int]:
         """CONNECT(T, q): EXTEND T toward q until it is no longer Advanced.
 
         The repeated steps go from T's nearest vertex straight toward q, η at a time, so all their
@@ -146,7 +146,7 @@ class RRTConnect:
             return ExtendStatus.REACHED, i
         return (ExtendStatus.ADVANCED if valid_steps > 0 else ExtendStatus.TRAPPED), i
 
-    def path(self, tree_a: Tree, i_a: int, tree_b: Tree, i_b: int) -> "tuple[np.ndarray, int]":
+    def path(self, tree_a: Tree, i_a: int, tree_b: Tree, i_b: int) -> Tuple[np.ndarray, int]:
         """PATH(T_a, T_b): start … meeting state … goal member, and that member's index.
 
         ``i_a`` and ``i_b`` stand at the same state (the meeting point), one in each tree.
@@ -160,7 +160,7 @@ class RRTConnect:
             root = tree_b.parent[root]
         return np.vstack([to_meeting, from_meeting[1:]]), self.root_member[root]
 
-    def iterate(self) -> Optional[tuple]:
+    def iterate(self) -> Optional[Tuple[np.ndarray, int]]:
         """One iteration: steps 1–3 (the caller swaps); (path, member) once the trees meet."""
         q_rand = self.random_config()
         status, i_new = self.extend(self.tree_a, q_rand)
@@ -186,7 +186,7 @@ class RRTConnect:
             self.root_member[self.goal_tree.add(region.states[k], NO_PARENT, 0.0)] = int(k)
         self.tree_a, self.tree_b = self.start_tree, self.goal_tree
 
-    def _direct(self, members: np.ndarray) -> Optional[tuple]:
+    def _direct(self, members: np.ndarray) -> Optional[Tuple[np.ndarray, int]]:
         """The straight start → member edge, nearest free member first (one batched check)."""
         region = self.problem.goal_region
         goals = region.states[members]
@@ -197,7 +197,7 @@ class RRTConnect:
         k = int(np.flatnonzero(free)[np.argmin(distances[free])])
         return np.vstack([self.problem.start, goals[k]]), int(members[k])
 
-    def _graph_size(self) -> "tuple[int, int]":
+    def _graph_size(self) -> Tuple[int, int]:
         trees: List[Tree] = [self.start_tree] + ([self.goal_tree] if self.goal_tree is not None else [])
         states = sum(len(t) for t in trees)
         roots = 1 + (len(self.root_member) if self.goal_tree is not None else 0)

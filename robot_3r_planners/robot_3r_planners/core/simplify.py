@@ -19,7 +19,14 @@ a path (triangle inequality of the metric), and a shortcut is kept only when it 
 
 :func:`simplify_result` simplifies a :class:`~.result.PlanResult` in one call and returns the new
 result with a :class:`SimplifyReport` (cost before / after). Random choices draw from the
-``numpy.random.Generator`` built from ``rng``: the same seed gives the same path.
+``numpy.random.Generator`` built from ``rng``: the same seed gives the same path. A
+``termination`` condition (OMPL's ptc, e.g. ``time_limit(0.5)``) bounds the time spent.
+
+Example::
+
+    result = RRTConnect(problem, primitives, rng=1).solve(time_limit(1.0))
+    result, report = simplify_result(result, primitives, rng=1)
+    print(report.summary())  # "simplified: cost <before> -> <after> (<x> % shorter), waypoints ..."
 """
 from __future__ import annotations
 
@@ -70,7 +77,7 @@ class PathSimplifier:
     The operations return a new array and never change the one they are given.
     """
 
-    #: tries of one shortcut_path pass in simplify() (and up to a quarter of them in a row unchanged)
+    #: steps of one shortcut_path pass in simplify() (ending after a quarter of them in a row unchanged)
     shortcut_steps = 100
 
     def __init__(self, primitives: Primitives, rng=None):
@@ -173,38 +180,46 @@ class PathSimplifier:
         if not 0 < range_ratio <= 1:
             raise ValueError(f"range_ratio must lie in (0, 1], got {range_ratio}")
         steps, empty_limit = self._steps(path, max_steps, max_empty_steps)
-        space = self.primitives.space
         empty = 0
         for _ in range(steps):
             if len(path) < 3 or empty >= empty_limit or self._stop():
                 break
             empty += 1
-            lengths = self._edge_lengths(path)
-            arc = np.concatenate([[0.0], np.cumsum(lengths)])
-            total = float(arc[-1])
-            if total <= 0.0:
+            arc = np.concatenate([[0.0], np.cumsum(self._edge_lengths(path))])
+            if arc[-1] <= 0.0:
                 break
-            s1 = float(self.rng.uniform(0.0, total))
-            s2 = float(np.clip(s1 + self.rng.uniform(-range_ratio, range_ratio) * total, 0.0, total))
-            s1, s2 = min(s1, s2), max(s1, s2)
-            a = self._point(path, arc, s1, snap_to_vertex * total)
-            b = self._point(path, arc, s2, snap_to_vertex * total)
-            (ea, qa, va), (eb, qb, vb) = a, b  # (edge index, state, vertex index or -1)
-            head_end = va if va >= 0 else ea  # last original vertex kept before the shortcut
-            tail_start = vb if vb >= 0 else eb + 1  # first original vertex kept after it
-            if tail_start - head_end < 2:
-                continue  # no vertex between the two points: they lie on one straight edge
-            inner = [q for q, v in ((qa, va), (qb, vb)) if v < 0]  # points inside edges become vertices
-            chain = np.vstack([path[head_end][None, :], *(q[None, :] for q in inner), path[tail_start][None, :]])
-            old = arc[tail_start] - arc[head_end]
-            new = sum(space.distance(p, q) for p, q in zip(chain[:-1], chain[1:]))
-            if not new < old * (1.0 - _SHORTER):
+            shortcut = self._shortcut(path, arc, range_ratio, snap_to_vertex)
+            if shortcut is None:
                 continue
-            if not self.primitives.motions_valid(chain[:-1], chain[1:]).all():
-                continue
-            path = np.vstack([path[:head_end], chain, path[tail_start + 1:]])
-            empty = 0
+            head_end, chain, tail_start = shortcut
+            if self.primitives.motions_valid(chain[:-1], chain[1:]).all():
+                path = np.vstack([path[:head_end], chain, path[tail_start + 1:]])
+                empty = 0
         return path
+
+    def _shortcut(self, path, arc, range_ratio: float, snap_to_vertex: float):
+        """One random shortcut: (head_end, chain, tail_start), or None if it would not be shorter.
+
+        The new path would be path[:head_end] + chain + path[tail_start + 1:]; chain runs from
+        vertex head_end through the points drawn inside edges to vertex tail_start.
+        """
+        total = float(arc[-1])
+        s1 = float(self.rng.uniform(0.0, total))
+        s2 = float(np.clip(s1 + self.rng.uniform(-range_ratio, range_ratio) * total, 0.0, total))
+        s1, s2 = min(s1, s2), max(s1, s2)
+        (ea, qa, va) = self._point(path, arc, s1, snap_to_vertex * total)
+        (eb, qb, vb) = self._point(path, arc, s2, snap_to_vertex * total)
+        head_end = va if va >= 0 else ea  # last original vertex kept before the shortcut
+        tail_start = vb if vb >= 0 else eb + 1  # first original vertex kept after it
+        if tail_start - head_end < 2:
+            return None  # no vertex between the two points: they lie on one straight edge
+        inner = [q for q, v in ((qa, va), (qb, vb)) if v < 0]  # points inside edges become vertices
+        chain = np.vstack([path[head_end][None, :], *(q[None, :] for q in inner), path[tail_start][None, :]])
+        old = arc[tail_start] - arc[head_end]
+        new = sum(self.primitives.distance(p, q) for p, q in zip(chain[:-1], chain[1:]))
+        if not new < old * (1.0 - _SHORTER):
+            return None
+        return head_end, chain, tail_start
 
     def _point(self, path, arc, s: float, snap: float):
         """The state at arc length s: (edge index, state, vertex index if snapped onto one else -1)."""
@@ -234,7 +249,7 @@ class PathSimplifier:
                 path = self.collapse_close_vertices(path)
                 path = self.reduce_vertices(path)
                 # a shortcut adds vertices inside edges, and first paths have few: OMPL's K steps
-                # would end at once, so one pass gets at least shortcut_steps tries
+                # would end at once, so one pass gets at least shortcut_steps steps
                 path = self.shortcut_path(path, max(self.shortcut_steps, len(path)),
                                           max(self.shortcut_steps // 4, len(path)))
                 if self.cost(path) >= before * (1.0 - 1e-6) or self._stop():
