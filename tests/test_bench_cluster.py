@@ -51,7 +51,8 @@ settings:
 HEAD = """\
 import logging, sys
 import ray
-context = ray.init(num_cpus=2, object_store_memory=200 * 1024 ** 2, include_dashboard=False,
+# address="local": a new instance, whatever an earlier `ray start` left in /tmp/ray or RAY_ADDRESS says
+context = ray.init(address="local", num_cpus=2, object_store_memory=200 * 1024 ** 2, include_dashboard=False,
                    log_to_driver=False, logging_level=logging.ERROR)
 print(context.address_info["gcs_address"], flush=True)
 sys.stdin.read()  # until the test closes stdin
@@ -99,17 +100,19 @@ def wait_gone(pids, timeout: float = 60.0) -> set:
 
 
 @pytest.fixture(scope="module")
-def ray_address():
+def ray_address(tmp_path_factory):
     """A local Ray instance started by the test (2 CPUs); stopped, with every process it started, at the end."""
     if not HAS_RAY:
         pytest.skip("Ray is not importable (the optional 'cluster' extra: pip install 'robot_3r[cluster]')")
-    head = subprocess.Popen([sys.executable, "-c", HEAD], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True)
+    log = tmp_path_factory.mktemp("ray_head") / "stderr.txt"
+    with open(log, "w") as stderr:
+        head = subprocess.Popen([sys.executable, "-c", HEAD], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                stderr=stderr, text=True)
     started = set()
     try:
         ready, _, _ = select.select([head.stdout], [], [], 180.0)
         address = head.stdout.readline().strip() if ready else ""
-        assert address, "the Ray head did not report its address within 180 s"
+        assert address, f"the Ray head did not report its address within 180 s: {log.read_text()[-2000:]}"
         started = descendants(head.pid)
         yield address
     finally:
@@ -200,6 +203,7 @@ def test_a_planner_that_raises_is_a_crash_record_on_the_cluster(ray_address, use
 
 
 @needs_ray
+@pytest.mark.slow
 def test_a_task_that_raises_on_the_worker_becomes_a_failed_record(ray_address, tmp_path):
     """The Ray task itself raising (its problem cannot be built on the worker), or its worker dying,
     gives a "Crash" record with the error, not a crashed sweep."""

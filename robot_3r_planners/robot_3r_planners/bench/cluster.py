@@ -140,22 +140,32 @@ def _error_message(error: BaseException) -> str:
 def _connect(ray, address: str, cpus: int, logs: bool):
     """ray.init for a private local instance or an existing cluster; ClusterError if that fails."""
     quiet = dict(log_to_driver=logs, logging_level=logging.INFO if logs else logging.ERROR)
-    if address not in (LOCAL, "auto"):
-        # ray.init retries an unreachable GCS for minutes: find out first whether anything listens there
-        host, _, port = address.rpartition(":")
+    target = address
+    if address == "auto":
+        try:  # the address `ray start` left in Ray's temp folder (or RAY_ADDRESS), as ray.init reads it
+            from ray._private.services import canonicalize_bootstrap_address
+
+            target = canonicalize_bootstrap_address("auto") or address
+        except Exception:  # a Ray without that helper, or nothing found: ray.init says why
+            target = address
+    if target not in (LOCAL, "auto"):
+        # ray.init retries an unreachable GCS for minutes (a stale `ray start` address too): find out
+        # first whether anything listens there
+        host, _, port = target.rpartition(":")
         try:
             socket.create_connection((host, int(port)), timeout=5.0).close()
-        except OSError as error:
-            raise ClusterError(f"nothing answers at {address} ({error.strerror or error}): is `ray start --head` "
-                               "running there, and is that its GCS port (6379 by default)?") from None
+        except (OSError, ValueError) as error:
+            raise ClusterError(f"nothing answers at {target} ({getattr(error, 'strerror', None) or error}): is "
+                               "`ray start --head` running there, and is that its GCS port (6379 by default)?") from None
     try:
         if address == LOCAL:
-            ray.init(num_cpus=cpus, object_store_memory=LOCAL_OBJECT_STORE_BYTES, include_dashboard=False, **quiet)
+            # address="local": a new instance even when RAY_ADDRESS names a cluster
+            ray.init(address="local", num_cpus=cpus, object_store_memory=LOCAL_OBJECT_STORE_BYTES,
+                     include_dashboard=False, **quiet)
         else:
             ray.init(address=address, **quiet)
     except (ConnectionError, RuntimeError, ValueError, OSError) as error:
-        where = "a local Ray instance" if address == LOCAL else f"the Ray cluster at {address}"
-        raise ClusterError(f"cannot start or join {where}: {_error_message(error)}") from None
+        raise ClusterError(f"cannot start or join {describe_cluster(address)}: {_error_message(error)}") from None
 
 
 def run_tasks(tasks: Sequence[runner.Task], payloads: Dict[str, ProblemPayload], address: str,
@@ -206,5 +216,6 @@ def run_tasks(tasks: Sequence[runner.Task], payloads: Dict[str, ProblemPayload],
 
 def describe_cluster(address: str) -> str:
     """How the summary names where the runs ran."""
-    return (f"a local Ray instance on {socket.gethostname()}" if address == LOCAL
-            else f"the Ray cluster at {address}")
+    if address == LOCAL:
+        return f"a local Ray instance on {socket.gethostname()}"
+    return "the Ray cluster this machine is a node of" if address == "auto" else f"the Ray cluster at {address}"
