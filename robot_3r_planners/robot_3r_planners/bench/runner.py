@@ -19,7 +19,8 @@ Problems are YAML files (``problems/*.yaml`` ship with the package; ``--problem 
 Every worker process runs one task and exits (``maxtasksperchild=1``): OMPL's random seed can only
 be set before its generator is first used in a process, so a fresh process per run is what makes
 ``ompl.util.RNG.setSeed`` effective per run. Problems are built once in the parent; the forked
-workers inherit them (no per-run rebuild of the collision checker).
+workers inherit them (no per-run rebuild of the collision checker). ``bench/cluster.py`` runs the
+same tasks as Ray tasks instead (``--cluster``), one fresh worker process each (``max_calls=1``).
 """
 from __future__ import annotations
 
