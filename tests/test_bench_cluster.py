@@ -141,9 +141,9 @@ def user_problem(tmp_path_factory):
     return problem
 
 
-def bench(*arguments, timeout=600, env=None, cwd=None):
-    return run(["robot_3r_bench", *map(str, arguments), "--no-progress", "--no-plots"], timeout=timeout, env=env,
-               cwd=cwd)
+def bench(*arguments, timeout=600, env=None, cwd=None, progress=False):
+    return run(["robot_3r_bench", *map(str, arguments), *([] if progress else ["--no-progress"]), "--no-plots"],
+               timeout=timeout, env=env, cwd=cwd)
 
 
 def by_run(path) -> dict:
@@ -195,8 +195,9 @@ def test_a_planner_that_raises_is_a_crash_record_on_the_cluster(ray_address, use
                       .replace("my_ring_scene.yaml", str(user_problem.parent / "my_ring_scene.yaml"))
                       .replace("rrt: {expand_dist: 2.0}", "rrt: {expand_dist: 2.0, no_such_option: 1}"))
     completed = bench("--problem", broken, "--planners", "ours.RRT", "--budgets", "5", "--seeds", "1",
-                      "--cluster", f"ray://{ray_address}", "--out", tmp_path / "out")
+                      "--cluster", f"ray://{ray_address}", "--out", tmp_path / "out", progress=True)
     assert completed.returncode == 0, completed.stderr
+    assert "] 1/1 runs, " in completed.stderr  # the pool's progress bar (a line per 10 % off a terminal)
     (record,) = read_jsonl(tmp_path / "out" / "runs.jsonl")
     assert record["status"] == "Crash" and not record["solved"] and record["path"] is None
     assert "no_such_option" in record["message"] and record["message"].startswith("TypeError")
