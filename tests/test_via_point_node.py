@@ -1,4 +1,5 @@
 """The via_point_trajectory node against the real simulator, over real DDS."""
+import re
 import threading
 
 import numpy as np
@@ -82,7 +83,7 @@ def test_help_lists_parameters_and_an_example():
 
 
 @pytest.mark.parametrize("param, message", [
-    ("via_points_source:=rrt", "via_points_source must be one of ['default', 'planner'], got 'rrt'"),
+    ("via_points_source:=rrt", "via_points_source must be one of ['default', 'planner', 'cartesian'], got 'rrt'"),
     ("trajectory_duration:=2", "expecting type 'DOUBLE'"),
     ("points_per_segment:=1", "out of range"),
     ("marker_scale:=-0.1", "out of range"),
@@ -296,3 +297,82 @@ def test_conversions_round_trip_and_reorder():
         joint_trajectory_to_via_points(msg, JOINT_NAMES)
     with pytest.raises(ValueError, match="no points"):
         joint_trajectory_to_via_points(JointTrajectory(joint_names=list(JOINT_NAMES)), JOINT_NAMES)
+
+
+# -- issue 14: via_points_source:=cartesian and time_parameterization:=toppra ---------------------
+CARTESIAN_TARGET = "cartesian_target:=[0.4, 0.3, 1.5]"
+
+
+def test_cartesian_line_timed_by_toppra_reaches_the_goal_on_the_line():
+    with sim() as simulator, NodeProcess(["simple_obstacle_publisher"]) as _obstacles, \
+            via_node("via_points_source:=cartesian", CARTESIAN_TARGET, "time_parameterization:=toppra") as node:
+        line = node.wait_for(r"Cartesian path to \[0\.4000, 0\.3000, 1\.5000\] \((\d+) steps of 0\.01 m on "
+                             r"shoulder_left/elbow_up\): fraction 1\.000$", timeout=60)
+        assert int(line.group(1)) == 72
+        built = node.wait_for(r"Built a time-optimal \(TOPP-RA\) trajectory through 73 via points: (\d+) points "
+                              r"over ([0-9.]+) s", timeout=30)
+        off = node.wait_for(r"keeps the tool within ([0-9.]+) mm of the line \(IK branch shoulder_left/elbow_up\)",
+                            timeout=5)
+        assert float(off.group(1)) < 2.0
+        node.wait_for(r"Goal successfully reached!", timeout=60)
+        assert node.wait_exit(timeout=15) == 0
+        assert simulator.output.count("Received new action goal") == 1
+    # the TOPP-RA line peaks within the limits, and the duration is what the points say (10 ms apart)
+    peaks = re.search(r"peaks \[([^\]]*)\] rad/s .*, \[([^\]]*)\] rad/s\^2", node.output)
+    assert max(float(v) for v in peaks.group(1).split(",")) <= 1.25
+    assert max(float(v) for v in peaks.group(2).split(",")) <= 0.8
+    assert float(built.group(2)) == pytest.approx((int(built.group(1)) - 1) * 0.01, rel=0.2)
+
+
+@pytest.mark.parametrize("target, scene, message", [
+    ("[2.0, 0.0, 1.0]", None, r"Cartesian target \[2\.0, 0\.0, 1\.0\] is unreachable: out of reach by 1\.3288 m"),
+    ("[0.6, 0.0, 0.99]", None, r"Cartesian target \[0\.6, 0\.0, 0\.99\] is inside an obstacle: every IK branch "
+                               r"collides \(shoulder_left/elbow_up: link3 is 0\.029 m inside obstacle 2"),
+    ("[0.4, 0.3, 1.5]", "block", r"Cartesian path achieved only fraction 0\.389 of the line \(collision\): collision "
+                                 r"at sample 29 of 72 .*link3 is 0\.003 m inside obstacle 5; not sending a partial path"),
+])
+def test_a_cartesian_line_that_cannot_be_followed_is_one_line_and_exit_1(target, scene, message, tmp_path):
+    publisher = ["simple_obstacle_publisher"]
+    if scene == "block":
+        path = tmp_path / "block.yaml"
+        path.write_text("name: block\nboxes:\n  - id: 5\n    center: [0.2, 0.2, 1.78]\n"
+                        "    size: [0.06, 0.06, 0.06]\n")
+        publisher += ["--ros-args", "-p", f"scene_file:={path}"]
+    with sim() as simulator, NodeProcess(publisher) as _obstacles, \
+            via_node("via_points_source:=cartesian", f"cartesian_target:={target}") as node:
+        node.wait_for(r"\[ERROR\].*" + message, timeout=60)
+        assert node.wait_exit(timeout=15) == 1
+        assert "Sending" not in node.output and "Received new action goal" not in simulator.output
+        assert len([line for line in node.output.splitlines() if "[ERROR]" in line]) == 1
+
+
+@pytest.mark.parametrize("params, message", [
+    (["via_points_source:=cartesian"], "via_points_source 'cartesian' needs cartesian_target"),
+    (["via_points_source:=cartesian", "cartesian_target:=[.nan, 0.0, 1.0]"],
+     "cartesian_target must be three finite numbers [x, y, z] in metres (frame world), got [nan, 0.0, 1.0]"),
+    (["via_points_source:=cartesian", "cartesian_target:=[1.0, 2.0]"], "cartesian_target must be three finite"),
+    (["via_points_source:=cartesian", "cartesian_target:='0.4, abc, 1'"], "cartesian_target must be three finite"),
+    (["time_parameterization:=fastest"], "time_parameterization must be one of ['cubic', 'spline', 'toppra']"),
+    (["time_parameterization:=toppra", "smooth:=true"], "cannot be combined with time_parameterization:=toppra"),
+    (["cartesian_step:=0.0"], "out of range"),
+])
+def test_bad_cartesian_and_timing_parameters_are_one_line_and_exit_2(params, message):
+    argv = ["via_point_trajectory", "--ros-args"]
+    for p in params:
+        argv += ["-p", p]
+    result = run(argv, timeout=30)
+    assert result.returncode == 2
+    lines = [line for line in result.stderr.strip().splitlines() if "[rcl]" not in line]
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert "Traceback" not in result.stdout + result.stderr
+
+
+@pytest.mark.slow
+def test_lab_via_points_timed_by_toppra_are_executed():
+    with sim() as _simulator, via_node("time_parameterization:=toppra") as node:
+        built = node.wait_for(r"Built a time-optimal \(TOPP-RA\) trajectory through 19 via points: (\d+) points "
+                              r"over ([0-9.]+) s", timeout=60)
+        # shorter than the smooth spline from the limits (14.13 s) and the rest-to-rest cubics (21.91 s)
+        assert float(built.group(2)) < 14.1
+        node.wait_for(r"Goal successfully reached!", timeout=90)
+        assert node.wait_exit(timeout=15) == 0

@@ -8,11 +8,19 @@ Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the la
    on a planner's ``jsp_path`` topic (``planner_path_topic``, transient_local), as a real stack
    consumes the planner's output online. It waits at most ``planner_path_timeout`` s (default
    120, 0 = forever) for that path, says every 10 s what it waits for, and exits 1 with the reason
-   when the time is up.
-2. :func:`robot_3r_trajectory.via_points.via_point_trajectory` builds the piecewise cubic (each
-   segment rest to rest over ``trajectory_duration`` s, ``points_per_segment`` samples; or the
-   continuous-velocity spline with ``smooth``; or durations from the URDF limits with
-   ``time_from_limits``).
+   when the time is up. ``cartesian`` = a straight tool line from where the tool is to
+   ``cartesian_target`` (frame world, m), sampled every ``cartesian_step`` m and followed on the
+   IK branch of the arm's current configuration (:mod:`robot_3r_planners.core.cartesian`,
+   MoveIt's computeCartesianPath): an unreachable target, a target inside an obstacle, or a line
+   achieved only in part (fraction < 1: a collision, a joint limit, the reach, or a joint jump
+   above ``cartesian_jump_threshold``) is one error line and exit 1; no partial line is sent.
+2. ``time_parameterization`` times the via points: ``cubic`` (default) =
+   :func:`robot_3r_trajectory.via_points.via_point_trajectory`'s piecewise cubic (each segment
+   rest to rest over ``trajectory_duration`` s, ``points_per_segment`` samples, or durations from
+   the URDF limits with ``time_from_limits``); ``spline`` = its continuous-acceleration spline
+   (also what ``smooth:=true`` selects); ``toppra`` = the time-optimal trajectory along a spline
+   through the via points under the URDF velocity and ``joint_limits.yaml`` acceleration limits
+   (:mod:`robot_3r_trajectory.time_optimal`, TOPP-RA), sampled every 10 ms.
 3. A 1 s timer named ``send_traj_goal_timer`` calls :meth:`send_trajectory_goal` (Exercise 2b);
    it waits for /joint_states, the planned path and the action server, sends ONE goal and cancels
    the timer at once, so no second goal is ever sent (Exercise 2c–d: a timer left running would
@@ -31,6 +39,7 @@ rejected, execution is aborted, the via points are unusable or no planned path c
 Example::
 
     via_point_trajectory --ros-args -p via_points_source:=planner -p smooth:=true
+    via_point_trajectory --ros-args -p via_points_source:=cartesian -p cartesian_target:="[0.4, 0.3, 1.5]" -p time_parameterization:=toppra
 """
 from __future__ import annotations
 
@@ -54,14 +63,20 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.model import JOINT_NAMES, load_robot
+from robot_3r_description.ik import ToolIK
+from robot_3r_description.scene import Scene
 from robot_3r_planners.collision import ArmCollisionChecker
+from robot_3r_planners.core.cartesian import DEFAULT_JUMP_THRESHOLD, DEFAULT_STEP, arm_cartesian_path, line_distances
 from robot_3r_planners.markers import scene_from_marker_array
 from robot_3r_trajectory.conversions import (
     joint_trajectory_to_via_points, samples_to_joint_trajectory, via_point_marker_array)
+from robot_3r_trajectory.time_optimal import ToppraUnavailable, toppra_trajectory
 from robot_3r_trajectory.via_points import lab_via_points, peak_rates, via_point_trajectory
 
 NODE_NAME = "via_point_trajectory_node"
-SOURCES = ("default", "planner")
+SOURCES = ("default", "planner", "cartesian")
+#: time_parameterization values -> the words of the "Built a ... trajectory" line
+TIMINGS = {"cubic": "rest-to-rest cubic", "spline": "smooth spline", "toppra": "time-optimal (TOPP-RA)"}
 PLANNER_TOPICS = ("inf_smpb_planner/jsp_path", "smpb_planner/jsp_path")
 DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
 #: Largest joint difference (rad) between the robot and the first via point treated as "there".
@@ -107,6 +122,7 @@ class ViaPointTrajectoryNode(Node):
         self.exit_code: int | None = None   # set when the node is done; main() returns it
         self.q0: np.ndarray | None = None    # current joint positions from /joint_states
         self.planned_via_points: np.ndarray | None = None
+        self.cartesian = None                # CartesianPath, with via_points_source 'cartesian'
         self.scene = None
         self.plan = None                     # ViaPointTrajectory, built once the via points are known
         self.dense_times = np.zeros(0)       # the trajectory sampled finely: markers, clearance check
@@ -134,8 +150,14 @@ class ViaPointTrajectoryNode(Node):
         # Exercise 2b: the 1 s timer that sends the goal; cancelled as soon as the goal is sent.
         self.send_traj_goal_timer = self.create_timer(1.0, self.send_trajectory_goal)
         self.marker_timer = self.create_timer(1.0, self.publish_markers)
+        if self.cartesian_target is not None and self.source != "cartesian":
+            self.get_logger().warn("cartesian_target is ignored unless via_points_source:=cartesian")
         if self.source == "default":
             self.get_logger().info("Using the lab's 19 default via points")
+        elif self.source == "cartesian":
+            self.get_logger().info(
+                f"Using a straight tool line to {np.round(self.cartesian_target, 4).tolist()} m (frame world), "
+                f"steps of {self.cartesian_step:g} m on the IK branch of the current configuration")
         else:
             self.get_logger().info(f"Using the planned path on {self.resolve_topic_name(self.planner_path_topic)}")
 
@@ -168,6 +190,24 @@ class ViaPointTrajectoryNode(Node):
         self.time_from_limits = p("time_from_limits", False, _describe(
             "true: give every segment the shortest duration that respects the URDF velocity limit "
             "and the 0.8 rad/s^2 acceleration limit instead of trajectory_duration")).value
+        self.time_parameterization = p("time_parameterization", "cubic", _describe(
+            "How the via points are timed: 'cubic' = rest-to-rest cubic segments (trajectory_duration "
+            "each, or time_from_limits), 'spline' = the clamped cubic spline (what smooth:=true selects), "
+            "'toppra' = time-optimal along a spline through the via points within the URDF velocity and "
+            "joint_limits.yaml acceleration limits (TOPP-RA; ignores trajectory_duration, "
+            "points_per_segment and time_from_limits)")).value
+        self.cartesian_step = p("cartesian_step", DEFAULT_STEP, _describe(
+            "With via_points_source 'cartesian': distance in metres between two samples of the tool "
+            "line (MoveIt's eef_step)", floating=(0.0001, 1.0))).value
+        self.cartesian_jump_threshold = p("cartesian_jump_threshold", DEFAULT_JUMP_THRESHOLD, _describe(
+            "With via_points_source 'cartesian': the line stops where a joint would move more than "
+            "this many radians between two samples (MoveIt's revolute jump threshold); 0 = no check",
+            floating=(0.0, 6.3))).value
+        target = self.declare_parameter("cartesian_target", None, ParameterDescriptor(
+            description="With via_points_source 'cartesian': the tool target [x, y, z] in metres, frame "
+                        "world, e.g. \"[0.4, 0.3, 1.5]\" (text such as \"'0.4, 0, 1.5'\" is accepted too)",
+            dynamic_typing=True)).value
+        self.cartesian_target = _parse_target(target)
         self.clearance_warning = p("clearance_warning", 0.1, _describe(
             "Warn when the trajectory passes closer than this to an obstacle, in metres (the "
             "planners' min_obs_dist)", floating=(0.0, 1.0))).value
@@ -182,6 +222,16 @@ class ViaPointTrajectoryNode(Node):
             "after a success until Ctrl-C")).value
         if self.source not in SOURCES:
             raise ParameterValueError(f"via_points_source must be one of {list(SOURCES)}, got {self.source!r}")
+        if self.time_parameterization not in TIMINGS:
+            raise ParameterValueError(f"time_parameterization must be one of {list(TIMINGS)}, "
+                                      f"got {self.time_parameterization!r}")
+        if self.smooth and self.time_parameterization == "toppra":
+            raise ParameterValueError("smooth:=true selects the 'spline' timing; it cannot be combined with "
+                                      "time_parameterization:=toppra")
+        self.timing = "spline" if self.smooth else self.time_parameterization
+        if self.source == "cartesian" and self.cartesian_target is None:
+            raise ParameterValueError("via_points_source 'cartesian' needs cartesian_target:=\"[x, y, z]\" "
+                                      "(metres, frame world)")
         for name in ("controller_action_topic", "planner_path_topic", "obstacle_topic"):
             value = self.get_parameter(name).value
             try:
@@ -230,7 +280,39 @@ class ViaPointTrajectoryNode(Node):
             self.check_clearance()
 
     # ---------------------------------------------------------------- trajectory
+    def cartesian_via_points(self) -> np.ndarray | None:
+        """The straight tool line from the current configuration, or None (and exit 1) when the
+        target is unreachable, in collision on every branch, or the line is achieved only in part."""
+        checker = ArmCollisionChecker(self.scene if self.scene is not None else Scene("no obstacles"),
+                                      robot=self.robot, clearance=0.0)
+        where = np.round(self.cartesian_target, 4).tolist()
+        ik = ToolIK(self.robot).solve(self.cartesian_target)
+        if not ik.reachable:
+            self._fail(f"Cartesian target {where} is unreachable: {ik.reason}")
+            return None
+        free = checker.valid(ik.configurations)
+        self.get_logger().info(ik.summary() + "; in collision: " + (", ".join(
+            b for b, ok in zip(ik.branches, free) if not ok) or "none"))
+        if not free.any():
+            reasons = "; ".join(f"{s.branch}: {checker.why_invalid(s.q)}" for s in ik.solutions)
+            self._fail(f"Cartesian target {where} is inside an obstacle: every IK branch collides ({reasons})")
+            return None
+        self.cartesian = arm_cartesian_path(self.q0, self.cartesian_target, checker=checker,
+                                            step=self.cartesian_step,
+                                            jump_threshold=self.cartesian_jump_threshold)
+        self.get_logger().info(self.cartesian.summary())
+        if not self.cartesian.complete:
+            self._fail(f"Cartesian path achieved only fraction {self.cartesian.fraction:.3f} of the line "
+                       f"({self.cartesian.stop}): {self.cartesian.reason}; not sending a partial path")
+            return None
+        if self.cartesian.path.shape[0] < 2:
+            self._fail(f"The tool is already at the Cartesian target {where}; nothing to do")
+            return None
+        return self.cartesian.path
+
     def _via_points(self) -> np.ndarray | None:
+        if self.source == "cartesian":
+            return self.cartesian_via_points()
         points = lab_via_points() if self.source == "default" else self.planned_via_points
         if points is None:
             return None
@@ -245,6 +327,8 @@ class ViaPointTrajectoryNode(Node):
     def build_trajectory(self) -> bool:
         """Build the trajectory, markers and clearance report; False (and exit code 1) if unusable."""
         points = self._via_points()
+        if points is None:  # the reason is logged
+            return False
         outside = [i for i, q in enumerate(points) if not self.robot.within_limits(q)]
         if outside:
             i = outside[0]
@@ -252,14 +336,20 @@ class ViaPointTrajectoryNode(Node):
                               f"[{self.robot.lower.min():.2f}, {self.robot.upper.max():.2f}] rad")
         limits = (self.robot.velocity_limit, self.robot.acceleration_limit) if self.time_from_limits else (None, None)
         try:
-            self.plan = via_point_trajectory(points, self.duration, self.points_per_segment,
-                                             smooth="spline" if self.smooth else None,
-                                             velocity_limit=limits[0], acceleration_limit=limits[1])
-        except ValueError as exc:
+            if self.timing == "toppra":
+                self.plan = toppra_trajectory(points, self.robot.velocity_limit, self.robot.acceleration_limit)
+            else:
+                self.plan = via_point_trajectory(points, self.duration, self.points_per_segment,
+                                                 smooth="spline" if self.timing == "spline" else None,
+                                                 velocity_limit=limits[0], acceleration_limit=limits[1])
+        except (ValueError, ToppraUnavailable) as exc:
             return self._fail(f"Cannot build a trajectory through the via points: {exc}")
-        self.dense_times = np.concatenate([np.linspace(s.t0, s.tf, DENSE_POINTS_PER_SEGMENT)
-                                           for s in self.plan.trajectory.segments])
-        self.dense_q = self.plan.trajectory.position(self.dense_times)
+        if self.timing == "toppra":  # 10 ms samples: at most 0.0125 rad apart
+            self.dense_times, self.dense_q = self.plan.samples.times, self.plan.samples.positions
+        else:
+            self.dense_times = np.concatenate([np.linspace(s.t0, s.tf, DENSE_POINTS_PER_SEGMENT)
+                                               for s in self.plan.trajectory.segments])
+            self.dense_q = self.plan.trajectory.position(self.dense_times)
         ee_path = self.robot.tool_positions(self.dense_q)
         via_ee = self.robot.tool_positions(points)
         self.markers = via_point_marker_array(ee_path, via_ee, self.marker_frame, self.marker_scale)
@@ -269,7 +359,7 @@ class ViaPointTrajectoryNode(Node):
         pose.pose.orientation.w = 1.0
         self.ee_pose_pub.publish(pose)
         self.publish_markers()
-        v_peak, _ = peak_rates(self.plan.trajectory)
+        v_peak = self.plan.peak_velocity if self.timing == "toppra" else peak_rates(self.plan.trajectory)[0]
         too_fast = np.nonzero(v_peak > self.robot.velocity_limit + 1e-9)[0]
         if too_fast.size:
             j = int(too_fast[np.argmax(v_peak[too_fast])])
@@ -277,10 +367,20 @@ class ViaPointTrajectoryNode(Node):
                 f"The trajectory needs {v_peak[j]:.3f} rad/s on {self.joint_names[j]}, above the URDF velocity "
                 f"limit {self.robot.velocity_limit[j]:.2f} rad/s; the controller may reject it (use a longer "
                 "trajectory_duration or time_from_limits:=true)")
-        kind = "smooth spline" if self.smooth else "rest-to-rest cubic"
         self.get_logger().info(
-            f"Built a {kind} trajectory through {len(points)} via points: {self.plan.num_points} points "
-            f"over {self.plan.duration:.2f} s")
+            f"Built a {TIMINGS[self.timing]} trajectory through {len(points)} via points: {self.plan.num_points} "
+            f"points over {self.plan.duration:.2f} s")
+        if self.timing == "toppra":
+            self.get_logger().info(
+                f"TOPP-RA: optimum {self.plan.optimal_duration:.2f} s on {self.plan.gridpoints} grid points, "
+                f"slowed down x{self.plan.stretch:.3f} so that the executed quintics keep the limits; peaks "
+                f"{np.round(self.plan.peak_velocity, 3).tolist()} rad/s (limit "
+                f"{np.round(self.robot.velocity_limit, 3).tolist()}), {np.round(self.plan.peak_acceleration, 3).tolist()} "
+                f"rad/s^2 (limit {np.round(self.robot.acceleration_limit, 3).tolist()})")
+        if self.cartesian is not None:
+            off = float(np.max(line_distances(ee_path, self.cartesian.points[0], self.cartesian.target)))
+            self.get_logger().info(f"The timed trajectory keeps the tool within {1000 * off:.2f} mm of the line "
+                                   f"(IK branch {self.cartesian.branch})")
         return True
 
     def check_clearance(self) -> bool:
@@ -372,6 +472,10 @@ class ViaPointTrajectoryNode(Node):
         if waiting_for_path:
             return
         if self.plan is None:
+            if self.source == "cartesian" and self.scene is None and self._obstacle_ticks < OBSTACLE_WAIT_TICKS:
+                self._obstacle_ticks += 1  # the line is collision-checked: give the scene a moment
+                self._wait("obstacles", f"Waiting for obstacles on {self.obstacle_topic}...")
+                return
             self.clearance_checked = False
             if not self.build_trajectory():
                 return
@@ -437,6 +541,29 @@ class ViaPointTrajectoryNode(Node):
         self.marker_pub.publish(self.markers)
 
 
+def _parse_target(value) -> np.ndarray | None:
+    """cartesian_target as three finite floats (a double/integer array, or text "x, y, z"), or None."""
+    if value is None:
+        return None
+    shown = repr(value) if len(repr(value)) <= 60 else repr(value)[:57] + "..."
+    if isinstance(value, str):
+        parts = value.strip().strip("[]").replace(",", " ").split()
+    elif isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
+        parts = list(value)
+    else:
+        parts = []
+    try:
+        if any(isinstance(v, bool) for v in parts):
+            raise ValueError
+        target = np.array([float(v) for v in parts], dtype=float)
+    except (TypeError, ValueError):
+        target = np.empty(0)
+    if target.shape != (3,) or not np.all(np.isfinite(target)):
+        raise ParameterValueError(f"cartesian_target must be three finite numbers [x, y, z] in metres "
+                                  f"(frame world), got {shown}")
+    return target
+
+
 def _wants_help(argv) -> bool:
     """-h/--help before any --ros-args (after it, arguments belong to ROS)."""
     for arg in argv[1:]:
@@ -492,9 +619,13 @@ Parameters (--ros-args -p name:=value):
                            /threedofbot_joint_trajectory_controller/follow_joint_trajectory)
   marker_scale             via-point sphere diameter in m (default 0.05)
   marker_frame             frame of the via_point_markers (default world)
-  via_points_source        default | planner (default default)
+  via_points_source        default | planner | cartesian (default default)
+  cartesian_target         with cartesian: tool target "[x, y, z]" in m, frame world
+  cartesian_step           with cartesian: metres between samples of the tool line (default 0.01)
+  cartesian_jump_threshold with cartesian: largest joint move in rad between samples, 0 = off (default 0.5)
   planner_path_topic       inf_smpb_planner/jsp_path | smpb_planner/jsp_path (default the informed one)
   planner_path_timeout     seconds to wait for the planned path, then exit 1; 0 = forever (default 120.0)
+  time_parameterization    cubic | spline | toppra (default cubic; toppra = time-optimal, TOPP-RA)
   smooth                   continuous-velocity spline instead of rest-to-rest segments (default false)
   time_from_limits         shortest segment durations within the URDF limits (default false)
   clearance_warning        warn below this obstacle distance in m (default 0.1)
