@@ -334,7 +334,7 @@ def run_demo(args, goal: np.ndarray | None) -> int:
     if target is None:
         final_error = f"{float(np.max(np.abs(recording.end - goal))):.2e} rad"
     else:
-        final_error = f"{float(np.linalg.norm(robot.tool_positions(recording.end)[0] - target)):.2e} m (tool)"
+        final_error = f"{float(np.linalg.norm(robot.tool_positions(recording.end)[0] - target)):.2e} m"
 
     print("[demo] summary")
     if planner is not None:
@@ -352,7 +352,7 @@ def run_demo(args, goal: np.ndarray | None) -> int:
     if "planning_time" in planner_info:
         print(f"  planning time:    {planner_info['planning_time']:.2f} s "
               f"({planner_info.get('attempts', '?')} attempts)")
-    print(f"  timing:           {timing} ({TIMING_PARAMETERS[timing][1]})")
+    print(f"  timing:           time_parameterization:={timing}")
     if built:
         print(f"  trajectory:       {built.group(2)} points over {float(built.group(3)):.2f} s "
               f"({TIMING_PARAMETERS[timing][1]})")
