@@ -92,9 +92,45 @@ def test_bad_waypoints_are_one_line_errors(points, message):
         toppra_trajectory(points, V_MAX, A_MAX)
 
 
+# ------------------------------------------------------------------ the simulator's acceleration bound
+def feasibility(points, dt, limits, enforce=True):
+    """check_feasibility (acceleration bound on) of a rest-to-rest cubic through ``points``, ``dt`` s
+    per segment."""
+    from robot_3r_sim import execution as ex
+
+    raw = ex.RawTrajectory(tuple(JOINT_NAMES), tuple(
+        ex.RawPoint(tuple(q), (0.0, 0.0, 0.0), (), (), int(round(i * dt * 1e9))) for i, q in enumerate(points)), 0)
+    trajectory = ex.validate_trajectory(raw, JOINT_NAMES, limits, 0)
+    state = ex.hold(np.asarray(points[0], float))
+    plan = ex.SplineTrajectory(trajectory, 0, 0, state)
+    ex.check_feasibility(plan, limits, state, enforce_acceleration_limits=enforce)
+
+
+def test_the_execution_core_bounds_accelerations_from_the_limits_file():
+    from robot_3r_sim import execution as ex
+
+    limits = ex.Limits.from_robot(ROBOT)
+    np.testing.assert_array_equal(limits.acceleration, A_MAX)
+    # a rest-to-rest cubic peaks at 6 Δ / T² at both ends: Δ = 0.3 rad in 1.5 s is exactly 0.8 rad/s²
+    feasibility([[0, 0, 0], [0, 0.3, 0]], 1.5, limits)
+    with pytest.raises(ex.GoalRejected, match=r"Trajectory needs 0\.811 rad/s\^2 on joint joint2 \(at t = "
+                                              r"(0\.000|1\.490) s\), above its acceleration limit 0\.8 rad/s\^2"):
+        feasibility([[0, 0, 0], [0, 0.3, 0]], 1.49, limits)
+    # off unless asked for (JTC has no acceleration bound); has_acceleration_limits: false (inf),
+    # or Limits without accelerations: no bound either
+    feasibility([[0, 0, 0], [0, 0.3, 0]], 0.5, limits, enforce=False)
+    unbounded = ex.Limits(limits.lower, limits.upper, limits.velocity, np.array([0.8, np.inf, 0.8]))
+    feasibility([[0, 0, 0], [0, 0.3, 0]], 0.5, unbounded)
+    feasibility([[0, 0, 0], [0, 0.3, 0]], 0.5, ex.Limits(limits.lower, limits.upper, limits.velocity))
+    # the worst joint relative to its limit is named
+    with pytest.raises(ex.GoalRejected, match="on joint joint3"):
+        feasibility([[0, 0, 0], [0.2, 0, 0.4]], 1.0, limits)
+
+
 # ---------------------------------------------------------------------------------- real simulator
-@pytest.mark.ros
-def test_the_real_simulator_executes_it_to_goal_successfully_reached(lab):
+@pytest.fixture(scope="module")
+def simulator_client():
+    """The real robot_3r_sim process and an action client in this process (own context)."""
     import rclpy
     from control_msgs.action import FollowJointTrajectory
     from rclpy.context import Context
@@ -103,7 +139,6 @@ def test_the_real_simulator_executes_it_to_goal_successfully_reached(lab):
     from robot_3r_sim.action_client import SafeActionClient as ActionClient
     from rosutil import NodeProcess
 
-    trajectory = toppra_trajectory(SPARSE_PATH[:2], V_MAX, A_MAX)  # 0.97 rad: a few seconds
     context = Context()
     rclpy.init(context=context)
     node = rclpy.create_node("toppra_test_client", context=context)
@@ -117,25 +152,36 @@ def test_the_real_simulator_executes_it_to_goal_successfully_reached(lab):
             client = ActionClient(node, FollowJointTrajectory,
                                   "/threedofbot_joint_trajectory_controller/follow_joint_trajectory")
             assert client.wait_for_server(timeout_sec=60)
-            goal = FollowJointTrajectory.Goal()
-            goal.trajectory = samples_to_joint_trajectory(trajectory.samples, JOINT_NAMES)
-            assert all(len(p.accelerations) == 3 for p in goal.trajectory.points)
-            handle_future = client.send_goal_async(goal)
-            done = threading.Event()
-            handle_future.add_done_callback(lambda _f: done.set())
-            assert done.wait(60)
-            handle = handle_future.result()
-            assert handle.accepted, simulator.output
-            result_future = handle.get_result_async()
-            finished = threading.Event()
-            result_future.add_done_callback(lambda _f: finished.set())
-            assert finished.wait(60 + trajectory.duration)
-            result = result_future.result().result
-            assert result.error_code == result.SUCCESSFUL
-            assert result.error_string == "Goal successfully reached!"
+            yield simulator, client
             client.destroy()
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         thread.join(timeout=5)
+
+
+def wait_future(future, timeout):
+    done = threading.Event()
+    future.add_done_callback(lambda _f: done.set())
+    assert done.wait(timeout), "no answer in time"
+    return future.result()
+
+
+def send(client, msg):
+    from control_msgs.action import FollowJointTrajectory
+
+    return wait_future(client.send_goal_async(FollowJointTrajectory.Goal(trajectory=msg)), 60)
+
+
+@pytest.mark.ros
+def test_the_real_simulator_executes_it_to_goal_successfully_reached(simulator_client):
+    simulator, client = simulator_client
+    trajectory = toppra_trajectory(SPARSE_PATH[:2], V_MAX, A_MAX)  # 0.97 rad: a few seconds
+    msg = samples_to_joint_trajectory(trajectory.samples, JOINT_NAMES)
+    assert all(len(p.accelerations) == 3 for p in msg.points)
+    handle = send(client, msg)
+    assert handle.accepted, simulator.output
+    result = wait_future(handle.get_result_async(), 60 + trajectory.duration).result
+    assert result.error_code == result.SUCCESSFUL
+    assert result.error_string == "Goal successfully reached!"

@@ -11,7 +11,9 @@ without ROS:
    depends on the fields both end points carry (positions → linear, + velocities → cubic
    Hermite, + accelerations → quintic).
 3. :func:`check_feasibility` rejects what a kinematic arm cannot do: an instantaneous jump at the
-   start, speeds above the URDF velocity limit, an interpolated path that leaves the joint limits.
+   start, speeds above the URDF velocity limit, accelerations above the ``max_acceleration`` of
+   ``joint_limits.yaml`` (for joints whose ``has_acceleration_limits`` is true), an interpolated
+   path that leaves the joint limits.
 4. :func:`resolve_tolerances` and :func:`monitor` implement JTC's path/goal tolerances,
    ``goal_time_tolerance`` and the result codes and strings.
 
@@ -118,17 +120,20 @@ class Sample:
 
 @dataclass(frozen=True)
 class Limits:
-    """URDF joint limits of the controlled joints, in controller order."""
+    """Joint limits of the controlled joints, in controller order: positions and velocities from the
+    URDF, accelerations from ``joint_limits.yaml`` (inf, or None for all joints: not bounded)."""
 
     lower: np.ndarray
     upper: np.ndarray
     velocity: np.ndarray
+    acceleration: np.ndarray | None = None
 
     @classmethod
     def from_robot(cls, robot) -> "Limits":
-        """Limits of a ``robot_3r_description.model.RobotModel``."""
+        """Limits of a ``robot_3r_description.model.RobotModel`` (its acceleration_limit is inf for
+        a joint whose ``has_acceleration_limits`` is false)."""
         return cls(np.asarray(robot.lower, float), np.asarray(robot.upper, float),
-                   np.asarray(robot.velocity_limit, float))
+                   np.asarray(robot.velocity_limit, float), np.asarray(robot.acceleration_limit, float))
 
 
 # --------------------------------------------------------------------------------------------
@@ -563,6 +568,24 @@ class SplineTrajectory:
                     best = (int(j), float(value[i, j]), float(t0[i] + s[i, j] * durations[i]))
         return best
 
+    def peak_accelerations(self) -> tuple[np.ndarray, np.ndarray]:
+        """(max |acceleration| (n,), time of it (n,)) per joint over the executed trajectory.
+
+        Exact like :meth:`peak_speed`: the extremes of q̈(τ) lie at the ends or where q‴(τ) = 0.
+        Only the polynomial pieces count: a velocity jump at a point that carries no velocities
+        (linear interpolation) is bounded by nothing but the velocity limit, as in JTC.
+        """
+        n = len(self.trajectory.joint_names)
+        peak, when = np.zeros(n), np.full(n, max(self.takeup_time, 0.0))
+        for t0, durations, (low, s_low, high, s_high) in self._extremes(2):
+            for value, s in ((-low, s_low), (high, s_high)):
+                rows = np.argmax(value, axis=0)
+                columns = np.arange(n)
+                better = value[rows, columns] > peak
+                peak = np.where(better, value[rows, columns], peak)
+                when = np.where(better, t0[rows] + s[rows, columns] * durations[rows], when)
+        return peak, when
+
     def position_extremes(self) -> tuple[np.ndarray, np.ndarray]:
         """(min, max) position per joint over the executed trajectory (ends and roots of q')."""
         last = self.trajectory.positions[-1]
@@ -578,14 +601,18 @@ class SplineTrajectory:
 # --------------------------------------------------------------------------------------------
 def check_feasibility(plan: SplineTrajectory, limits: Limits, state: Sample, *,
                       enforce_velocity_limits: bool = True, jump_tolerance: float = 1e-3,
-                      limit_tolerance: float = 1e-9) -> None:
+                      limit_tolerance: float = 1e-9, enforce_acceleration_limits: bool = False) -> None:
     """Reject (``GoalRejected``) what the kinematic simulator cannot execute faithfully.
 
     - An instantaneous jump: the first point is at or before the take-up time but further than
       ``jump_tolerance`` rad from the current position (it would need infinite speed).
     - A speed above the URDF velocity limit anywhere on the executed spline (peak of |v|).
+    - An acceleration above ``limits.acceleration`` (joint_limits.yaml) anywhere on it, for the
+      joints with a finite limit (peak of |a|, exact, as for the speed).
     - An interpolated position outside the URDF limits (a cubic/quintic can overshoot).
-    The first two only when ``enforce_velocity_limits`` is true.
+    The first two only when ``enforce_velocity_limits`` is true, the acceleration bound only when
+    ``enforce_acceleration_limits`` is true too (JTC has no acceleration check at all; a caller
+    opts in, e.g. the simulator node from a parameter).
     """
     names = plan.trajectory.joint_names
     if enforce_velocity_limits and not plan.has_blend:
@@ -604,6 +631,18 @@ def check_feasibility(plan: SplineTrajectory, limits: Limits, state: Sample, *,
                 f"Trajectory needs {speed:.3f} rad/s on joint {names[j]} (at t = {t:.3f} s), above "
                 f"the URDF velocity limit {limits.velocity[j]:g} rad/s; slow it down, or start the "
                 "simulator with -p enforce_velocity_limits:=false.")
+    bounded = (np.isfinite(limits.acceleration) if limits.acceleration is not None
+               else np.zeros(len(names), bool))
+    if enforce_velocity_limits and enforce_acceleration_limits and bounded.any():
+        peak, when = plan.peak_accelerations()
+        over = bounded & (peak > np.where(bounded, limits.acceleration, np.inf) * (1.0 + 1e-9) + 1e-12)
+        if over.any():
+            j = int(np.argmax(np.where(over, peak / np.where(bounded, limits.acceleration, 1.0), -np.inf)))
+            raise GoalRejected(
+                f"Trajectory needs {peak[j]:.3f} rad/s^2 on joint {names[j]} (at t = {when[j]:.3f} s), "
+                f"above its acceleration limit {limits.acceleration[j]:g} rad/s^2 (joint_limits.yaml "
+                "max_acceleration); slow it down (e.g. via_point_trajectory "
+                "time_parameterization:=toppra or time_from_limits:=true).")
     lo, hi = plan.position_extremes()
     for j, name in enumerate(names):
         if lo[j] < limits.lower[j] - limit_tolerance or hi[j] > limits.upper[j] + limit_tolerance:
