@@ -274,6 +274,8 @@ def test_rrt_star_plans_publishes_and_keeps_running(world, mcap_recorder, listen
         for topic in ("/smpb_planner/ee_path", "/ee_path_marker", "/planned_jsp_path_markers"):
             listen.wait(topic)
         assert node.proc.poll() is None  # stop_if_plan_found: stops planning, keeps running
+        for topic in planner_topics:  # the recorder may lag behind the listener on a busy box
+            rec.wait_for_message(topic, timeout=60)
     messages = rec.stop()
 
     trajectory = messages["/smpb_planner/jsp_path"][-1].msg
