@@ -291,7 +291,15 @@ class _Launcher:
     def __call__(self) -> int:
         if not self._module:
             raise TypeError("name the module to run, e.g. startup.node.robot_3r_sim.bringup")
-        return run(self._module, self._interrupted, node=self._interrupted == EXIT_INTERRUPTED_NODE)
+        is_node = self._interrupted == EXIT_INTERRUPTED_NODE
+        status = run(self._module, self._interrupted, node=is_node)
+        if is_node:
+            # A node's main() has destroyed its nodes and shut rclpy down; what is left is
+            # interpreter finalization, which took 0.6-5 s on a loaded machine (module teardown of
+            # rclpy, fcl, numpy ...). The atexit callbacks still run; then the process ends.
+            atexit._run_exitfuncs()
+            exit_now(status)
+        return status
 
     def __repr__(self) -> str:
         return f"<robot_3r start-up guard for {self._module or '?'}.main>"
