@@ -52,7 +52,7 @@ class SceneClient:
         for topic, msg_type in (watch or {}).items():
             self.messages[topic] = []
             self.node.create_subscription(msg_type, topic, self._store(topic), LATCHED)
-        self.updates = self.node.create_publisher(MarkerArray, "/obstacle_updates", 10)
+        self._publishers: dict = {}
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -88,11 +88,19 @@ class SceneClient:
             return len(self.messages[topic])
 
     def send(self, *markers: Marker, timeout: float = 30.0) -> None:
+        """One edit message on /obstacle_updates."""
+        self.publish("/obstacle_updates", MarkerArray, MarkerArray(markers=list(markers)), timeout)
+
+    def publish(self, topic: str, msg_type, msg, timeout: float = 30.0) -> None:
+        """Publish one message (reliable, volatile) once ``topic`` has a subscriber."""
+        if topic not in self._publishers:
+            self._publishers[topic] = self.node.create_publisher(msg_type, topic, 10)
+        publisher = self._publishers[topic]
         deadline = time.monotonic() + timeout
-        while self.updates.get_subscription_count() == 0:
-            assert time.monotonic() < deadline, "simple_obstacle_publisher never subscribed"
+        while publisher.get_subscription_count() == 0:
+            assert time.monotonic() < deadline, f"nobody subscribed to {topic}"
             time.sleep(0.05)
-        self.updates.publish(MarkerArray(markers=list(markers)))
+        publisher.publish(msg)
 
     def close(self):
         self.executor.shutdown()
@@ -152,3 +160,99 @@ def test_updates_add_move_and_remove_boxes(client_factory):
         msg = client.wait("/obstacle_markers", lambda m: 6 in boxes_of(m), after=count)
         assert boxes_of(msg) == {6: ((-0.4, 0.0, 0.3), (0.1, 0.1, 0.1))}
         assert all(5 not in boxes_of(m) for m in client.messages["/obstacle_markers"])
+
+
+@pytest.fixture
+def procs():
+    started = []
+
+    def start(argv, ready=None, timeout=60.0, env=None):
+        proc = NodeProcess(argv, env=env)
+        started.append(proc)
+        if ready:
+            proc.wait_for(ready, timeout=timeout)
+        return proc
+    yield start
+    for proc in reversed(started):
+        proc.stop()
+
+
+def blocking_box(path, keep_free, scene: Scene, box_id: int, size: float = 0.12,
+                 clearance: float = 0.1):
+    """A cube on the tool's way along ``path`` (densified) that makes the path collide while every
+    configuration of ``keep_free`` stays free: found with the real checker, searched from the
+    middle of the path outwards. Returns (box, the scene with it)."""
+    robot = load_robot()
+    dense = densify_path(np.asarray(path, float), 0.05)
+    tool = robot.tool_positions(dense)
+    middle = len(dense) // 2
+    for i in sorted(range(len(dense)), key=lambda i: abs(i - middle)):
+        box = Box(box_id, tool[i], np.full(3, size))
+        edited = Scene(scene.name, scene.boxes + (box,))
+        checker = ArmCollisionChecker(edited, robot, clearance=clearance, self_collision=True)
+        if checker.valid(np.atleast_2d(keep_free)).all() and not checker.valid(dense).all():
+            return box, edited
+    raise AssertionError("no box position blocks the path without touching the kept configurations")
+
+
+def assert_free(path, scene: Scene) -> None:
+    checker = ArmCollisionChecker(scene, load_robot(), clearance=0.1, self_collision=True)
+    assert checker.valid(densify_path(np.asarray(path, float), 0.01)).all()
+
+
+def test_planner_replans_when_a_box_lands_on_its_path(client_factory, procs):
+    topic = "/smpb_planner/jsp_path"
+    client = client_factory({topic: JointTrajectory})
+    procs(["robot_3r_sim"], r"robot_3r_sim ready")
+    procs(["simple_obstacle_publisher"], r"Published 2 obstacle markers")
+    planner = procs(["sampling_based_planner", "--ros-args", "-p", GOAL_ARG,
+                     "-p", "use_goal_biased_sampling:=true"], r"Path cost: \d", timeout=120)
+    first = np.array([p.positions for p in client.wait(topic).points])
+    box, edited = blocking_box(first, [first[0], first[-1]], load_scene("sparse"), 3)
+    client.send(box_marker(box))
+    line = planner.wait_for(r"Scene changed \(obstacle 3 added\): the published path now collides "
+                            r"between waypoints (\d+) and (\d+), at \[.*\] \((.+)\); planning again",
+                            timeout=60)
+    assert "obstacle 3" in line.group(3)
+    second = np.array([p.positions for p in client.wait(topic, after=1, timeout=120).points])
+    assert_free(second, edited)
+    np.testing.assert_allclose(second[-1], [1.51, 0.61, 1.41])
+
+    # a box far from the new path changes the scene but keeps the path
+    client.send(box_marker(Box(4, np.array([-0.6, -0.6, 0.2]), np.full(3, 0.1))))
+    planner.wait_for(r"Scene changed \(obstacle 4 added\): the published path is still "
+                     r"collision-free; keeping it", timeout=60)
+
+
+def test_planner_restarts_a_pending_plan_when_the_scene_changes(client_factory, procs):
+    client = client_factory()
+    procs(["robot_3r_sim"], r"robot_3r_sim ready")
+    procs(["simple_obstacle_publisher"], r"Published 2 obstacle markers")
+    # the real checker slowed down (test hook), so the plan is still running when the box comes
+    planner = procs(["sampling_based_planner", "--ros-args", "-p", GOAL_ARG],
+                    r"Planning attempt 1/1", timeout=120, env={"ROBOT_3R_TEST_CHECK_DELAY": "0.02"})
+    client.send(cube(3, (-0.5, -0.5, 0.3)))
+    planner.wait_for(r"Scene changed \(obstacle 3 added\) while planning: cancelling the running "
+                     r"plan and planning again in the new scene", timeout=60)
+    planner.wait_for(r"Planning attempt 1/1", timeout=60, start=len(planner.lines) - 1)
+
+
+@pytest.mark.slow
+def test_via_point_node_cancels_a_goal_whose_rest_collides(client_factory, procs):
+    client = client_factory()
+    procs(["robot_3r_sim"], r"robot_3r_sim ready")
+    procs(["simple_obstacle_publisher", "--ros-args", "-p", "is_dense:=true"],
+          r"Published 10 obstacle markers")
+    via = procs(["via_point_trajectory"], r"Trajectory goal accepted", timeout=120)
+    from robot_3r_trajectory.via_points import lab_via_points
+
+    points = lab_via_points()
+    late = points[len(points) * 3 // 4:]  # the last quarter: the arm is not there for seconds
+    box, _ = blocking_box(late, points[: len(points) // 2], load_scene("dense"), 11, size=0.1,
+                          clearance=0.0)  # the via-point node checks collisions, not margins
+    client.send(box_marker(box))
+    line = via.wait_for(r"Cancelling the trajectory goal: the scene changed \(obstacle 11 added\) and "
+                        r"the remaining trajectory collides at t = (\d+\.\d+) s", timeout=60)
+    assert float(line.group(1)) > 0.0
+    via.wait_for(r"Trajectory execution aborted by via_point_trajectory_node: the scene changed", timeout=60)
+    assert via.wait_exit(timeout=60) == 1

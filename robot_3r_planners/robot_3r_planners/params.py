@@ -46,6 +46,8 @@ __all__ = [
     "spec_by_name",
     "coerce_value",
     "validate_goal_config",
+    "validate_goal_position",
+    "GoalPositionError",
     "declare_planner_parameters",
     "default_params",
     "unknown_overrides",
@@ -74,6 +76,10 @@ class ParameterError(ValueError):
 
 class GoalConfigError(ParameterError):
     """``goal_config`` has the wrong length, a non-finite value or a joint outside its limits."""
+
+
+class GoalPositionError(ParameterError):
+    """``goal_position`` is not 3 finite numbers, or no IK branch reaches it within the limits."""
 
 
 @dataclass(frozen=True)
@@ -302,6 +308,14 @@ _SPECS: tuple[ParamSpec, ...] = (
         "text ('pi/2, 0.61, 1.41') are accepted. Defaults to the named state def_group_state "
         "(arm_ready). Changing it at run time starts a new plan.",
         constraints="Exactly 3 finite values within the joint limits [-3.14, 3.14] rad."),
+    ParamSpec(
+        "goal_position", [],
+        "Tool goal [x, y, z] in metres, frame world: the planner plans to every collision-free "
+        "IK branch of it (robot_3r_description.ik) and stops at the first it reaches (a goal "
+        "region). The alternative to goal_config: give one of the two (both on the command line "
+        "is an error); goal_config's default applies only when goal_position is not given. At "
+        "run time the goal set last wins; a PointStamped on goal_point sets this parameter.",
+        constraints="Unset ([]), or 3 finite values of a reachable tool position in metres."),
 )
 
 #: Parameters whose change at run time starts a new plan.
@@ -311,6 +325,7 @@ PLANNING_PARAMETERS = frozenset({
     "rrts_goal_sample_rate", "use_goal_biased_sampling", "use_goal_sampling", "goal_noise_sigma",
     "min_obs_dist", "collision_checker", "random_seed", "check_collision", "max_planning_attempts",
     "stop_if_plan_found", "planning_time", "connect_start_to_goal", "goal_config",
+    "goal_position",
 })
 #: Parameters whose change only re-publishes the markers / trajectory of the current path.
 DISPLAY_PARAMETERS = frozenset({"show_jsp_waypoints", "show_ee_path", "velocity_scaling"})
@@ -372,6 +387,7 @@ class PlannerParams:
     exit_after_plan: bool
     input_timeout: float
     goal_config: tuple[float, float, float]
+    goal_position: tuple[float, ...] = ()
 
     @property
     def goal(self) -> np.ndarray:
@@ -493,6 +509,31 @@ def validate_goal_config(values: Sequence[float], lower: Sequence[float],
     return q
 
 
+def validate_goal_position(values: Sequence[float]) -> tuple[float, ...]:
+    """Check a tool goal: unset (empty), or 3 finite numbers (m, frame world) that the arm reaches
+    on at least one IK branch within its joint limits (closed-form IK, robot_3r_description.ik).
+
+    Returns the goal as a tuple; raises GoalPositionError with one line saying why it is refused.
+    Collisions are not checked here: they need the scene (the node checks every branch).
+    """
+    p = np.asarray(list(values), dtype=float)
+    if p.size == 0:
+        return ()
+    shown = "[" + ", ".join(f"{v:g}" for v in p) + "]"
+    if p.shape != (3,):
+        raise GoalPositionError(
+            f"goal_position must have 3 values [x, y, z] in metres (frame world), got {p.size}: {shown}")
+    if not np.all(np.isfinite(p)):
+        bad = ", ".join("xyz"[i] for i in np.flatnonzero(~np.isfinite(p)))
+        raise GoalPositionError(f"goal_position {shown} has non-finite values (NaN or inf) for {bad}")
+    from robot_3r_description.ik import tool_ik  # closed form; loads the URDF once
+
+    ik = tool_ik(p)
+    if not ik.reachable:
+        raise GoalPositionError(f"goal_position {shown} m is unreachable: {ik.reason}")
+    return tuple(float(v) for v in p)
+
+
 def _check_range(spec: ParamSpec, value: Any) -> None:
     if spec.low is None or spec.high is None or spec.kind not in (int, float):
         return
@@ -513,6 +554,8 @@ def check_value(spec: ParamSpec, value: Any, lower: Sequence[float],
             f"parameter {spec.name} = {value!r} is not one of: {', '.join(spec.choices)}")
     if spec.name == "goal_config":
         value = [float(v) for v in validate_goal_config(value, lower, upper)]
+    if spec.name == "goal_position":
+        value = list(validate_goal_position(value))
     return value
 
 
@@ -554,6 +597,10 @@ def declare_planner_parameters(node, variant: str, lower: Sequence[float],
         if spec.name in overrides:
             given[spec.name] = check_value(spec, overrides[spec.name].value, lower, upper)
 
+    if given.get("goal_position") and "goal_config" in given:
+        raise GoalPositionError(
+            "give either goal_config (joints, rad) or goal_position (tool [x, y, z], m, frame world), "
+            "not both")
     named_states = dict(named_states or {})
     for spec in specs:
         value = given.get(spec.name, spec.default)
@@ -561,6 +608,14 @@ def declare_planner_parameters(node, variant: str, lower: Sequence[float],
             state = given.get("def_group_state", spec_by_name(variant)["def_group_state"].default)
             if state in named_states:
                 value = [float(v) for v in named_states[state]]
+        if spec.name == "goal_position":
+            # Unset is a value of its own (NOT_SET): ROS has no empty double array, and rclpy's
+            # parameter services answer for an unset parameter only if it is dynamically typed.
+            # The on-set callback still admits nothing but 3 numbers (or unset).
+            descriptor = spec.descriptor()
+            descriptor.dynamic_typing = True
+            node.declare_parameter(spec.name, value or None, descriptor, ignore_override=True)
+            continue
         # ignore_override: the (coerced) override is already in `value`.
         node.declare_parameter(spec.name, value, spec.descriptor(), ignore_override=True)
     return read_planner_params(node, variant)
@@ -576,6 +631,7 @@ def read_planner_params(node, variant: str = SAMPLING) -> PlannerParams:
         alias = bool(values.pop("use_goal_sampling"))
         values["use_goal_biased_sampling"] = bool(values["use_goal_biased_sampling"]) or alias
     values["goal_config"] = tuple(float(v) for v in values["goal_config"])
+    values["goal_position"] = tuple(float(v) for v in (values["goal_position"] or ()))
     return PlannerParams(**values)
 
 
@@ -595,6 +651,7 @@ def default_params(variant: str = SAMPLING, **changes: Any) -> PlannerParams:
         alias = bool(values.pop("use_goal_sampling"))  # popped first: `or` would skip it
         values["use_goal_biased_sampling"] = bool(values["use_goal_biased_sampling"]) or alias
     values["goal_config"] = tuple(float(v) for v in values["goal_config"])
+    values["goal_position"] = tuple(float(v) for v in (values["goal_position"] or ()))
     return PlannerParams(**values)
 
 
@@ -627,6 +684,11 @@ def validate_parameter_change(parameters: Iterable[Parameter], variant: str,
                               ) -> SetParametersResult:
     """On-set callback body: accept the change or refuse it with a one-line reason."""
     specs = spec_by_name(variant)
+    parameters = list(parameters)
+    names = {p.name for p in parameters}
+    if {"goal_config", "goal_position"} <= names:
+        return SetParametersResult(successful=False, reason=(
+            "set goal_config or goal_position, not both at once (the one set last is the goal)"))
     for parameter in parameters:
         spec = specs.get(parameter.name)
         if spec is None:

@@ -59,7 +59,8 @@ class InformedRRTStarPlanner(PlannerNode):
         if session.planner is None:
             session.planner = make_sampling_planner(session.start, session.goal, self.robot.lower,
                                             self.robot.upper, session.primitives, session.params,
-                                            session.rng, informed=True)
+                                            session.rng, informed=True,
+                                            goal_region=session.goal_region)
         return session.planner
 
     def on_attempt_solved(self, session: PlanSession, result: PlanResult, improved: bool) -> None:

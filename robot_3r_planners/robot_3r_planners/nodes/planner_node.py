@@ -9,6 +9,7 @@ Data flow, one way::
 
     /joint_states (JointState) ──► start q, matched by joint name ─┐
     /obstacle_markers (MarkerArray, latched) ──► Scene ────────────┤
+    goal_point (PointStamped) ──► goal_position ───────────────────┤
     parameters ──► PlannerParams (frozen) ─────────────────────────┴─► plan session
         attempt 1..max_planning_attempts, in a worker thread:
         RRTStar.solve(rrts_max_iter iterations [| planning_time] | cancel flag)
@@ -29,6 +30,19 @@ An attempt is bound by ``rrts_max_iter`` iterations, and by wall-clock time only
 
 After success the node keeps running and holds the latched path (``exit_after_plan:=true``: exit 0
 once the matched subscribers acknowledged it).
+
+The goal is ``goal_config`` (joints) or ``goal_position`` (the tool's [x, y, z] in ``world``; every
+collision-free branch of the closed-form IK becomes one member of a :class:`GoalRegion`, the
+planner stops at the first it reaches and the log names the branches found, those in collision
+and the one reached). goal_config's default (arm_ready) applies only when goal_position is not
+given; both on the command line is an error (exit 2); at run time the goal set last wins, and a
+PointStamped on ``goal_point`` (RViz's or Foxglove's "Publish Point") sets goal_position. A tool
+goal that is unreachable or whose every branch collides ends the node with exit 2 when it was the
+start-up goal, and is refused with a log line (the previous plan stays) when it came later.
+
+A live scene: when /obstacle_markers changes (simple_obstacle_publisher's ``obstacle_updates``),
+a running plan is cancelled and started again in the new scene, and a published path is checked
+again: if it now collides, the node plans again from the current joint state; the log says why.
 
 Log lines reproduce the lab's (lab5_facts.md §4.5/§4.6), e.g. ``Found a path on attempt 1!``,
 ``Waypoint: [0. 0. 0.]``, ``Num waypoints: 20``, ``Path cost: 3.827``,
@@ -56,17 +70,19 @@ from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
+from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from robot_3r_description.ik import tool_ik
 from robot_3r_description.model import load_robot
 from robot_3r_description.startup import stop_on_signals
 from robot_3r_planners import conversions, markers, params as planner_params, path_markers
 from robot_3r_planners.collision import ArmCollisionChecker
 from robot_3r_planners.arm_problem import arm_primitives
-from robot_3r_planners.core.problem import PlanningProblem
+from robot_3r_planners.core.problem import GoalRegion, PlanningProblem
 from robot_3r_planners.core.result import PlanResult
 from robot_3r_planners.core.rrt import RRT, RRTSettings
 from robot_3r_planners.core.rrt_star import InformedRRTStar, RRTStar, RRTStarSettings
@@ -145,7 +161,7 @@ INFORMED_VARIANT = PlannerVariant(planner_params.INFORMED, "informed_rrt_star",
 
 def _show_value(value, name: str) -> str:
     """A parameter value for a log line: goal_config as a vector, floats to 4 significant digits."""
-    if name == "goal_config":
+    if name in ("goal_config", "goal_position"):
         return format_vector(value, 4)
     if isinstance(value, float):
         return f"{value:.4g}"
@@ -195,11 +211,15 @@ def rrt_star_settings(params: PlannerParams) -> RRTStarSettings:
 
 
 def make_sampling_planner(start, goal, lower, upper, primitives, params: PlannerParams,
-                          rng: np.random.Generator, informed: bool = False):
+                          rng: np.random.Generator, informed: bool = False,
+                          goal_region: Optional[GoalRegion] = None):
     """The planner for one start/goal query: RRT* (``planning_algorithm`` rrt_star), plain RRT
     (rrt), or with ``informed`` the core's Informed RRT* preset (RRT* + direct ellipsoid sampling
-    + pruning)."""
-    problem = PlanningProblem(start=start, goal=goal, lower=lower, upper=upper)
+    + pruning). With ``goal_region`` (e.g. the IK branches of a tool goal) the goal is that set."""
+    if goal_region is not None:
+        problem = PlanningProblem.with_goal_region(start, goal_region, lower, upper)
+    else:
+        problem = PlanningProblem(start=start, goal=goal, lower=lower, upper=upper)
     if informed:
         return InformedRRTStar(problem, primitives, rrt_star_settings(params), rng=rng,
                                search_until_max_iter=params.rrts_search_until_max_iter)
@@ -230,6 +250,7 @@ class PlanSession:
     first: Optional[PlanResult] = None
     first_path: Optional[np.ndarray] = None
     results: list = field(default_factory=list)
+    goal_region: Optional[GoalRegion] = None  # the IK branches of a tool goal (goal = nearest one)
 
     @property
     def c_min(self) -> float:
@@ -325,6 +346,10 @@ class PlannerNode(Node):
                 f"{variant.node_name} and is ignored (see {variant.executable} --help).")
         # the goal is "the default" until the user gives one (command line or at run time)
         self._goal_given = "goal_config" in planner_params.overridden_names(self)
+        #: the tool goal (goal_position) if it is the goal, else None (goal_config is)
+        self._tool_goal: Optional[np.ndarray] = (np.array(self.params.goal_position)
+                                                 if self.params.goal_position else None)
+        self._tool_goal_at_start = self._tool_goal is not None  # refusing it exits 2
         self.add_pre_set_parameters_callback(
             planner_params.make_pre_set_callback(variant.params_variant))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -352,6 +377,9 @@ class PlannerNode(Node):
         self.waypoint_marker_pub = self.create_publisher(
             MarkerArray, "planned_jsp_path_markers", LATCHED_QOS)
         self.ee_marker_pub = self.create_publisher(MarkerArray, "ee_path_marker", LATCHED_QOS)
+        self.tool_goal_marker_pub = self.create_publisher(MarkerArray, "tool_goal_marker", LATCHED_QOS)
+        self.goal_point_sub = self.create_subscription(PointStamped, "goal_point",
+                                                       self._on_goal_point, 10)
 
         self.joint_state_sub = self.create_subscription(
             JointState, "joint_states", self._on_joint_state, 10)
@@ -384,11 +412,71 @@ class PlannerNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f"Ignoring /obstacle_markers: {exc}")
             return
-        self._scene = scene
+        old, self._scene = self._scene, scene
+        change = markers.describe_scene_change(old, scene) if old is not None else ""
+        if change:
+            self._on_scene_changed(change)
         if len(scene) != self._scene_size:
             self._scene_size = len(scene)
             if self.params.verbose:
                 self.get_logger().info(f"Received {len(scene)} obstacles.")
+
+    def _on_scene_changed(self, change: str) -> None:
+        """Replan when the scene changed under a pending plan, or under a published path that now
+        collides (MoveIt's planning scene monitor does the same for its plans)."""
+        log = self.get_logger()
+        pending = self._session is not None or (self._job is not None and not self._job.done())
+        if pending:
+            if self._job is not None:
+                self._job.cancel()  # the worker stops at its next iteration; its result is dropped
+            self._session = None
+            self._replan_requested = True
+            log.info(f"Scene changed ({change}) while planning: cancelling the running plan and "
+                     "planning again in the new scene.")
+            return
+        if self._published_path is None or self._replan_requested or self.finished.done() \
+                or self._exit_started is not None:
+            return
+        params = self.params
+        if not params.check_collision:
+            log.info(f"Scene changed ({change}); check_collision is false: keeping the published path.")
+            return
+        checker = self.build_checker(params)
+        primitives = self.build_primitives(params, checker)
+        path = self._published_path
+        ok = (primitives.motions_valid(path[:-1], path[1:]) if len(path) > 1
+              else np.array([primitives.is_valid(path[0])]))
+        if np.all(ok):
+            log.info(f"Scene changed ({change}): the published path is still collision-free; keeping it.")
+            return
+        k = int(np.argmin(ok))
+        steps = int(math.ceil(float(np.max(np.abs(path[k + 1] - path[k]))) / params.rrts_path_resolution)) + 1
+        edge = np.linspace(path[k], path[k + 1], max(steps, 2))
+        q = edge[int(np.argmin(checker.valid(edge)))]
+        log.warning(f"Scene changed ({change}): the published path now collides between waypoints "
+                    f"{k} and {k + 1}, at {format_vector(q, 3)} ({checker.why_invalid(q)}); planning "
+                    "again from the current joint state.")
+        self._replan_requested = True
+        self._waiting_since = self.get_clock().now()
+
+    def _on_goal_point(self, msg: PointStamped) -> None:
+        """A clicked point (RViz/Foxglove "Publish Point"): the new tool goal, via goal_position."""
+        log, topic = self.get_logger(), self.goal_point_sub.topic_name
+        frame = msg.header.frame_id.lstrip("/") or markers.WORLD_FRAME
+        if frame != markers.WORLD_FRAME:
+            log.warning(f"Ignoring a point on {topic} in frame {frame!r}: tool goals are in frame "
+                        f"{markers.WORLD_FRAME!r} (set the viewer's fixed frame to world).")
+            return
+        point = [msg.point.x, msg.point.y, msg.point.z]
+        try:
+            value = planner_params.validate_goal_position(point)
+        except planner_params.ParameterError as exc:
+            log.warning(f"Refusing the point on {topic}: {exc}")
+            return
+        log.info(f"Goal point on {topic}: {format_vector(value, 4)} m (frame world)")
+        result = self.set_parameters([Parameter("goal_position", value=list(value))])[0]
+        if not result.successful:
+            log.warning(f"Refusing the point on {topic}: {result.reason}")
 
     def _on_incompatible_qos(self, info) -> None:
         self.get_logger().warning(
@@ -417,6 +505,10 @@ class PlannerNode(Node):
         self.params = planner_params.read_planner_params(self, self.variant.params_variant)
         if "goal_config" in names:
             self._goal_given = True
+            self._tool_goal, self._tool_goal_at_start = None, False
+        if "goal_position" in names:
+            self._tool_goal = np.array(self.params.goal_position) if self.params.goal_position else None
+            self._tool_goal_at_start = False
         changed = sorted(names & planner_params.PLANNING_PARAMETERS)
         if changed:
             shown = ", ".join(f"{p.name}={_show_value(p.value, p.name)}"
@@ -514,9 +606,18 @@ class PlannerNode(Node):
         self._warn_about_settings(params)
         checker = self.build_checker(params)
         primitives = self.build_primitives(params, checker)
+        region = None
+        if self._tool_goal is not None:
+            region = self._tool_goal_region(params, checker)
+            if region is None:
+                return
+            goal = PlanningProblem.with_goal_region(start, region, self.robot.lower,
+                                                    self.robot.upper).goal
         session = PlanSession(params=params, start=start, goal=goal, primitives=primitives,
-                              rng=np.random.default_rng(params.random_seed), checker=checker)
-        for which, q in (("Start", start), ("Goal", goal)):
+                              rng=np.random.default_rng(params.random_seed), checker=checker,
+                              goal_region=region)
+        checks = (("Start", start),) if region is not None else (("Start", start), ("Goal", goal))
+        for which, q in checks:
             if not primitives.is_valid(q):
                 log.warning(f"{which} configuration {format_vector(q, 3)} is in collision!")
                 reason, too_close = self._collision_report(q, checker, params.clearance)
@@ -537,6 +638,52 @@ class PlannerNode(Node):
         self._set_status(False, "")
         self._session = session
 
+    def _tool_goal_region(self, params: PlannerParams,
+                          checker: Optional[ArmCollisionChecker]) -> Optional[GoalRegion]:
+        """The collision-free IK branches of the tool goal as a GoalRegion, logging the branches
+        found, left out and in collision; None (refused, logged) when no branch is usable."""
+        log = self.get_logger()
+        target = self._tool_goal
+        shown = format_vector(target, 4)
+        ik = tool_ik(target)
+        if not ik.reachable:
+            return self._refuse_tool_goal(f"Goal position {shown} m is unreachable: {ik.reason}")
+        configurations = ik.configurations
+        free = (checker.valid(configurations) if checker is not None
+                else np.ones(len(configurations), bool))
+        found = ", ".join(f"{b} {format_vector(q, 3)}" for b, q in zip(ik.branches, configurations))
+        log.info(f"Goal position {shown} m (frame world): {len(configurations)} IK branch(es) "
+                 f"found: {found}" + (f" ({ik.singular})" if ik.singular else ""))
+        for branch, why in ik.rejected:
+            log.info(f"  IK branch {branch} left out: {why}")
+        colliding = [f"{b} ({checker.why_invalid(q)})"
+                     for b, q, ok in zip(ik.branches, configurations, free) if not ok]
+        if colliding:
+            log.warning(f"IK branches in collision: {'; '.join(colliding)}")
+        if not np.any(free):
+            inside = [b.label for b in self._scene.boxes
+                      if np.all(np.abs(target - b.center) <= b.half_size)]
+            why = (f"it lies inside {inside[0]}" if inside
+                   else f"every one of its {len(configurations)} IK branches is in collision")
+            return self._refuse_tool_goal(f"Goal position {shown} m is unusable: {why}.")
+        names = tuple(b for b, ok in zip(ik.branches, free) if ok)
+        log.info(f"Planning to {len(names)} collision-free IK branch(es): {', '.join(names)}")
+        stamp = self.get_clock().now().to_msg()
+        self.tool_goal_marker_pub.publish(markers.tool_goal_marker(target, stamp))
+        return GoalRegion(configurations[free], names)
+
+    def _refuse_tool_goal(self, message: str) -> None:
+        """Log why a tool goal cannot be planned to: exit 2 for the start-up goal, else keep
+        running with the previous plan."""
+        log = self.get_logger()
+        log.error(message)
+        if self._tool_goal_at_start:
+            self.finished.set_result(EXIT_USAGE)
+        else:
+            log.error("Refusing this goal; the previous plan (if any) stays published. Give "
+                      "another goal_position or point on goal_point.")
+        return None
+
     def _warn_about_settings(self, params: PlannerParams) -> None:
         log = self.get_logger()
         if not params.check_collision:
@@ -555,7 +702,7 @@ class PlannerNode(Node):
         """The planner of the next attempt (here: a fresh tree for every attempt)."""
         return make_sampling_planner(session.start, session.goal, self.robot.lower,
                                      self.robot.upper, session.primitives, session.params,
-                                     session.rng, informed=False)
+                                     session.rng, informed=False, goal_region=session.goal_region)
 
     @staticmethod
     def _termination(params: PlannerParams) -> Termination:
@@ -598,6 +745,9 @@ class PlannerNode(Node):
                 session.best = result
                 session.best_stamp = self.get_clock().now().to_msg()
             self.on_attempt_solved(session, result, improved)
+            if session.goal_region is not None and improved:
+                log.info(f"Chosen IK branch: {result.goal_name} {format_vector(result.path[-1], 3)}"
+                         f" (cost {result.cost:.3f})")
         else:
             self.on_attempt_failed(session, result)
         if params.print_metrics:  # after the lab's lines, so they read as in the manual
@@ -773,8 +923,10 @@ def _usage(executable: str, variant: PlannerVariant, description: str) -> str:
         textwrap.fill(
             f"ROS node name: {variant.node_name}. Publishes {variant.topic_ns}/jsp_path "
             f"(trajectory_msgs/JointTrajectory), {variant.topic_ns}/ee_path (nav_msgs/Path), "
-            "planned_jsp_path_markers and ee_path_marker (visualization_msgs/MarkerArray), all "
-            "latched; subscribes /joint_states and /obstacle_markers.", width=100),
+            "planned_jsp_path_markers, ee_path_marker and tool_goal_marker "
+            "(visualization_msgs/MarkerArray), all latched; subscribes /joint_states, "
+            "/obstacle_markers (replans when the scene changes under its plan) and goal_point "
+            "(geometry_msgs/PointStamped in frame world: a new tool goal).", width=100),
         "",
         "parameters (name, default):",
     ]
@@ -790,12 +942,15 @@ def _usage(executable: str, variant: PlannerVariant, description: str) -> str:
         "example:",
         f"  {executable} --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\" "
         "-p check_collision:=True",
+        f"  {executable} --ros-args -p goal_position:=\"[0.3, 0.4, 1.5]\"   "
+        "(tool goal in m, frame world; instead of goal_config)",
         f"  (ROS 2 install: ros2 run robot_3r_planners {executable} --ros-args ...)",
         "",
         "after success the node keeps running and holds the latched path until Ctrl+C; with "
         "-p exit_after_plan:=true it exits 0 once the matched subscribers got the path.",
         "exit codes: 0 stopped by Ctrl+C (or exit_after_plan), 1 planning failed with "
-        "stop_on_failure, 2 bad parameter or --ros-args.",
+        "stop_on_failure, 2 bad parameter or --ros-args (also goal_config with goal_position, or "
+        "a goal_position that is unreachable, NaN or whose every IK branch is in collision).",
     ]
     return "\n".join(lines)
 
