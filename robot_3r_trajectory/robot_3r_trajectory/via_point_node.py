@@ -27,7 +27,10 @@ Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the la
    keep sending, and every new goal preempts the one being executed).
 4. The path is checked against the scene from /obstacle_markers with the exact collision checker:
    the node logs the minimum obstacle clearance and warns when it is below ``clearance_warning``
-   (the planners' 0.1 m margin). A path that collides is not sent.
+   (the planners' 0.1 m margin). A path that collides is not sent. The scene may change while
+   the goal runs (simple_obstacle_publisher's ``obstacle_updates``): the rest of the trajectory,
+   from the sample nearest the current joint state, is checked again, and if it now collides the
+   node cancels the FollowJointTrajectory goal, says where and why, and exits 1.
 5. ``via_point_markers``: white LINE_STRIP of the end-effector path, magenta sphere at each via
    point's end-effector position, in ``marker_frame``.
 
@@ -67,7 +70,7 @@ from robot_3r_description.ik import ToolIK
 from robot_3r_description.scene import Scene
 from robot_3r_planners.collision import ArmCollisionChecker
 from robot_3r_planners.core.cartesian import DEFAULT_JUMP_THRESHOLD, DEFAULT_STEP, arm_cartesian_path, line_distances
-from robot_3r_planners.markers import scene_from_marker_array
+from robot_3r_planners.markers import describe_scene_change, scene_from_marker_array
 from robot_3r_trajectory.conversions import (
     joint_trajectory_to_via_points, samples_to_joint_trajectory, via_point_marker_array)
 from robot_3r_trajectory.time_optimal import ToppraUnavailable, toppra_trajectory
@@ -129,6 +132,10 @@ class ViaPointTrajectoryNode(Node):
         self.dense_q = np.zeros((0, 3))
         self.markers: MarkerArray | None = None
         self.goal_sent = False
+        self.goal_handle = None              # the accepted goal, until its result arrives
+        self._goal_accepted_at = 0.0         # monotonic time the goal was accepted
+        self._progress = 0                   # index of the dense sample the arm was last nearest
+        self.abort_reason = ""               # why this node cancelled its goal
         self.result_succeeded = False
         self.clearance_checked = False
         self.clearance_ok = False
@@ -272,10 +279,15 @@ class ViaPointTrajectoryNode(Node):
         except ValueError as exc:
             self.get_logger().warn(f"Ignoring obstacles on {self.obstacle_topic}: {exc}")
             return
-        first = self.scene is None
+        first, old = self.scene is None, self.scene
         self.scene = scene
         if first:
             self.get_logger().info(f"Received {len(scene.boxes)} obstacles on {self.obstacle_topic}")
+        change = "" if first else describe_scene_change(old, scene)
+        if change and not self.goal_sent:
+            self.clearance_checked = False  # check the trajectory against the new scene before sending
+        if change and self.goal_handle is not None and not self.abort_reason:
+            self.check_remaining_path(change)
         if self.plan is not None and not self.clearance_checked:
             self.check_clearance()
 
@@ -415,6 +427,34 @@ class ViaPointTrajectoryNode(Node):
         self.clearance_ok = True
         return True
 
+    def check_remaining_path(self, change: str) -> None:
+        """The scene changed under a running goal: cancel it if the rest of the trajectory collides.
+
+        Where the arm is: the dense sample nearest to the last joint state, searched forward from
+        the previous match and no further than 1 s ahead of the schedule (so a path that comes
+        back near an earlier configuration cannot be mistaken for its end).
+        """
+        elapsed = time.monotonic() - self._goal_accepted_at
+        last = int(np.searchsorted(self.dense_times, elapsed + 1.0, side="right"))
+        window = self.dense_q[self._progress:max(last, self._progress + 1)]
+        if self.q0 is not None and len(window):
+            self._progress += int(np.argmin(np.max(np.abs(window - self.q0), axis=1)))
+        rest = self.dense_q[self._progress:]
+        if self.q0 is not None:
+            rest = np.vstack([self.q0, rest])
+        checker = ArmCollisionChecker(self.scene, robot=self.robot, clearance=0.0)
+        valid = checker.valid(rest)
+        if valid.all():
+            self.get_logger().info(f"Scene changed ({change}): the rest of the trajectory is still "
+                                   "collision-free")
+            return
+        k = int(np.argmin(valid))
+        t = self.dense_times[min(self._progress + max(k - 1, 0), len(self.dense_times) - 1)]
+        self.abort_reason = (f"the scene changed ({change}) and the remaining trajectory collides at "
+                             f"t = {t:.2f} s, q = {np.round(rest[k], 3).tolist()}: {checker.why_invalid(rest[k])}")
+        self.get_logger().error(f"Cancelling the trajectory goal: {self.abort_reason}")
+        self.goal_handle.cancel_goal_async()
+
     # ---------------------------------------------------------------- sending
     def _wait(self, key: str, message: str, warn: bool = False) -> None:
         """Log a waiting message (the lab prints "Waiting for joint states..." on every tick)."""
@@ -510,11 +550,17 @@ class ViaPointTrajectoryNode(Node):
             self._fail("Trajectory goal rejected by controller (its log says why)")
             return
         self.get_logger().info("Trajectory goal accepted")
+        self.goal_handle, self._goal_accepted_at, self._progress = goal_handle, time.monotonic(), 0
         goal_handle.get_result_async().add_done_callback(self.get_result_callback)
 
     def get_result_callback(self, future) -> None:
         response = future.result()
         result = response.result
+        self.goal_handle = None
+        if self.abort_reason:
+            self._fail(f"Trajectory execution aborted by {NODE_NAME}: {self.abort_reason} "
+                       f"(controller status {response.status}: {result.error_string or 'no reason given'})")
+            return
         if response.status == GoalStatus.STATUS_SUCCEEDED and result.error_code == result.SUCCESSFUL:
             self.get_logger().info(result.error_string or "Goal successfully reached!")
             self.result_succeeded = True
