@@ -131,6 +131,7 @@ def boxes_of(msg: MarkerArray) -> dict:
             for b in scene_from_marker_array(msg).boxes}
 
 
+@pytest.mark.slow
 def test_updates_add_move_and_remove_boxes(client_factory):
     client = client_factory()
     with NodeProcess(["simple_obstacle_publisher"]) as pub:
@@ -200,6 +201,7 @@ def assert_free(path, scene: Scene) -> None:
     assert checker.valid(densify_path(np.asarray(path, float), 0.01)).all()
 
 
+@pytest.mark.slow
 def test_planner_replans_when_a_box_lands_on_its_path(client_factory, procs):
     topic = "/smpb_planner/jsp_path"
     client = client_factory({topic: JointTrajectory})
@@ -224,6 +226,7 @@ def test_planner_replans_when_a_box_lands_on_its_path(client_factory, procs):
                      r"collision-free; keeping it", timeout=60)
 
 
+@pytest.mark.slow
 def test_planner_restarts_a_pending_plan_when_the_scene_changes(client_factory, procs):
     client = client_factory()
     procs(["robot_3r_sim"], r"robot_3r_sim ready")

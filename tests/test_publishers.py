@@ -180,3 +180,51 @@ def test_scene_from_markers_rejects_rotated_boxes():
     msg.markers[1].pose.orientation.w = 0.9238795
     with pytest.raises(ValueError, match="marker obstacles/2: rotated boxes are not supported"):
         scene_from_marker_array(msg)
+
+
+def test_marker_updates_add_move_delete_and_all_or_nothing():
+    """markers.apply_marker_updates, the protocol of simple_obstacle_publisher's obstacle_updates."""
+    from visualization_msgs.msg import Marker
+
+    from robot_3r_description.scene import DEFAULT_COLOR, Box, load_scene
+    from robot_3r_planners.markers import apply_marker_updates, box_marker, describe_scene_change
+
+    sparse = load_scene("sparse")
+    new = box_marker(Box(3, np.array([0.3, 0.3, 1.2]), np.array([0.1, 0.2, 0.3])))
+    new.color.a = 0.0  # a marker typed by hand often has no colour: it gets the scene's orange
+    moved = box_marker(sparse.boxes[0])
+    moved.pose.position.x = -0.25
+    gone = Marker(action=Marker.DELETE, id=2)
+    scene, changes = apply_marker_updates(sparse, MarkerArray(markers=[new, moved, gone]))
+    assert scene.ids == (1, 3)
+    assert changes == ["added obstacle 3 at [0.300, 0.300, 1.200] size [0.100, 0.200, 0.300]",
+                       "moved obstacle 1 to [-0.250, 0.600, 0.500] size [0.100, 0.100, 1.000]",
+                       "removed obstacle 2"]
+    assert tuple(scene.boxes[1].color) == DEFAULT_COLOR
+    assert describe_scene_change(sparse, scene) == "obstacle 3 added, obstacle 2 removed, obstacle 1 moved"
+    assert describe_scene_change(scene, scene) == ""
+
+    cleared, changes = apply_marker_updates(scene, MarkerArray(markers=[Marker(action=Marker.DELETEALL), new]))
+    assert cleared.ids == (3,) and changes[0] == "removed all 2 obstacles"
+
+    bad = box_marker(Box(4, np.array([0.0, 0.0, 0.0]), np.array([0.1, 0.1, 0.1])))
+    bad.header.frame_id = "map"
+    with pytest.raises(ValueError, match="marker obstacles/4: frame 'map', expected 'world'"):
+        apply_marker_updates(sparse, MarkerArray(markers=[new, bad]))
+    arrow = box_marker(Box(5, np.array([0.0, 0.0, 0.0]), np.array([0.1, 0.1, 0.1])))
+    arrow.action = 1  # DEPRECATED in visualization_msgs
+    with pytest.raises(ValueError, match="action 1 is none of ADD/MODIFY"):
+        apply_marker_updates(sparse, MarkerArray(markers=[arrow]))
+    assert sparse.ids == (1, 2)  # the input scene is never changed
+
+
+def test_scene_with_clear_first_reads_back_the_same():
+    from visualization_msgs.msg import Marker
+
+    from robot_3r_description.scene import load_scene
+    from robot_3r_planners.markers import scene_from_marker_array, scene_to_marker_array
+
+    scene = load_scene("dense")
+    msg = scene_to_marker_array(scene, clear_first=True)
+    assert msg.markers[0].action == Marker.DELETEALL and len(msg.markers) == len(scene) + 1
+    assert scene_from_marker_array(msg).ids == scene.ids
