@@ -246,6 +246,8 @@ def _main_exit(argv, capsys):
     (["--frobnicate"], "unrecognized arguments: --frobnicate"),
     (["--iterations", "0"], "argument --iterations: must be >= 1, got '0'"),
     (["--cluster", "spark://head:7077"], "argument --cluster: expected ray, ray://auto or ray://HOST:PORT"),
+    (["--from-runs", "/dev/zero"], "--from-runs: /dev/zero: is a device, not a regular file"),
+    (["--from-runs", "/"], "--from-runs: /: is a directory, not a file"),
 ])
 def test_bad_flags_are_one_line_and_exit_2(argv, message, tmp_path, capsys):
     code, lines = _main_exit(["--out", str(tmp_path), *argv], capsys)

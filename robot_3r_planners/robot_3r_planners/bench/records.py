@@ -21,6 +21,11 @@ from typing import Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from robot_3r_description.safe_yaml import read_text_file
+
+#: largest runs.jsonl --from-runs reads (a 90 k-run sweep writes about 200 MB)
+MAX_RUNS_BYTES = 1 << 30
+
 __all__ = ["RECORD_FIELDS", "PROGRESS_FIELDS", "OMPL_STATUS", "make_record", "recheck_path", "write_jsonl",
            "read_jsonl", "finite_or_none"]
 
@@ -101,15 +106,16 @@ def write_jsonl(path, records: Iterable[dict], append: bool = False) -> None:
 
 def read_jsonl(path) -> List[dict]:
     """Records of a runs.jsonl file (a malformed line raises ValueError naming the line)."""
+    # Through the safe reader: a directory, FIFO or /dev/zero is refused at once, not read forever.
+    text = read_text_file(path, MAX_RUNS_BYTES)
     records = []
-    with open(path, encoding="utf-8") as stream:
-        for number, line in enumerate(stream, 1):
-            if not line.strip():
-                continue
-            try:
-                records.append(json.loads(line))
-            except json.JSONDecodeError as error:
-                raise ValueError(f"{path}: line {number} is not JSON ({error.msg})") from None
+    for number, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path}: line {number} is not JSON ({error.msg})") from None
     return records
 
 
