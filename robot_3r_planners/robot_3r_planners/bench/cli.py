@@ -22,7 +22,7 @@ EPILOG = """modes:
   --quick    2 seeds, 0.25 s, problems lab_p1, dense_g1, cs460_env4_arm: under 2 min on 2 cores
              (written to out/bench_quick unless --out is given)
 
-planners: ours.RRT ours.RRTstar ours.InformedRRTstar ours.PRMstar, ompl.<RRTConnect|RRTstar|
+planners: ours.RRT ours.RRTConnect ours.RRTstar ours.InformedRRTstar ours.PRMstar, ompl.<RRTConnect|RRTstar|
   InformedRRTstar|BITstar|PRMstar>[/state|/edge] (no suffix: both checker modes), 'ours', 'ompl'
 
 examples:
