@@ -58,8 +58,10 @@ GOAL_COLOR = "#ffc107"
 TOOL_TARGET_COLOR = "#e65100"
 CARTESIAN_COLOR = "#00897b"
 #: An EE line whose points all lie this close (m) to the chord from its first to its last point is
-#: drawn as a Cartesian line (the via-point node samples a straight tool line at mm steps).
-STRAIGHT_TOLERANCE = 1e-4
+#: drawn as a Cartesian line. The via-point node follows IK samples of the line 1 cm apart; its
+#: timed trajectory (TOPP-RA spline) leaves the line between them by under 0.5 mm (measured on
+#: scripts/demo --cartesian 0.4 0.3 1.5), a planned joint-space path by centimetres.
+STRAIGHT_TOLERANCE = 1e-3
 # Drawing order (the axes' computed_zorder is off, so these hold): boxes, then the paths, then
 # the markers, so that neither the arm at the goal nor a post hides the goal star.
 _Z_BOXES, _Z_EXECUTED, _Z_PLANNED, _Z_MARKERS = 1, 2, 3, 4
