@@ -176,3 +176,31 @@ def test_goal_position_inside_an_obstacle_exits_2(stack):
     errors = _error_lines(node.output)
     assert errors == [e for e in errors if "Goal position [0.   0.6  0.99] m is unusable: it lies inside "
                       "obstacle 1." in e] and len(errors) == 1, node.output
+
+
+@pytest.mark.slow
+def test_render_draws_the_recorded_cartesian_line(stack, mcap_recorder, tmp_path):
+    """A real Cartesian motion (via_point_trajectory, via_points_source:=cartesian) recorded and
+    drawn: the renderer finds the straight tool line in /via_point_markers."""
+    from PIL import Image
+
+    from robot_3r_sim.render import load_recording, render_png
+
+    rec = mcap_recorder(["/joint_states", "/obstacle_markers", "/via_point_markers"])
+    stack(dense=False)
+    target = [0.4, 0.3, 1.5]
+    with NodeProcess(["via_point_trajectory", "--ros-args", "-p", "via_points_source:=cartesian",
+                      "-p", f"cartesian_target:={target}", "-p", "time_parameterization:=toppra"]) as via:
+        via.wait_for(r"Goal successfully reached!", timeout=180)
+        assert via.wait_exit(timeout=60) == 0
+    rec.wait_for_message("/via_point_markers")
+    rec.stop()
+    recording = load_recording(rec.path)
+    line = recording.cartesian_line
+    assert line is not None
+    robot = load_robot()
+    np.testing.assert_allclose(line[0], robot.tool_positions(np.zeros((1, 3)))[0], atol=1e-6)
+    np.testing.assert_allclose(line[-1], target, atol=1e-6)
+    length = np.linalg.norm(np.asarray(target) - line[0])
+    png = render_png(recording, robot, tmp_path / "cartesian.png")
+    assert f"Cartesian line of {length:.3f} m" in Image.open(png).info["Title"]
