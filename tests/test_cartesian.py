@@ -1,6 +1,7 @@
 """Cartesian paths (issue 14 item 4): a straight tool line followed on one IK branch, with MoveIt's
 computeCartesianPath semantics (fraction achieved, stop at the first invalid or discontinuous step)."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -145,3 +146,40 @@ def test_bad_targets_are_one_line_errors(target):
 def test_bad_options_are_one_line_errors(option, value):
     with pytest.raises(ValueError, match=option):
         arm_cartesian_path(Q_START, TARGET, **{option: value})
+
+
+# -- scripts/demo --cartesian -------------------------------------------------------------------
+def demo(repo_root, *args, timeout=60):
+    from rosutil import run
+
+    return run(["bash", str(repo_root / "scripts" / "demo"), *args], timeout=timeout, cwd=str(repo_root))
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--cartesian", "nan", "0", "1"], "--cartesian must be three finite numbers (m), got [nan, 0.0, 1.0]"),
+    (["--cartesian", "0.4", "0.3"], "--cartesian: expected 3 arguments"),
+    (["--cartesian", "0.4", "0.3", "1.5", "--goal", "0", "0", "0"], "--cartesian and --goal exclude each other"),
+    (["--timing", "fast"], "--timing: invalid choice: 'fast'"),
+])
+def test_demo_bad_cartesian_arguments_are_one_line_and_exit_2(repo_root, tmp_path, args, message):
+    result = demo(repo_root, *args, "--out", str(tmp_path))
+    assert result.returncode == 2
+    errors = [line for line in result.stderr.splitlines() if "error:" in line]
+    assert len(errors) == 1 and message in errors[0], result.stderr
+    assert not (tmp_path / "demo.mcap").exists()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_demo_cartesian_prints_branch_fraction_and_timing(repo_root, tmp_path):
+    result = demo(repo_root, "--cartesian", "0.4", "0.3", "1.5", "--no-animation", "--out", str(tmp_path), timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    out = result.stdout
+    assert "Cartesian target: [0.4, 0.3, 1.5] m (frame world), no planner" in out
+    assert "Cartesian line:   fraction 1.000 of 72 steps of 0.01 m" in out
+    assert "IK branch:        shoulder_left/elbow_up (the start configuration's)" in out
+    assert "timing:           time_parameterization:=toppra" in out
+    assert "execution:        Goal successfully reached!" in out
+    error = float(re.search(r"final tool error: ([0-9.e+-]+) m", out).group(1))
+    assert error < 1e-6
+    assert "planner:" not in out
