@@ -320,6 +320,10 @@ class ViaPointTrajectoryNode(Node):
         if self.cartesian.path.shape[0] < 2:
             self._fail(f"The tool is already at the Cartesian target {where}; nothing to do")
             return None
+        if self.timing == "cubic":
+            self.get_logger().warn(
+                f"Rest-to-rest cubics stop the arm at each of the {self.cartesian.path.shape[0]} samples of the "
+                "line; time_parameterization:=toppra moves along it at the limits without stopping")
         return self.cartesian.path
 
     def _via_points(self) -> np.ndarray | None:
