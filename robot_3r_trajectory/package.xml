@@ -21,8 +21,8 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
 
-  <!-- From PyPI (no rosdep keys): yourdfpy, python-fcl, mcap, mcap-ros2-support;
-       `pip install yourdfpy python-fcl mcap mcap-ros2-support` (see README). -->
+  <!-- From PyPI (no rosdep keys): yourdfpy, python-fcl, mcap, mcap-ros2-support, toppra;
+       `pip install yourdfpy python-fcl mcap mcap-ros2-support toppra` (see README). -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,6 +1,7 @@
 """Time-optimal timing with TOPP-RA (issue 14 item 5): every velocity and acceleration limit holds at
 1 ms sampling, the trajectory passes through its waypoints, and the real simulator executes it."""
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -147,7 +148,8 @@ def simulator_client():
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
     try:
-        with NodeProcess(["robot_3r_sim"]) as simulator:
+        # The acceleration bound on (off by default, as in JTC): what TOPP-RA times must pass it.
+        with NodeProcess(["robot_3r_sim", "--ros-args", "-p", "enforce_acceleration_limits:=true"]) as simulator:
             simulator.wait_for("robot_3r_sim ready", timeout=60)
             client = ActionClient(node, FollowJointTrajectory,
                                   "/threedofbot_joint_trajectory_controller/follow_joint_trajectory")
@@ -185,3 +187,31 @@ def test_the_real_simulator_executes_it_to_goal_successfully_reached(simulator_c
     result = wait_future(handle.get_result_async(), 60 + trajectory.duration).result
     assert result.error_code == result.SUCCESSFUL
     assert result.error_string == "Goal successfully reached!"
+
+
+@pytest.mark.ros
+def test_the_real_simulator_rejects_an_over_acceleration_with_joint_and_value(simulator_client):
+    """A rest-to-rest cubic of 0.3 rad in 0.5 s: 0.9 rad/s (under the velocity limit), but
+    6 * 0.3 / 0.5^2 = 7.2 rad/s^2, nine times joint_limits.yaml's 0.8."""
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from sensor_msgs.msg import JointState
+
+    simulator, client = simulator_client
+    # Start from wherever the arm is now (an earlier test may have moved it).
+    node, states = client._node, []
+    subscription = node.create_subscription(JointState, "/joint_states", states.append, 10)
+    deadline = time.monotonic() + 30
+    while not states and time.monotonic() < deadline:
+        time.sleep(0.05)
+    node.destroy_subscription(subscription)
+    assert states, "no /joint_states from the simulator"
+    here = dict(zip(states[-1].name, states[-1].position))
+    q = [here[name] for name in JOINT_NAMES]
+    target = [q[0], q[1] + 0.3 if q[1] < 2.5 else q[1] - 0.3, q[2]]
+    msg = JointTrajectory(joint_names=list(JOINT_NAMES), points=[JointTrajectoryPoint(
+        positions=target, velocities=[0.0, 0.0, 0.0], time_from_start=Duration(sec=0, nanosec=500_000_000))])
+    handle = send(client, msg)
+    assert not handle.accepted
+    simulator.wait_for(r"Trajectory needs 7\.2\d\d rad/s\^2 on joint joint2 .*acceleration limit 0\.8", timeout=30)

@@ -74,6 +74,11 @@ PARAMETERS = (
              "accept trajectories whose last point still moves"),
     ParamDoc("enforce_velocity_limits", True,
              "reject goals that need more than the URDF velocity limit (or jump at the start)"),
+    ParamDoc("enforce_acceleration_limits", False,
+             "also reject goals that need more than joint_limits.yaml's max_acceleration (for joints "
+             "with has_acceleration_limits); off by default, as in JTC, which has no such check, and "
+             "because the lab's rest-to-rest cubics exceed 0.8 rad/s^2 (time_parameterization:=toppra "
+             "respects it)"),
     ParamDoc("joint_states_depth", 10,
              "history depth of the reliable /joint_states publisher (read-only, 1..10000); raise it "
              "(e.g. 200) when recording on a busy machine so no sample is overwritten"),
@@ -231,6 +236,7 @@ class KinematicArmSim(Node):
                     floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])
         declare("allow_nonzero_velocity_at_trajectory_end", False)
         declare("enforce_velocity_limits", True)
+        declare("enforce_acceleration_limits", False)
         declare("joint_states_depth", 10, read_only=True, integer_range=[
             IntegerRange(from_value=1, to_value=10000, step=1)])
         declare("max_trajectory_points", 100_000, integer_range=[
@@ -268,8 +274,10 @@ class KinematicArmSim(Node):
             state = self._state
         start = trajectory.stamp_ns or now
         plan = ex.SplineTrajectory(trajectory, start, now, state)
-        ex.check_feasibility(plan, self._limits, state, enforce_velocity_limits=self.get_parameter(
-            "enforce_velocity_limits").value)
+        ex.check_feasibility(
+            plan, self._limits, state,
+            enforce_velocity_limits=self.get_parameter("enforce_velocity_limits").value,
+            enforce_acceleration_limits=self.get_parameter("enforce_acceleration_limits").value)
         return trajectory
 
     def _prepare(self, goal_request) -> tuple[ex.Trajectory, ex.Tolerances]:
