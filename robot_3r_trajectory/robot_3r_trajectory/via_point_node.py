@@ -36,7 +36,7 @@ Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the la
 
 Exit status: 0 when the controller reports "Goal successfully reached!", 1 when the goal is
 rejected, execution is aborted, the via points are unusable or no planned path came within
-``planner_path_timeout``, 2 for bad parameters. With
+``planner_path_timeout``, or Ctrl+C came before the goal succeeded, 2 for bad parameters. With
 ``keep_running:=true`` the node keeps publishing its markers after a success until Ctrl-C.
 
 Example::
