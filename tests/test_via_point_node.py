@@ -161,7 +161,15 @@ def test_preempted_goal_is_an_aborted_execution_exit_1(ros_node):
         point.time_from_start.sec = 3
         goal.trajectory.points = [point]
         assert client.wait_for_server(timeout_sec=10)
-        accepted = client.send_goal_async(goal)
+        # wait_for_server sees the server from our side; the server may not have matched our
+        # request writer yet, and DDS then drops the request (a fresh client under load). An
+        # unanswered request is sent again; a goal that did arrive is answered within ms.
+        for _attempt in range(4):
+            accepted = client.send_goal_async(goal)
+            answered = threading.Event()
+            accepted.add_done_callback(lambda _future, done=answered: done.set())
+            if answered.wait(5.0):
+                break
         node.wait_for(r"\[ERROR\].*Trajectory execution aborted \(error_code -1\): "
                       r"Current goal preempted by new incoming action\.", timeout=15)
         assert node.wait_exit(timeout=15) == 1
