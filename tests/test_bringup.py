@@ -46,7 +46,7 @@ def test_runs_all_nodes_and_records(mcap_recorder):
         proc.wait_for(READY, timeout=30)
         for topic in ("/joint_states", "/obstacle_markers", "/robot_description",
                       "/robot_link_markers"):
-            rec.wait_for_topic(topic)
+            rec.wait_for_message(topic)  # written, not only subscribed (latched data can lag)
         messages = rec.stop()
         stop_cleanly(proc, signal.SIGTERM)
     assert len(messages["/obstacle_markers"][-1].msg.markers) == 10
