@@ -143,11 +143,22 @@ def interrupt(name: str, argv: list[str], delay: float, sig: int = signal.SIGINT
     return outcome
 
 
+#: the line a tool prints when all its work is done: a signal that comes after it (while the
+#: process is exiting) rightly ends with main's own status 0, not 130
+FINISHED = {"robot_3r_render": re.compile(r"^wrote \S+\.(gif|mp4)$", re.M)}
+
+
+def _finished_before_signal(outcome: Outcome) -> bool:
+    pattern = FINISHED.get(outcome.name)
+    return outcome.rc == 0 and pattern is not None and pattern.search(outcome.output) is not None
+
+
 def _problems(outcome: Outcome, allowed: set[int]) -> list[str]:
     found = []
     if outcome.rc is None:
         found.append("did not exit within 60 s")
-    elif outcome.rc not in allowed and not outcome.exited_before_signal:
+    elif outcome.rc not in allowed and not outcome.exited_before_signal \
+            and not _finished_before_signal(outcome):
         found.append(f"exit status {outcome.rc}, expected {sorted(allowed)}")
     if outcome.exit_after > STOP_BOUND and not outcome.exited_before_signal:
         found.append(f"exit {outcome.exit_after:.2f} s after the signal")
