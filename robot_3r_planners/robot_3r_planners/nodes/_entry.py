@@ -23,6 +23,17 @@ from rclpy.utilities import remove_ros_args
 from robot_3r_description.startup import stop_on_signals
 
 
+def plain_arguments(prog: str, argv: Sequence[str]) -> Optional[list]:
+    """``argv`` without the program name and the ROS arguments; None (after one error line on
+    stderr) when the ``--ros-args`` part is malformed."""
+    try:
+        return remove_ros_args(list(argv))[1:]
+    except RuntimeError as exc:  # rclpy's RCLError: malformed --ros-args
+        text = str(exc).splitlines()[0].split(", at ")[0].replace("Failed to parse ROS arguments: ", "")
+        print(f"{prog}: error: invalid --ros-args: {text}", file=sys.stderr)
+        return None
+
+
 def run_single_node(prog: str, make_node: Callable[[], Node], parser: argparse.ArgumentParser,
                     user_errors: tuple = (), args: Optional[Sequence[str]] = None) -> int:
     """Run ``make_node()`` until Ctrl+C or SIGTERM; return the process exit status.
@@ -31,11 +42,8 @@ def run_single_node(prog: str, make_node: Callable[[], Node], parser: argparse.A
     unreadable URDF): they and rejected ROS parameter overrides are reported in one line.
     """
     argv = list(sys.argv if args is None else [prog] + list(args))
-    try:
-        plain = remove_ros_args(argv)[1:]
-    except RuntimeError as exc:  # rclpy's RCLError: malformed --ros-args
-        text = str(exc).splitlines()[0].split(", at ")[0].replace("Failed to parse ROS arguments: ", "")
-        print(f"{prog}: error: invalid --ros-args: {text}", file=sys.stderr)
+    plain = plain_arguments(prog, argv)
+    if plain is None:
         return 2
     parser.parse_args(plain)  # --help, and unknown plain arguments → exit 2
     stop = stop_on_signals()

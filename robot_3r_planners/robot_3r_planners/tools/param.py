@@ -220,12 +220,9 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
-    from rclpy.utilities import remove_ros_args
-    try:
-        plain = remove_ros_args(argv)[1:]
-    except RuntimeError as exc:  # rclpy's RCLError: malformed --ros-args
-        text = str(exc).splitlines()[0].split(", at ")[0].replace("Failed to parse ROS arguments: ", "")
-        print(f"robot_3r_param: error: invalid --ros-args: {text}", file=sys.stderr)
+    from ..nodes._entry import plain_arguments
+    plain = plain_arguments("robot_3r_param", argv)
+    if plain is None:
         return 2
     args = build_parser().parse_args(plain)
     import rclpy
