@@ -148,3 +148,21 @@ def test_bad_flags_exit_2(argv, message):
 def test_help():
     proc = run(["robot_3r_record", "--help"], timeout=60)
     assert proc.returncode == 0 and "examples:" in proc.stdout and "--all" in proc.stdout
+
+
+def test_a_second_recorder_on_the_same_file_is_refused(node, mcap_recorder):
+    """Two recorders writing one file would interleave records into a file no reader accepts:
+    the second one stops with one line, and the first one's file stays complete."""
+    topic = "/recorder_test_busy"
+    rec = mcap_recorder([topic])
+    pub = node.create_publisher(String, topic, 10)
+    wait_subscribed(node, pub)
+    rec.wait_for_topic(topic)
+    second = run(["robot_3r_record", "-o", str(rec.path), topic], timeout=60)
+    assert second.returncode == 1
+    assert second.stderr.strip() == (f"robot_3r_record: error: cannot write {rec.path}: "
+                                     "another robot_3r_record is writing this file")
+    pub.publish(String(data="still mine"))
+    assert pub.wait_for_all_acked(Duration(seconds=20))
+    assert [m.msg.data for m in rec.stop()[topic]] == ["still mine"]
+    node.destroy_publisher(pub)

@@ -263,7 +263,8 @@ def _other_cases(tmp_path):
         ("robot_3r_sim", [], {0}, r"robot_3r_sim ready"),
         ("simple_obstacle_publisher", [], {0}, r"Published \d+ obstacle markers"),
         ("robot_geom_publisher", [], {0}, r"Publishing robot geometry"),
-        ("robot_3r_record", ["-o", str(mcap_dir / "run.mcap")], {0}, r"^Recording to "),
+        # {case}: each case its own file (the cases run in parallel; one file is one recorder's)
+        ("robot_3r_record", ["-o", str(mcap_dir / "run{case}.mcap")], {0}, r"^Recording to "),
         ("sampling_based_planner", [], {0}, None),
         ("informed_rrts_planner", [], {0}, None),
         # 1 = interrupted before the goal succeeded (via_point_node.py's exit status); 0 before
@@ -288,13 +289,16 @@ def test_every_executable_stops_cleanly_whenever_ctrl_c_comes(tmp_path):
     cases, allowed = [], {}
     for name, args, statuses, running_line in _other_cases(tmp_path):
         allowed[name] = statuses
-        argv = _exe(name) + args
+
+        def argv():
+            return _exe(name) + [a.replace("{case}", str(len(cases))) for a in args]
+
         for delay in (0.05, round(rng.uniform(0.1, 1.0), 2), round(rng.uniform(1.0, 2.5), 2)):
-            cases.append(dict(name=name, argv=argv, delay=delay))
-        cases.append(dict(name=name, argv=argv, delay=round(rng.uniform(0.1, 2.5), 2),
+            cases.append(dict(name=name, argv=argv(), delay=delay))
+        cases.append(dict(name=name, argv=argv(), delay=round(rng.uniform(0.1, 2.5), 2),
                           sig=signal.SIGTERM))
         if running_line:  # once it really runs (children started, file open, pool busy)
-            cases.append(dict(name=name, argv=argv, delay=round(rng.uniform(0.0, 0.5), 2),
+            cases.append(dict(name=name, argv=argv(), delay=round(rng.uniform(0.0, 0.5), 2),
                               after_line=running_line))
     outcomes = run_cases(cases, allowed)
     for name in allowed:  # every executable was really interrupted, not only finished early

@@ -30,6 +30,7 @@ and ``robot_3r_record --check FILE.mcap`` reads any file with three independent 
 from __future__ import annotations
 
 import argparse
+import errno
 import fnmatch
 import os
 import pathlib
@@ -144,6 +145,29 @@ class TopicSelection:
                 or type_name in self.types)
 
 
+class OutputBusy(OSError):
+    """The output file is being written by another recorder."""
+
+
+def _open_exclusive(path: pathlib.Path):
+    """Open ``path`` for writing, empty, only if no other recorder holds it.
+
+    Two recorders writing one file would interleave their records into something no reader
+    accepts (each writes from its own offset); the second one is refused instead. The lock is
+    taken before the file is emptied, so the first recorder's data is never cut either.
+    """
+    import fcntl
+
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise OutputBusy(errno.EBUSY, "another robot_3r_record is writing this file") from None
+    os.ftruncate(fd, 0)
+    return os.fdopen(fd, "wb")
+
+
 class McapRecorder(Node):
     """Subscribes (raw) to the selected topics as they appear and writes them to an MCAP file."""
 
@@ -155,7 +179,7 @@ class McapRecorder(Node):
 
         self.output = pathlib.Path(output)
         self.output.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.output, "wb")
+        self._file = _open_exclusive(self.output)
         # We close chunks ourselves (_flush_chunk), so the Writer's own size limit never acts.
         self._writer = Writer(self._file, chunk_size=1 << 62, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="robot_3r_record")
