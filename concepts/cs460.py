@@ -35,6 +35,8 @@ project_env.require()
 
 import numpy as np  # noqa: E402  (after the environment check)
 
+from robot_3r_description.cli_types import nonnegative_float as non_negative_float  # argparse types
+from robot_3r_description.cli_types import nonnegative_int, positive_float, positive_int, probability
 from robot_3r_description.expr import angle_type, shield_negative_angles
 from robot_3r_description.safe_yaml import InputFileError, read_text_file
 from robot_3r_planners.core import (PlanningProblem, PlanResult, Primitives, Space, Termination, any_of, iteration_limit,
@@ -799,55 +801,6 @@ def make_parser(prog: str, description: str, example: str) -> OneLineParser:
 def add_flag(parser: argparse.ArgumentParser, name: str, **kwargs):
     """Add a long flag under both spellings, ``-name`` (the report's) and ``--name``."""
     return parser.add_argument(f"-{name}", f"--{name}", dest=name, **kwargs)
-
-
-def positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0.0):
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return value
-
-
-def _int_at_least(text: str, minimum: int, wanted: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = None
-    if value is None or value < minimum:
-        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
-    return value
-
-
-def positive_int(text: str) -> int:
-    return _int_at_least(text, 1, "a positive integer")
-
-
-def nonnegative_int(text: str) -> int:
-    """Seeds and counts where 0 is meaningful (numpy's generators reject negative seeds)."""
-    return _int_at_least(text, 0, "an integer >= 0")
-
-
-def probability(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}") from None
-    if not (0.0 <= value <= 1.0):
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}")
-    return value
 
 
 def add_problem_flags(parser, robots=ROBOT_NAMES, goal_rad: float | None = 0.1):

@@ -37,6 +37,8 @@ project_env.require()
 
 import numpy as np  # noqa: E402  (after the environment check)
 
+from robot_3r_description.cli_types import boolean as str2bool  # argparse types: one set for all CLIs
+from robot_3r_description.cli_types import finite_float, int_at_least, nonnegative_float, positive_float
 from robot_3r_description.expr import angle_type, shield_negative_angles
 
 # ------------------------------------------------------------------ defaults (lab5 utils/params.py)
@@ -251,64 +253,6 @@ def normalise_argv(argv):
     """
     argv = [(_CONTINUATION.match(arg).group(1) if _CONTINUATION.match(arg) else arg) for arg in argv]
     return shield_negative_angles(argv)
-
-
-_TRUE = {"true", "t", "yes", "y", "1", "on"}
-_FALSE = {"false", "f", "no", "n", "0", "off"}
-
-
-def str2bool(text) -> bool:
-    """argparse type for ``true``/``True``/``yes``/``1`` and ``false``/``False``/``no``/``0``."""
-    if isinstance(text, bool):
-        return text
-    lowered = str(text).strip().lower()
-    if lowered in _TRUE:
-        return True
-    if lowered in _FALSE:
-        return False
-    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
-
-
-def positive_float(text) -> float:
-    value = finite_float(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return value
-
-
-def nonnegative_float(text) -> float:
-    value = finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
-
-
-def finite_float(text) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return value
-
-
-def int_at_least(minimum, maximum=None):
-    """argparse type for an integer in [minimum, maximum]; the upper bound keeps a typo such as
-    ``--M 100000000`` from asking numpy for petabytes instead of giving a usage error."""
-    def parse(text) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {text!r}")
-        if maximum is not None and value > maximum:
-            raise argparse.ArgumentTypeError(f"must be <= {maximum}, got {text!r}")
-        return value
-
-    parse.__name__ = f"integer >= {minimum}" if maximum is None else f"integer in [{minimum}, {maximum}]"
-    return parse
 
 
 def bool_flag(parser, name, default, help_text):

@@ -62,16 +62,6 @@ def make_parser(prog: str, description: str, params: Sequence[ParamDoc], example
         formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
-def parse_bool(text: str) -> bool:
-    """'true'/'false' (also 1/0, yes/no, on/off), case-insensitive, for argparse ``type=``."""
-    value = str(text).strip().lower()
-    if value in ("true", "1", "yes", "on"):
-        return True
-    if value in ("false", "0", "no", "off"):
-        return False
-    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
-
-
 def init_ros(program: str, ros_args: Sequence[str]):
     """``rclpy.init`` with our own SIGINT/SIGTERM handling; returns the stop Event they set.
 

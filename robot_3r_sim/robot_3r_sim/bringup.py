@@ -34,9 +34,10 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
+from robot_3r_description.cli_types import boolean as parse_bool
 from robot_3r_description.startup import exit_now
 
-from ._cli import init_ros, parse_bool, spin_until, split_ros_args, stop_executor
+from ._cli import init_ros, spin_until, split_ros_args, stop_executor
 
 ARGUMENTS = {  # name: (default, help) — the launch file's DeclareLaunchArgument set
     "launch_planning_nodes": (True, "start simple_obstacle_publisher and robot_geom_publisher"),

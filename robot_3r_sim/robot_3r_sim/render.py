@@ -41,6 +41,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robot_3r_description.cli_types import int_at_least, positive_float
+
 __all__ = ["Recording", "RecordingError", "load_recording", "describe_recording", "render_png",
            "render_animation", "main"]
 
@@ -501,26 +503,6 @@ def render_animation(recording: Recording, robot, out_dir, stem: str = "run", fp
 
 
 # -------------------------------------------------------------------------------- CLI
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (np.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return value
-
-
-def _frame_count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not 2 <= value <= 2000:
-        raise argparse.ArgumentTypeError(f"must be between 2 and 2000, got {value}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robot_3r_render",
@@ -541,9 +523,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--title", default=None,
                         help="title of the PNG (default: what the recording shows, e.g. 'robot_3r: via-point "
                              "trajectory through 19 via points, 10 obstacles, 11.3 s')")
-    parser.add_argument("--fps", type=_positive_float, default=10.0,
+    parser.add_argument("--fps", type=positive_float, default=10.0,
                         help="animation frames per second (default: 10)")
-    parser.add_argument("--max-frames", type=_frame_count, default=100,
+    parser.add_argument("--max-frames", type=int_at_least(2, 2000), default=100,
                         help="most frames in the animation; longer motions play faster than real time "
                              "(default: 100)")
     parser.add_argument("--no-animation", action="store_true", help="write only the PNG")

@@ -15,12 +15,19 @@ import os
 import sys
 import time
 
+from robot_3r_description.cli_types import checked
+
 EPILOG = """modes:
   (default)  full mode: lab P1 problems at 0.2/1 s, the dense problems at 0.25/1/5 s (OMPL's
-             per-state-checker variants at 0.25/1 s only), the CS460 arm problems at 1 s;
-             10 seeds; about 15-20 min on 2 cores
-  --quick    2 seeds, 0.25 s, problems lab_p1, dense_g1, cs460_env4_arm: under 2 min on 2 cores
-             (written to out/bench_quick unless --out is given)
+             per-state-checker variants at 0.25/1 s only), the CS460 arm problems at 1 s, and
+             20 generated problems (seed 12, held out, written to OUT/generated) at 1 s with ours
+             and OMPL's /edge planners; 10 seeds; about 30 min on 2 cores
+  --quick    2 seeds, 0.25 s, problems lab_p1, dense_g1, cs460_env4_arm and the first 2 generated
+             problems: under 2 min on 2 cores (written to out/bench_quick unless --out is given)
+  --generate N [--seed S]
+             write N generated problems (a box scene each, start and goal with the straight line
+             blocked) as OUT/scenes/*.yaml and OUT/problems/*.yaml (default OUT out/generated), then
+             exit; run them with --problem OUT/problems/*.yaml
 
 planners: ours.RRT ours.RRTConnect ours.RRTstar ours.InformedRRTstar ours.PRMstar, ompl.<RRTConnect|RRTstar|
   InformedRRTstar|BITstar|PRMstar>[/state|/edge] (no suffix: both checker modes), 'ours', 'ompl'
@@ -34,12 +41,20 @@ examples:
   robot_3r_bench --quick --cluster ray                        # the runs as Ray tasks, local instance
   robot_3r_bench --cluster ray://auto                         # on the Ray cluster this machine joined
   robot_3r_bench --planners ours --budgets 5 --iterations 2000  # same records on any machine
+  robot_3r_bench --generate 5 --seed 3 --out out/gen3       # then: --problem out/gen3/problems/*.yaml
   robot_3r_bench --list
 """
 
 SPARSE = ["lab_p1", "lab_p1_manual_goal"]
 DENSE = ["dense_g1", "dense_g2", "dense_g3"]
 CS460 = ["cs460_env2_arm", "cs460_env4_arm"]
+#: The generated family's planners: ours and OMPL's on the batched edge check (OMPL's per-state
+#: variants find the same paths more slowly, docs/benchmarks.md); the quick mode a few of them.
+GENERATED_PLANNERS = ["ours", "ompl.RRTConnect/edge", "ompl.RRTstar/edge", "ompl.InformedRRTstar/edge",
+                      "ompl.BITstar/edge", "ompl.PRMstar/edge"]
+QUICK_GENERATED_PLANNERS = ["ours", "ompl.RRTConnect/edge", "ompl.BITstar/edge"]
+# generator constants (bench/generate.py; importing it is light: numpy and the scene types)
+from .generate import FULL_MODE_COUNT, FULL_MODE_SEED, MAX_PROBLEMS, QUICK_MODE_COUNT  # noqa: E402
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -49,27 +64,13 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
-    return value
+_positive_float = checked(float, lambda v: v > 0 and math.isfinite(v),
+                          "must be a positive number of seconds, got {text!r}", "not a number of seconds: {text!r}")
 
 
 def _int_at_least(lowest: int):
     """argparse type: an integer >= ``lowest``, with a one-line message otherwise."""
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-        if value < lowest:
-            raise argparse.ArgumentTypeError(f"must be >= {lowest}, got {text!r}")
-        return value
-    return parse
+    return checked(int, lambda v: v >= lowest, f"must be >= {lowest}, got {{text!r}}", "not an integer: {text!r}")
 
 
 _positive_int = _int_at_least(1)
@@ -124,14 +125,26 @@ def make_parser() -> OneLineParser:
     parser.add_argument("--from-runs", metavar="FILE.jsonl",
                         help="run nothing: rebuild summary.md, plots (and --export-ompl-log) in --out from a runs.jsonl")
     parser.add_argument("--list", action="store_true", help="list the shipped problems and the planners, then exit")
+    parser.add_argument("--generate", type=_positive_int, metavar="N",
+                        help="run nothing: write N generated problems (scene and problem YAML files) into --out "
+                        "(default out/generated) and exit (bench/generate.py, docs/benchmarks.md)")
+    parser.add_argument("--seed", type=_non_negative_int, metavar="S",
+                        help=f"with --generate: the generator's seed (default {FULL_MODE_SEED}, the full mode's "
+                        "held-out problems); not the planners' seeds (--seeds, --first-seed)")
     return parser
 
 
-def _groups(args, shipped):
-    """Experiment groups (problems, planners, budgets, seeds) of the mode, with the flags applied."""
+def _groups(args, shipped, generated=()):
+    """Experiment groups (problems, planners, budgets, seeds) of the mode, with the flags applied.
+
+    ``generated``: the problem files of the generated family (full mode: 20, quick mode: 2), run
+    with our planners and OMPL's on the batched edge check (GENERATED_PLANNERS).
+    """
     seeds = list(range(args.first_seed, args.first_seed + (args.seeds or (2 if args.quick else 10))))
     if args.quick:
         groups = [dict(problems=["lab_p1", "dense_g1", "cs460_env4_arm"], planners=["ours", "ompl"], budgets=[0.25])]
+        if generated:
+            groups.append(dict(problems=list(generated), planners=QUICK_GENERATED_PLANNERS, budgets=[0.25]))
     else:
         groups = [dict(problems=SPARSE, planners=["ours", "ompl"], budgets=[0.2, 1.0]),
                   dict(problems=DENSE, planners=["ours", "ompl"], budgets=[0.25, 1.0]),
@@ -139,6 +152,8 @@ def _groups(args, shipped):
                                                  "ompl.InformedRRTstar/edge", "ompl.BITstar/edge",
                                                  "ompl.PRMstar/edge"], budgets=[5.0]),
                   dict(problems=CS460, planners=["ours"], budgets=[1.0])]
+        if generated:
+            groups.append(dict(problems=list(generated), planners=GENERATED_PLANNERS, budgets=[1.0]))
     requested = list(args.problems or [])
     if requested or args.problem:
         wanted = requested + list(args.problem)
@@ -175,6 +190,10 @@ def main(argv=None) -> int:
         os.environ.setdefault(name, "1")
     parser = make_parser()
     args = parser.parse_args(argv)
+    if args.seed is not None and args.generate is None:
+        parser.error("--seed is the generator's seed and needs --generate N (the planners' seeds: --seeds, --first-seed)")
+    if args.generate is not None:
+        return _generate(parser, args)
     if args.out is None:
         args.out = "out/bench_quick" if args.quick else "out/bench"
 
@@ -204,7 +223,24 @@ def main(argv=None) -> int:
     except ValueError as error:
         parser.error(str(error))
     del planners_check
-    groups = _groups(args, shipped)
+    generated = []
+    if not (args.problems or args.problem):  # the mode's own problems: with the generated family
+        from .generate import GenerationError, generate, write_problems
+
+        count = QUICK_MODE_COUNT if args.quick else FULL_MODE_COUNT
+        folder = os.path.join(os.path.abspath(args.out), "generated")
+        try:
+            written = write_problems(generate(count, FULL_MODE_SEED), folder)
+        except GenerationError as error:
+            print(f"robot_3r_bench: error: generated problems: {error}", file=sys.stderr)
+            return 1
+        except OSError as error:
+            print(f"robot_3r_bench: cannot write into {folder}: {error.strerror}", file=sys.stderr)
+            return 1
+        generated = [str(path) for path in written if path.parent.name == "problems"]
+        print(f"robot_3r_bench: {len(generated)} generated problems (seed {FULL_MODE_SEED}, held out) in "
+              f"{os.path.join(folder, 'problems')}", flush=True)
+    groups = _groups(args, shipped, generated)
 
     # problems: load and build every one up front (a bad file is one line + exit 2, before any run)
     specs, setups, skipped = {}, {}, {}
@@ -331,6 +367,11 @@ def _write_outputs(args, records, out, problems, speed_setup, skipped, info) -> 
     dense = [p for p in problems if p in DENSE or p in dense_scene]
     if dense:
         summary += "\n## Ours vs OMPL's best planner (dense problems, same checker)\n\n" + plots.target_table(records, dense)
+    summary += ("\n## Per family: solved, cost ÷ OMPL's best planner, first-path time ÷ OMPL's RRTConnect\n\n"
+                "Per problem, medians over the seeds (unsolved = ∞): the planner's best cost ÷ that of the "
+                "OMPL planner with the lowest median on the problem, and its time to the first path ÷ "
+                "ompl.RRTConnect/edge's; then the median over the family's problems (those where the reference "
+                "solved). solved = valid runs ÷ all runs of the family.\n\n" + plots.family_table(records))
     with open(os.path.join(out, "summary.md"), "w", encoding="utf-8") as handle:
         handle.write(summary)
     if not args.no_plots:

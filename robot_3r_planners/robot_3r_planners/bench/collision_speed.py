@@ -29,52 +29,17 @@ import time
 
 import numpy as np
 
+from robot_3r_description.cli_types import nonnegative_float as _non_negative_float
+from robot_3r_description.cli_types import nonnegative_int as _non_negative_int
+from robot_3r_description.cli_types import positive_float as _positive_float
+from robot_3r_description.cli_types import positive_int as _positive_int
+
 EPILOG = """examples:
   bench_collision                          both lab scenes, 20000 configurations, ~2 s per row
   bench_collision --scene dense --n 50000 --seconds 5
   bench_collision --scene my_scene.yaml --clearance 0.05 --batch-sizes 1 10 100
   bench_collision --scene dense --edges 1000   plain vs refined edge checks near obstacles
 """
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (value > 0 and np.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not (value >= 0 and np.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return value
 
 
 def build_parser() -> argparse.ArgumentParser:

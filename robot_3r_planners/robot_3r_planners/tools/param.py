@@ -23,6 +23,8 @@ from typing import Sequence
 
 import yaml
 
+from robot_3r_description.cli_types import positive_float
+
 EXAMPLES = """\
 examples:
   robot_3r_param list /sampling_based_planner
@@ -52,23 +54,13 @@ class ToolError(Exception):
     """A failure to report on one line with exit code 1."""
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="robot_3r_param",
         description="List, get, describe, dump or set the parameters of a running ROS 2 node "
                     "(a stand-in for `ros2 param` without ros2cli).",
         epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--timeout", type=_positive_float, default=5.0, metavar="SECONDS",
+    parser.add_argument("--timeout", type=positive_float, default=5.0, metavar="SECONDS",
                         help="how long to wait for the node's parameter services and for each "
                              "answer (default 5)")
     verbs = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
