@@ -53,8 +53,6 @@ CS460 = ["cs460_env2_arm", "cs460_env4_arm"]
 GENERATED_PLANNERS = ["ours", "ompl.RRTConnect/edge", "ompl.RRTstar/edge", "ompl.InformedRRTstar/edge",
                       "ompl.BITstar/edge", "ompl.PRMstar/edge"]
 QUICK_GENERATED_PLANNERS = ["ours", "ompl.RRTConnect/edge", "ompl.BITstar/edge"]
-# generator constants (bench/generate.py; importing it is light: numpy and the scene types)
-from .generate import FULL_MODE_COUNT, FULL_MODE_SEED, MAX_PROBLEMS, QUICK_MODE_COUNT  # noqa: E402
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -87,6 +85,8 @@ def _cluster_address(text: str) -> str:
 
 
 def make_parser() -> OneLineParser:
+    from .generate import FULL_MODE_SEED  # (numpy: after main() set the thread variables)
+
     parser = OneLineParser(prog="robot_3r_bench", description=__doc__.split("\n\n")[0], epilog=EPILOG,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="few seeds, short budgets (< 2 min on 2 cores)")
@@ -225,7 +225,8 @@ def main(argv=None) -> int:
     del planners_check
     generated = []
     if not (args.problems or args.problem):  # the mode's own problems: with the generated family
-        from .generate import GenerationError, generate, write_problems
+        from .generate import FULL_MODE_COUNT, FULL_MODE_SEED, QUICK_MODE_COUNT, GenerationError, generate, \
+            write_problems
 
         count = QUICK_MODE_COUNT if args.quick else FULL_MODE_COUNT
         folder = os.path.join(os.path.abspath(args.out), "generated")
@@ -391,6 +392,27 @@ def _write_outputs(args, records, out, problems, speed_setup, skipped, info) -> 
     invalid = sum(1 for r in records if r["solved"] and not r["valid"])
     print(f"robot_3r_bench: {len(records)} runs, {sum(r['valid'] for r in records)} solved with a valid path, "
           f"{invalid} invalid paths; tables in {os.path.join(out, 'summary.md')}")
+    return 0
+
+
+def _generate(parser, args) -> int:
+    """--generate N [--seed S]: write the generated problems' scene and problem files, one line per file."""
+    from .generate import FULL_MODE_SEED, MAX_PROBLEMS, GenerationError, generate, write_problems
+
+    if args.generate > MAX_PROBLEMS:
+        parser.error(f"argument --generate: at most {MAX_PROBLEMS} problems, got {args.generate}")
+    seed = FULL_MODE_SEED if args.seed is None else args.seed
+    out = os.path.abspath(args.out or "out/generated")
+    try:
+        written = write_problems(generate(args.generate, seed), out)
+    except GenerationError as error:
+        print(f"robot_3r_bench: error: --generate: {error}", file=sys.stderr)
+        return 1
+    except OSError as error:
+        print(f"robot_3r_bench: cannot write into {out}: {error.strerror or error}", file=sys.stderr)
+        return 1
+    for path in written:
+        print(path)
     return 0
 
 

@@ -17,9 +17,10 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .records import best_cost_at
+from .records import best_cost_at, default_family
 
-__all__ = ["group_runs", "quartiles", "summary_markdown", "plot_cost_vs_time", "target_table"]
+__all__ = ["group_runs", "quartiles", "summary_markdown", "plot_cost_vs_time", "target_table", "family_aggregates",
+           "family_table", "RRT_CONNECT_REFERENCE"]
 
 
 def group_runs(records: Sequence[dict]) -> Dict[tuple, List[dict]]:
@@ -148,6 +149,84 @@ def target_table(records: Sequence[dict], problems: Sequence[str]) -> str:
         cells.append(_fmt(loose["ours."][0] / loose["ompl."][0]) if both else "—")
         row += cells
         lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+#: The first-path reference of the per-family table (the first name present is used per problem).
+RRT_CONNECT_REFERENCE = ("ompl.RRTConnect/edge", "ompl.RRTConnect/state")
+
+
+def _ratio(value: float, reference: float) -> Optional[float]:
+    """value ÷ reference of two medians (inf = unsolved): None when the reference is unsolved."""
+    if not math.isfinite(reference) or reference <= 0:
+        return None
+    return value / reference  # inf when the planner's median is unsolved
+
+
+def family_aggregates(records: Sequence[dict]) -> List[dict]:
+    """Per (family, time limit, planner): solved share and medians over the family's problems of two ratios.
+
+    For each problem of the family, with medians over its seeds (unsolved = +inf, as in every table):
+
+    * cost ratio = the planner's median best cost ÷ the median best cost of OMPL's best planner on
+      that problem (the ompl.* planner with the lowest median there; so OMPL's best scores 1.0);
+    * first-path ratio = the planner's median time to its first path ÷ that of
+      ompl.RRTConnect/edge (else /state) on the problem.
+
+    A problem where the reference is unsolved (or absent) has no ratio and is left out of that
+    median; an unsolved planner against a solved reference is +inf. The family figure is the plain
+    median (numpy.median) of the per-problem ratios. solved = valid runs ÷ runs over all the family's
+    problems. The family of a record is its ``family`` field, else records.default_family(problem).
+    """
+    groups = group_runs(records)
+    families: Dict[tuple, Dict[str, Dict[str, dict]]] = OrderedDict()
+    for (problem, budget, planner), runs in groups.items():
+        family = runs[0].get("family") or default_family(problem)
+        families.setdefault((family, budget), OrderedDict()).setdefault(problem, OrderedDict())[planner] = \
+            planner_stats(runs)
+    rows = []
+    for (family, budget), problems in families.items():
+        references = {}
+        for problem, entries in problems.items():
+            ompl = [s["best_c"][1] for name, s in entries.items() if name.startswith("ompl.")]
+            connect = next((entries[name]["first_t"][1] for name in RRT_CONNECT_REFERENCE if name in entries), math.inf)
+            references[problem] = (min(ompl) if ompl else math.inf, connect)
+        planners = list(OrderedDict.fromkeys(name for entries in problems.values() for name in entries))
+        for planner in planners:
+            mine = {p: entries[planner] for p, entries in problems.items() if planner in entries}
+            costs = [r for r in (_ratio(s["best_c"][1], references[p][0]) for p, s in mine.items()) if r is not None]
+            firsts = [r for r in (_ratio(s["first_t"][1], references[p][1]) for p, s in mine.items()) if r is not None]
+            runs = sum(s["n"] for s in mine.values())
+            solved = sum(s["solved"] for s in mine.values())
+            rows.append(dict(
+                family=family, time_limit=budget, planner=planner, problems=len(mine), runs=runs, solved=solved,
+                solved_percent=100.0 * solved / runs if runs else math.nan,
+                cost_ratios=len(costs), cost_ratio=float(np.median(costs)) if costs else math.nan,
+                cost_at_most_1=sum(1 for r in costs if r <= 1.0 + 1e-12),
+                cost_at_most_102=sum(1 for r in costs if r <= 1.02 + 1e-12),
+                worst_cost_ratio=max(costs) if costs else math.nan,
+                first_ratios=len(firsts), first_time_ratio=float(np.median(firsts)) if firsts else math.nan))
+    return rows
+
+
+def _fmt_ratio(value: float) -> str:
+    """A ratio cell: ∞ when the planner's median is unsolved, — when there is no ratio at all."""
+    return "∞" if value == math.inf else _fmt(value)
+
+
+def family_table(records: Sequence[dict]) -> str:
+    """The per-family table of summary.md (one row per family, time limit and planner); ∞ = unsolved."""
+    lines = ["| family | time limit s | planner | problems | solved | median cost ÷ OMPL best | "
+             "≤ 1.00 / ≤ 1.02 × OMPL best | worst cost ratio | median t first ÷ RRTConnect |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for row in family_aggregates(records):
+        counts = (f"{row['cost_at_most_1']}/{row['cost_ratios']} / {row['cost_at_most_102']}/{row['cost_ratios']}"
+                  if row["cost_ratios"] else "—")
+        lines.append(
+            f"| {row['family']} | {row['time_limit']:g} | {row['planner']} | {row['problems']} | "
+            f"{row['solved']}/{row['runs']} ({row['solved_percent']:.0f} %) | "
+            f"{_fmt_ratio(row['cost_ratio'])} | {counts} | {_fmt_ratio(row['worst_cost_ratio'])} | "
+            f"{_fmt_ratio(row['first_time_ratio'])} |")
     return "\n".join(lines) + "\n"
 
 

@@ -27,7 +27,7 @@ from robot_3r_description.safe_yaml import read_text_file
 MAX_RUNS_BYTES = 1 << 30
 
 __all__ = ["RECORD_FIELDS", "PROGRESS_FIELDS", "OMPL_STATUS", "make_record", "recheck_path", "write_jsonl",
-           "read_jsonl", "finite_or_none"]
+           "read_jsonl", "finite_or_none", "default_family"]
 
 #: Fields every record has (tests check them; the OMPL log exporter maps them to OMPL's names).
 RECORD_FIELDS = (
@@ -45,6 +45,15 @@ PROGRESS_FIELDS = ("time", "best_cost")
 #: OMPL's PlannerStatus enum, in its order (the log's "status" ENUM values are these indices).
 OMPL_STATUS = ("Unknown status", "Invalid start", "Invalid goal", "Unrecognized goal type", "Timeout",
                "Approximate solution", "Exact solution", "Crash", "Abort", "Infeasible")
+
+
+def default_family(problem: str) -> str:
+    """A problem's family when its file names none: its name up to the first "_".
+
+    ``lab_p1`` → lab, ``dense_g2`` → dense, ``cs460_env4_arm`` → cs460, ``generated_s12_003`` →
+    generated. Records written before records carried ``family`` get theirs the same way.
+    """
+    return str(problem).split("_", 1)[0] or str(problem)
 
 
 def finite_or_none(value) -> Optional[float]:

@@ -14,6 +14,7 @@ Problems are YAML files (``problems/*.yaml`` ship with the package; ``--problem 
     bounds: urdf                   # or [[lo1, lo2, lo3], [hi1, hi2, hi3]] inside the URDF limits
     resolution: 0.1                # rad, largest per-joint step between checked states of an edge
     best_known_cost: 2.84          # optional; tables report best cost / best-known
+    family: dense                  # optional; default: the name up to its first "_" (summary's per-family table)
     settings: {rrt_star: {...}, rrt: {...}, prm: {...}}   # optional settings of our planners
 
 Every worker process runs one task and exits (``maxtasksperchild=1``): OMPL's random seed can only
@@ -43,7 +44,7 @@ import numpy as np
 
 from robot_3r_description.safe_yaml import InputFileError, brief, load_yaml_file
 
-from .records import OMPL_STATUS, make_record, recheck_path
+from .records import OMPL_STATUS, default_family, make_record, recheck_path
 
 __all__ = ["ProblemSpec", "ProblemError", "BenchSetup", "Task", "OURS", "OMPL_PLANNERS", "OMPL_CHECKERS",
            "PROBLEMS_DIR", "builtin_problems", "load_problem", "build_setup", "planner_names", "applicable",
@@ -83,6 +84,8 @@ class ProblemSpec:
     bounds: object = "urdf"
     best_known_cost: Optional[float] = None
     settings: Dict[str, dict] = field(default_factory=dict)
+    #: problem family of the per-family aggregates (records.default_family(name) unless given)
+    family: str = ""
     robot: str = "arm"  # cs460 only
     map: str = ""  # cs460 only
     goal_rad: float = 0.0  # cs460 only
@@ -134,7 +137,7 @@ def load_problem(name_or_path) -> ProblemSpec:
     if not isinstance(data, dict):
         raise ProblemError(f"{path}: a problem file is a mapping (name, scene, start, goal, ...)")
     known_keys = {"name", "description", "kind", "scene", "start", "goal", "clearance", "bounds", "resolution",
-                  "best_known_cost", "settings", "robot", "map", "goal_rad"}
+                  "best_known_cost", "settings", "robot", "map", "goal_rad", "family"}
     unknown = sorted(set(data) - known_keys)
     if unknown:
         raise ProblemError(f"{path}: unknown key(s) {', '.join(str(key)[:40] for key in unknown[:5])} "
@@ -158,12 +161,16 @@ def load_problem(name_or_path) -> ProblemSpec:
     unknown = sorted(set(settings) - {"rrt", "rrt_star", "prm"})
     if unknown:
         raise ProblemError(f"{where}: unknown settings group(s) {', '.join(unknown)} (known: rrt, rrt_star, prm)")
+    name = str(data.get("name") or path.stem)
+    family = data.get("family", default_family(name))
+    if not isinstance(family, str) or not family.strip():
+        raise ProblemError(f"{where}: family must be a non-empty name, got {brief(family)}")
     scene = data.get("scene")
     if isinstance(scene, str) and scene not in ("sparse", "dense"):
         scene_path = Path(scene)
         scene = str(scene_path if scene_path.is_absolute() else (path.parent / scene_path))
     return ProblemSpec(
-        name=str(data.get("name") or path.stem), path=str(path), kind=kind,
+        name=name, path=str(path), kind=kind, family=family.strip(),
         description=str(data.get("description", "")), start=_configuration(data["start"], f"{where}: start"),
         goal=_configuration(data["goal"], f"{where}: goal"), resolution=resolution, clearance=clearance,
         scene=scene, bounds=data.get("bounds", "urdf"), best_known_cost=best, settings=settings,
@@ -471,7 +478,7 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
     best_known = setup.spec.best_known_cost
     status = outcome.get("status", "Unknown status")
     return make_record(
-        experiment=task.experiment, problem=task.problem,
+        experiment=task.experiment, problem=task.problem, family=setup.spec.family or default_family(task.problem),
         scene=str(setup.spec.scene) if setup.spec.kind == "arm" else setup.spec.map, planner=task.planner, library=library, checker=checker,
         seed=task.seed, time_limit=task.time_limit, solved=solved, valid=valid,
         status=status, status_index=OMPL_STATUS.index(status) if status in OMPL_STATUS else 0,
