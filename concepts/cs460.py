@@ -35,8 +35,10 @@ project_env.require()
 
 import numpy as np  # noqa: E402  (after the environment check)
 
-from robot_3r_description.cli_types import nonnegative_float as non_negative_float  # argparse types
-from robot_3r_description.cli_types import nonnegative_int, positive_float, positive_int, probability
+# argparse types (one set for every CLI); the CS460 scripts use them as cs460.<name>
+from robot_3r_description.cli_types import nonnegative_float as non_negative_float
+from robot_3r_description.cli_types import nonnegative_int, positive_float, positive_int
+from robot_3r_description.cli_types import probability as probability
 from robot_3r_description.expr import angle_type, shield_negative_angles
 from robot_3r_description.safe_yaml import InputFileError, read_text_file
 from robot_3r_planners.core import (PlanningProblem, PlanResult, Primitives, Space, Termination, any_of, iteration_limit,

@@ -37,8 +37,10 @@ project_env.require()
 
 import numpy as np  # noqa: E402  (after the environment check)
 
-from robot_3r_description.cli_types import boolean as str2bool  # argparse types: one set for all CLIs
-from robot_3r_description.cli_types import finite_float, int_at_least, nonnegative_float, positive_float
+# argparse types (one set for every CLI); the lab scripts use them as lab2r.<name>
+from robot_3r_description.cli_types import boolean as str2bool
+from robot_3r_description.cli_types import finite_float, nonnegative_float, positive_float
+from robot_3r_description.cli_types import int_at_least as int_at_least
 from robot_3r_description.expr import angle_type, shield_negative_angles
 
 # ------------------------------------------------------------------ defaults (lab5 utils/params.py)

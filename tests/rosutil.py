@@ -17,6 +17,10 @@ import threading
 import time
 from typing import Iterable, Sequence
 
+from robot_3r_description.processes import stop_process
+
+LADDER_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
+
 
 def executable(name: str) -> str:
     """Absolute path of one of our console scripts in the running interpreter's environment."""
@@ -102,18 +106,8 @@ class NodeProcess:
         return code
 
     def stop(self, timeouts: Iterable[float] = (5.0, 3.0, 2.0)) -> int | None:
-        """Stop with SIGINT, then SIGTERM, then SIGKILL; return the exit code."""
-        for sig, limit in zip((signal.SIGINT, signal.SIGTERM, signal.SIGKILL), timeouts):
-            if self.proc.poll() is not None:
-                break
-            try:
-                os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(timeout=limit)
-            except subprocess.TimeoutExpired:
-                continue
+        """Stop with SIGINT, then SIGTERM, then SIGKILL (the project's one ladder); the exit code."""
+        stop_process(self.proc, tuple(zip(LADDER_SIGNALS, timeouts)), group=True)
         self._reader.join(timeout=5)
         return self.proc.returncode
 

@@ -16,12 +16,15 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import subprocess
 import sys
 import threading
 import time
 
 import numpy as np
+
+from robot_3r_description.processes import stop_process
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -188,11 +191,7 @@ def main(args=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         if sim is not None:
-            sim.send_signal(2)
-            try:
-                sim.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                sim.kill()
+            stop_process(sim, ((signal.SIGINT, 5.0), (signal.SIGKILL, 5.0)))
 
 
 if __name__ == "__main__":

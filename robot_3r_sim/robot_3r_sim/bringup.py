@@ -35,6 +35,7 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, Si
 from rclpy.parameter import Parameter
 
 from robot_3r_description.cli_types import boolean as parse_bool
+from robot_3r_description.processes import stop_processes
 from robot_3r_description.startup import exit_now
 
 from ._cli import init_ros, spin_until, split_ros_args, stop_executor
@@ -111,15 +112,7 @@ class _Children:
         self.procs.append(subprocess.Popen(argv, stdin=subprocess.DEVNULL))
 
     def stop(self, timeout: float = 1.0) -> None:
-        for p in self.procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in self.procs:
-            try:
-                p.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        stop_processes(self.procs, ((signal.SIGINT, timeout), (signal.SIGKILL, 10.0)))
         for path in self.temp_files:
             try:
                 os.unlink(path)

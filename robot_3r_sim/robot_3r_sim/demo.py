@@ -28,7 +28,6 @@ import os
 import pathlib
 import random
 import re
-import signal
 import subprocess
 import sys
 import time
@@ -36,6 +35,7 @@ import time
 import numpy as np
 
 from robot_3r_description.expr import AngleExpressionError, parse_angle, shield_negative_angles
+from robot_3r_description.processes import stop_process, stop_processes
 
 #: A goal that is free (0.1 m clearance) in the dense ring and that Informed RRT* reaches; the
 #: lab's arm_ready is inside post 4 there (lab5_facts.md, surprise 7).
@@ -150,29 +150,14 @@ class Child:
             time.sleep(0.05)
 
     def stop(self) -> int | None:
-        for sig, limit in ((signal.SIGINT, 5.0), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0)):
-            if self.proc.poll() is not None:
-                break
-            try:
-                os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(timeout=limit)
-            except subprocess.TimeoutExpired:
-                continue
+        stop_process(self.proc, group=True)
         self._log.close()
         return self.proc.returncode
 
 
 def stop_all(children: list[Child]) -> None:
     """Stop every child at the same time (each one takes up to a second to shut down)."""
-    for child in children:
-        if child.proc.poll() is None:
-            try:
-                os.killpg(child.proc.pid, signal.SIGINT)
-            except ProcessLookupError:
-                pass
+    stop_processes([child.proc for child in children], group=True)
     for child in children:
         child.stop()
 
