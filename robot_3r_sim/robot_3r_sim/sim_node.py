@@ -1,37 +1,45 @@
 """robot_3r_sim: a kinematic 3R arm that serves FollowJointTrajectory like the lab's JTC.
 
 It replaces Gazebo + ros2_control (joint_state_broadcaster + threedofbot_joint_trajectory_controller)
-with one node:
+with one node and a child process:
 
-- ``/joint_states`` (sensor_msgs/JointState, position and velocity) at ``publish_rate`` Hz;
+- ``/joint_states`` (sensor_msgs/JointState, position and velocity) at ``publish_rate`` Hz, from
+  the child process's node ``joint_state_broadcaster`` (:mod:`robot_3r_sim.joint_state_clock`);
 - the action ``/threedofbot_joint_trajectory_controller/follow_joint_trajectory`` with
   joint_trajectory_controller's acceptance checks, interpolation, tolerances, results,
   preemption and cancel (see :mod:`robot_3r_sim.execution` for the rules and their source);
 - the controller's fire-and-forget topic ``<controller>/joint_trajectory``.
 
 "Kinematic" means the arm is exactly where the trajectory says: actual = desired at every
-update. The update runs on a timer on the node's clock (``use_sim_time`` works); its period is
-the publish period, so every published JointState stamp is a sample time of the spline.
+update. The update runs on a timer on the node's clock (``use_sim_time`` works) at the publish
+rate: it takes trajectories up and monitors the goal by sampling the plan itself. The child
+samples the same plan on its own timer, so every published JointState stamp is a sample time of
+the spline.
 
 Threads: a MultiThreadedExecutor with a ReentrantCallbackGroup runs the timers and the action
 callbacks in parallel; all shared state is guarded by one lock, and only one goal is ever active.
 An execute callback does not loop or sleep: it waits on an event that the update timer sets when
-the goal ends.
+the goal ends and the child has published the state the result reports on.
 
 What keeps ``/joint_states`` on time whatever arrives (issue 13):
 
+- they come from another process: taking a 100 000-point goal off the wire is one C call that
+  holds this process's GIL for ~150 ms, which no thread here can get past. The update only
+  queues each change of plan for the child (a sender thread writes it to the child's stdin);
 - a goal is prepared (validated, interpolated, checked for feasibility) in its goal callback, on
   an executor thread and outside the lock; the update only takes the prepared spline up, O(1);
 - preemption decides the old goal's end at once and never waits for its execute callback;
 - the action services keep :data:`ACTION_QUEUE_DEPTH` requests, so a burst of 100 goals is
   answered, every one accepted or rejected with a logged reason;
 - ``max_trajectory_points`` bounds what one goal may ask for;
-- :func:`keep_update_path_responsive` sets the interpreter's GIL switch interval and garbage
-  collector so that a thread deserialising a huge goal cannot hold the update timer up.
+- :func:`keep_update_path_responsive` tunes the GIL switch interval and the garbage collector, so
+  that feedback and results stay on time here while a huge goal is deserialised.
 """
 from __future__ import annotations
 
 import gc
+import os
+import signal
 import sys
 import threading
 from dataclasses import dataclass, field
@@ -44,7 +52,6 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_services_default
-from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from control_msgs.action import FollowJointTrajectory
@@ -52,6 +59,7 @@ from robot_3r_description.model import load_robot
 
 from . import conversions as conv
 from . import execution as ex
+from . import joint_state_clock as jsc
 from ._cli import ParamDoc, init_ros, make_parser, spin_until, split_ros_args, stop_executor
 
 DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
@@ -99,9 +107,6 @@ class SimConfigError(ValueError):
     """A parameter value the simulator cannot start with (one-line message)."""
 
 
-#: most missed update ticks re-published after a stall (see KinematicArmSim._missed_samples)
-MAX_CATCH_UP_SAMPLES = 100
-
 #: GIL switch interval of a simulator process, s (CPython's default is 0.005)
 SWITCH_INTERVAL = 0.001
 #: young (generation 1) collections before an automatic full one (CPython's default is 10)
@@ -111,8 +116,10 @@ FULL_COLLECTION_THRESHOLD = 10_000
 def keep_update_path_responsive() -> None:
     """Process-wide interpreter settings that keep the update timer on time (issue 13).
 
-    The update timer shares the GIL with the threads that prepare goals, and two CPython defaults
-    let a big goal hold it up for far longer than one 10 ms period:
+    ``/joint_states`` do not depend on them any more (another process publishes them), but the
+    goal monitoring, feedback and results do. The update timer shares the GIL with the threads
+    that prepare goals, and two CPython defaults let a big goal hold it up for far longer than
+    one 10 ms period:
 
     - a thread that wants the GIL waits up to the switch interval (5 ms) for a busy thread to let
       go, several times per update (timer dispatch, the callback, the publish): 1 ms here;
@@ -139,7 +146,7 @@ class _Goal:
     tolerances: ex.Tolerances
     executing: bool = False
     outcome: ex.Outcome | None = None
-    done: threading.Event = field(default_factory=threading.Event)      # outcome decided
+    done: threading.Event = field(default_factory=threading.Event)  # outcome decided and shown
     concluded: bool = False  # the outcome was handed to rclpy (succeed/abort/canceled)
     feedback: tuple | None = None  # (stamp_ns, t_ns, desired, actual, error)
 
@@ -149,6 +156,15 @@ class KinematicArmSim(Node):
 
     def __init__(self, **kwargs):
         super().__init__("robot_3r_sim", **kwargs)
+        # First of all, so that the child's start-up overlaps this node's.
+        self._broadcaster = jsc.BroadcasterProcess()
+        try:
+            self._set_up()
+        except BaseException:
+            self._broadcaster.close()
+            raise
+
+    def _set_up(self) -> None:
         self._robot = load_robot()
         self._joints = tuple(self._robot.joint_names)
         self._limits = ex.Limits.from_robot(self._robot)
@@ -173,19 +189,22 @@ class KinematicArmSim(Node):
         self._goals: dict[bytes, _Goal] = {}
         self._prepared: dict[int, tuple] = {}
         self._closing = False
+        self._seq = 0  # number of the last change of plan sent to the broadcaster
+        # Decided goals whose result waits for the broadcaster: (goal, stamp, seq) = released
+        # once it has published a state stamped >= stamp from a plan numbered >= seq.
+        self._releases: list[tuple[_Goal, int, int]] = []
+        self._ready_parts: set[str] = set()
 
         group = ReentrantCallbackGroup()
         rate = self.get_parameter("publish_rate").value
         monitor_rate = self.get_parameter("action_monitor_rate").value
         action_name = self.get_parameter("action_name").value
-        # Reliable QoS keeps `joint_states_depth` samples for a subscriber that falls behind (a
-        # recorder on a busy machine, the burst after a stall: see _missed_samples).
-        self._joint_pub = self.create_publisher(
-            JointState, "/joint_states", self.get_parameter("joint_states_depth").value)
-        # Its own mutually exclusive group: an update never overlaps the previous one, so the
-        # published stamps always increase; the action callbacks (reentrant) run alongside.
-        self._period_ns = int(round(1e9 / rate))
-        self._last_stamp_ns = None  # stamp of the last published /joint_states
+        self._broadcaster.start(
+            self, publish_rate=rate, joints=self._joints, state=self._state,
+            joint_states_depth=self.get_parameter("joint_states_depth").value,
+            on_ready=lambda: self._ready("broadcaster"), on_lost=self._on_broadcaster_lost)
+        # Its own mutually exclusive group: an update never overlaps the previous one; the action
+        # callbacks (reentrant) run alongside.
         self._update_timer = self.create_timer(1.0 / rate, self._update,
                                                callback_group=MutuallyExclusiveCallbackGroup())
         self._monitor_timer = self.create_timer(1.0 / monitor_rate, self._publish_feedback,
@@ -205,9 +224,27 @@ class KinematicArmSim(Node):
         self._topic_sub = self.create_subscription(JointTrajectory, topic, self._on_topic, 10,
                                                    callback_group=group)
         keep_update_path_responsive()
-        self.get_logger().info(
-            f"robot_3r_sim ready: /joint_states at {rate:g} Hz, action {action_name}, topic "
-            f"{topic}, start {initial.tolist()}")
+        self._ready_text = (f"robot_3r_sim ready: /joint_states at {rate:g} Hz, action "
+                            f"{action_name}, topic {topic}, start {initial.tolist()}")
+        self._ready("node")
+
+    def _ready(self, part: str) -> None:
+        """Log "ready" once both this node and the broadcaster (publishing) are up."""
+        with self._lock:
+            self._ready_parts.add(part)
+            if self._ready_parts != {"node", "broadcaster"}:
+                return
+            self._ready_parts.add("logged")
+        self.get_logger().info(self._ready_text)
+
+    def _on_broadcaster_lost(self, status: int) -> None:
+        """The child ended while this node runs: without /joint_states there is no simulator."""
+        if self._closing:
+            return
+        self.get_logger().error(
+            f"the {jsc.NODE_NAME} process ended (status {status}), so /joint_states stopped; "
+            "stopping robot_3r_sim")
+        os.kill(os.getpid(), signal.SIGTERM)  # the program's own stop path (its signal handler)
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self) -> None:
@@ -363,12 +400,34 @@ class KinematicArmSim(Node):
             self._pending = trajectory
 
     # ------------------------------------------------------------------ execution
-    def _finish(self, goal: _Goal, outcome: ex.Outcome) -> None:
-        """Decide a goal's outcome (lock held); its execute callback hands the result over."""
+    def _finish(self, goal: _Goal, outcome: ex.Outcome, stamp_ns: int | None = None) -> None:
+        """Decide a goal's outcome (lock held); its execute callback hands the result over, at
+        once, or (``stamp_ns``: the update that decided it) once the broadcaster has published
+        the state at that time (see :meth:`_release_results`)."""
         goal.outcome = outcome
         if self._active is goal:
             self._active = None
-        goal.done.set()
+        if stamp_ns is None or self._closing:
+            goal.done.set()
+        else:
+            self._releases.append((goal, stamp_ns, self._seq))
+
+    def _release_results(self) -> None:
+        """Hand over the results whose state the broadcaster has published (lock held): a client
+        that gets a result and then reads /joint_states sees the state it reports on."""
+        stamp, seq = self._broadcaster.published
+        waiting = []
+        for goal, at, needed in self._releases:
+            if stamp >= at and seq >= needed:
+                goal.done.set()
+            else:
+                waiting.append((goal, at, needed))
+        self._releases = waiting
+
+    def _tell_broadcaster(self) -> None:
+        """Queue the current plan (or held state) for the broadcaster (lock held; never blocks)."""
+        self._seq += 1
+        self._broadcaster.send(self._seq, self._plan, self._state)
 
     def _conclude(self, goal: _Goal) -> None:
         """Hand a decided outcome to rclpy once: succeed/abort/canceled (``_transitions`` held)."""
@@ -402,6 +461,7 @@ class KinematicArmSim(Node):
                     if goal.outcome is None:
                         self._finish(goal, ex.Outcome("aborted", ex.INVALID_GOAL,
                                                       "Simulator shutting down."))
+                    goal.done.set()  # also when it waited for the broadcaster
         with self._transitions:
             self._conclude(goal)
         result = FollowJointTrajectory.Result()
@@ -412,23 +472,28 @@ class KinematicArmSim(Node):
         return result
 
     def _update(self) -> None:
-        """One simulation cycle: take up, sample, monitor the goal, publish /joint_states."""
+        """One simulation cycle: take up, sample, monitor the goal, tell the broadcaster.
+
+        The arm's state now is the plan's sample now (kinematic), so a cancel holds, and a new
+        trajectory starts from, exactly where the broadcaster's samples of the old plan lead.
+        """
         with self._lock:
             now = self.get_clock().now().nanoseconds
+            self._release_results()
             goal = self._active
+            current = jsc.state_at(self._plan, self._state, now)
             if goal is not None and goal.executing and goal.handle.is_cancel_requested:
                 self._plan = self._pending = None
-                self._state = ex.hold(self._state.positions)
-                self._finish(goal, ex.CANCELED)
+                self._state = ex.hold(current.positions)
+                self._tell_broadcaster()
+                self._finish(goal, ex.CANCELED, now)
                 goal = None
-            # Samples of ticks a stall made this timer miss go out first, in stamp order.
-            for sample in self._missed_samples(now):
-                self._joint_pub.publish(sample)
             finished = None
             if self._pending is not None:
                 trajectory, self._pending = self._pending, None
                 self._plan = ex.SplineTrajectory(trajectory, trajectory.stamp_ns or now, now,
-                                                 self._state)
+                                                 current)
+                self._tell_broadcaster()
             if self._plan is not None:
                 desired = self._plan.sample_at(now)
                 actual = desired  # kinematic: the arm is where it is told to be
@@ -444,29 +509,11 @@ class KinematicArmSim(Node):
                     if outcome is not None:
                         finished = outcome
                 self._state = actual
-            self._joint_pub.publish(conv.joint_state_msg(self._joints, self._state, now))
-            self._last_stamp_ns = now
+                if self._plan is None:
+                    self._tell_broadcaster()
             if finished is not None:
-                # After the state it reports on: a client that gets the result and then reads
-                # /joint_states sees the final state, not a sample from before it.
-                self._finish(goal, finished)
-
-    def _missed_samples(self, now: int) -> list:
-        """JointStates for the update ticks a busy machine made this timer miss (caller holds the lock).
-
-        The arm moved along the spline during the gap all the same, so the samples of the missed
-        ticks are published late but with their own stamps: a recording still has one sample per
-        period while the arm moves (capped at one second of samples).
-        """
-        if self._plan is None or self._last_stamp_ns is None:
-            return []
-        samples = []
-        t = self._last_stamp_ns + self._period_ns
-        while t < now - self._period_ns // 2 and len(samples) < MAX_CATCH_UP_SAMPLES:
-            if t >= self._plan.takeup_ns:
-                samples.append(conv.joint_state_msg(self._joints, self._plan.sample_at(t), t))
-            t += self._period_ns
-        return samples
+                # Its result goes out once the broadcaster has published this cycle's state.
+                self._finish(goal, finished, now)
 
     def _publish_feedback(self) -> None:
         with self._lock:
@@ -488,7 +535,11 @@ class KinematicArmSim(Node):
     def end_goals(self) -> None:
         """Abort every goal still open (at shutdown), so their execute callbacks return."""
         self._closing = True
+        self._broadcaster.expect_end()
         with self._lock:
+            for goal, _, _ in self._releases:
+                goal.done.set()
+            self._releases = []
             for goal in list(self._goals.values()):
                 if goal.outcome is None:
                     self._finish(goal, ex.Outcome("aborted", ex.INVALID_GOAL,
@@ -497,6 +548,7 @@ class KinematicArmSim(Node):
     def destroy_node(self):
         self.end_goals()
         self._server.destroy()
+        self._broadcaster.close()
         return super().destroy_node()
 
 

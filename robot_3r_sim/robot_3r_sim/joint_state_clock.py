@@ -1,0 +1,368 @@
+"""The simulator's joint_state_broadcaster: ``/joint_states`` from a process of its own (issue 13).
+
+Why a process: rclpy takes a goal request off the wire in one C call that holds the GIL, about
+150 ms for the 8.8 MB of a 100 000-point FollowJointTrajectory goal. No thread of that process can
+run meanwhile, however the interpreter is tuned, so an update timer in the process that takes
+goals leaves stamp gaps of that length. The robot_3r_sim process therefore keeps the action
+server, the goal checks and the monitoring, and this child process, a node named like
+ros2_control's ``joint_state_broadcaster`` (the lab's node in the same role), owns the
+``/joint_states`` publisher and its update timer.
+
+Both processes evaluate the same plan, a deterministic function of the clock time:
+``plan.sample_at(t)`` while a trajectory runs, the held state otherwise (:func:`state_at`). The
+simulator sends the child, on its stdin, every change of plan as it takes it (an
+:class:`execution.SplineTrajectory` at take-up, or a held state at cancel or abort) with a
+sequence number, pickled with protocol 5 and the numpy arrays out of band (a 100 000-point plan
+is about 22 MB and crosses the pipe in tens of milliseconds, with no copy and no Python objects
+per point). They can disagree only while such a message is in flight: samples the child stamps
+after the simulator's take-up time but before the message arrives (under 1 ms for a small plan,
+tens of ms for a huge one) still come from the previous plan. That is harmless: a new plan starts
+from the previous one's state at take-up (same position and velocity), so the two differ only to
+second order in the delay, and a hold stops the arm at most that delay's travel further on.
+
+The child reports back on its stdout, one line per publish: the stamp and the last sequence
+number applied. The simulator hands a goal's result over only once the child has published the
+state it reports on (a client that gets the result and then reads ``/joint_states`` sees it),
+and it logs "robot_3r_sim ready" once the child publishes.
+
+Threads of the child: the executor's (the timer, which publishes) and a receiver that reads and
+unpickles the simulator's messages and swaps the plan under a lock, so the publishing thread
+never waits on the pipe. The child ends when the simulator goes away: end of its stdin, and on
+Linux the parent-death signal (``PR_SET_PDEATHSIG``: SIGTERM when the thread of the simulator
+that started it ends, which is the main thread in ``robot_3r_sim`` and ``robot_3r_bringup``).
+SIGINT and SIGTERM end it with status 0 and no output, at any moment of its start-up (it runs
+behind robot_3r_description.startup's guard like every executable).
+"""
+from __future__ import annotations
+
+if __name__ == "__main__":  # how the simulator starts it: python -m robot_3r_sim.joint_state_clock
+    # Before anything heavy is imported: the parent-death signal, then the start-up guard, which
+    # imports this module again by its name (the code below) and runs main() under it.
+    import ctypes
+    import signal
+    import sys
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the end of stdin alone ends it
+        pass
+    from robot_3r_description.startup import node as _guarded
+
+    sys.exit(_guarded.robot_3r_sim.joint_state_clock())
+
+import argparse  # noqa: E402  (after the guard above, on purpose)
+import fcntl  # noqa: E402
+import os  # noqa: E402
+import pickle  # noqa: E402
+import queue  # noqa: E402
+import signal  # noqa: E402
+import struct  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+
+import rclpy  # noqa: E402
+from rcl_interfaces.msg import ParameterDescriptor  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
+from rclpy.logging import LoggingSeverity  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from . import conversions as conv  # noqa: E402
+from . import execution as ex  # noqa: E402
+from ._cli import init_ros, spin_until  # noqa: E402
+
+NODE_NAME = "joint_state_broadcaster"
+
+#: most missed update ticks re-published after a stall (see JointStateBroadcaster._missed_samples)
+MAX_CATCH_UP_SAMPLES = 100
+
+#: pipe buffer asked for towards the child (Linux caps it at /proc/sys/fs/pipe-max-size, 1 MiB)
+PIPE_SIZE = 1 << 20
+
+# A frame: pickle length and number of out-of-band buffers, each buffer's length, the pickle,
+# the buffers.
+_HEADER = struct.Struct("<QI")
+_CLOSE = object()
+
+
+def state_at(plan: ex.SplineTrajectory | None, held: ex.Sample, t_ns: int) -> ex.Sample:
+    """Where the kinematic arm is at clock time ``t_ns``: on the plan, or held (both processes)."""
+    return plan.sample_at(t_ns) if plan is not None else held
+
+
+# ------------------------------------------------------------------------------ the pipe
+def write_frame(fd: int, obj) -> None:
+    """Pickle ``obj`` (protocol 5, numpy arrays as out-of-band buffers, not copied) onto ``fd``."""
+    buffers: list[pickle.PickleBuffer] = []
+    data = pickle.dumps(obj, protocol=5, buffer_callback=buffers.append)
+    raws = [b.raw() for b in buffers]
+    parts = [_HEADER.pack(len(data), len(raws)),
+             struct.pack(f"<{len(raws)}Q", *(r.nbytes for r in raws)), data, *raws]
+    for part in parts:
+        view = memoryview(part).cast("B")
+        while view.nbytes:
+            view = view[os.write(fd, view):]  # blocking pipe: waits for room, GIL released
+
+
+def _read_exact(stream, n: int) -> bytearray:
+    buf = bytearray(n)
+    view, got = memoryview(buf), 0
+    while got < n:
+        k = stream.readinto(view[got:])
+        if not k:
+            raise EOFError
+        got += k
+    return buf
+
+
+def read_frame(stream):
+    """The next object :func:`write_frame` sent; EOFError at the end of the stream."""
+    length, count = _HEADER.unpack(_read_exact(stream, _HEADER.size))
+    sizes = struct.unpack(f"<{count}Q", _read_exact(stream, 8 * count)) if count else ()
+    data = _read_exact(stream, length)
+    buffers = [_read_exact(stream, n) for n in sizes]  # arrays are built on these, no copy
+    return pickle.loads(data, buffers=buffers)
+
+
+# ------------------------------------------------------------------------------ the child
+class JointStateBroadcaster(Node):
+    """The child's node: publishes the plan's state at ``publish_rate`` on ``/joint_states``."""
+
+    def __init__(self, config: dict, report_fd: int):
+        super().__init__(config["node"], namespace=config["namespace"], parameter_overrides=[
+            Parameter("use_sim_time", value=config["use_sim_time"])])
+        rate, depth = config["publish_rate"], config["joint_states_depth"]
+        for name, value, text in (
+                ("publish_rate", rate, "Hz of /joint_states (the simulator's publish_rate)"),
+                ("joint_states_depth", depth, "history depth of the reliable /joint_states "
+                                              "publisher (the simulator's joint_states_depth)")):
+            self.declare_parameter(name, value, ParameterDescriptor(
+                name=name, description=text, read_only=True))
+        self._joints = tuple(config["joints"])
+        self._report_fd = report_fd
+        self._lock = threading.Lock()  # the plan: swapped by the receiver, read by the update
+        self._seq, self._plan, self._held = 0, None, config["state"]
+        self._reported_ready = False
+        # Reliable QoS keeps `depth` samples for a subscriber that falls behind (a recorder on a
+        # busy machine, the burst after a stall: see _missed_samples).
+        self._pub = self.create_publisher(JointState, "/joint_states", depth)
+        self._period_ns = int(round(1e9 / rate))
+        self._last_stamp_ns = None  # stamp of the last published /joint_states
+        self._timer = self.create_timer(1.0 / rate, self._update)
+        if config["use_sim_time"]:  # nothing to publish before the first /clock
+            self._ready()
+
+    def apply(self, message) -> None:
+        """A change of plan from the simulator: (sequence number, plan or None, held state)."""
+        with self._lock:
+            self._seq, self._plan, self._held = message
+
+    def _report(self, text: str) -> None:
+        try:
+            os.write(self._report_fd, text.encode() + b"\n")
+        except BlockingIOError:  # the simulator has not read for many seconds: skip one report
+            pass
+        except OSError:  # the simulator is gone; the end of stdin ends this process
+            pass
+
+    def _ready(self) -> None:
+        self._reported_ready = True
+        self._report("ready")
+
+    def _update(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        with self._lock:
+            seq, plan, held = self._seq, self._plan, self._held
+        # Samples of ticks a stall made this timer miss go out first, in stamp order.
+        for sample in self._missed_samples(plan, now):
+            self._pub.publish(sample)
+        self._pub.publish(conv.joint_state_msg(self._joints, state_at(plan, held, now), now))
+        self._last_stamp_ns = now
+        if not self._reported_ready:
+            self._ready()
+        self._report(f"{now} {seq}")
+
+    def _missed_samples(self, plan, now: int) -> list:
+        """JointStates for the update ticks a busy machine made this timer miss.
+
+        The arm moved along the spline during the gap all the same, so the samples of the missed
+        ticks are published late but with their own stamps: a recording still has one sample per
+        period while the arm moves (capped at one second of samples).
+        """
+        if plan is None or self._last_stamp_ns is None:
+            return []
+        samples = []
+        t = self._last_stamp_ns + self._period_ns
+        while t < now - self._period_ns // 2 and len(samples) < MAX_CATCH_UP_SAMPLES:
+            if t >= plan.takeup_ns:
+                samples.append(conv.joint_state_msg(self._joints, plan.sample_at(t), t))
+            t += self._period_ns
+        return samples
+
+
+def _receive(stream, node: JointStateBroadcaster, stop: threading.Event) -> None:
+    """Receiver thread: apply the simulator's messages until its end of the pipe closes."""
+    try:
+        while not stop.is_set():
+            node.apply(read_frame(stream))
+    except EOFError:
+        pass
+    except Exception as exc:  # a broken frame: without the plan there is nothing to publish
+        node.get_logger().error(f"stopping: unreadable message from robot_3r_sim: {exc}")
+    stop.set()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    return argparse.ArgumentParser(
+        prog="python -m robot_3r_sim.joint_state_clock",
+        description="The /joint_states publisher of robot_3r_sim, started by it as a child "
+                    "process (node joint_state_broadcaster); it reads its configuration and plans "
+                    "from stdin and is of no use on its own.")
+
+
+def main(args=None) -> int:
+    build_parser().parse_args(sys.argv[1:] if args is None else args)
+    stream = os.fdopen(0, "rb", buffering=0, closefd=False)
+    report_fd = os.dup(1)  # reports go to the simulator; anything printed goes to stderr
+    os.dup2(2, 1)
+    os.set_blocking(report_fd, False)
+    try:
+        config = read_frame(stream)
+    except EOFError:  # the simulator went away while this process started
+        return 0
+    stop = init_ros(config["node"], config["ros_args"])
+    node = executor = None
+    try:
+        node = JointStateBroadcaster(config, report_fd)
+        threading.Thread(target=_receive, args=(stream, node, stop), daemon=True,
+                         name="robot_3r_sim plan receiver").start()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        spin_until(executor, stop)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+# ------------------------------------------------------------------------------ the parent's side
+def _child_ros_args(node: Node) -> list[str]:
+    """The ROS arguments of the simulator that matter to the child: its /joint_states and /clock
+    names (remappings resolved by the simulator's node) and its log level. Namespace and
+    use_sim_time go in the configuration; the domain and the DDS set-up come with the environment."""
+    args = ["--ros-args"]
+    for topic in ("/joint_states", "/clock"):
+        resolved = node.resolve_topic_name(topic)
+        if resolved != topic:
+            args += ["-r", f"{topic}:={resolved}"]
+    level = LoggingSeverity(node.get_logger().get_effective_level())
+    if level != LoggingSeverity.UNSET:
+        args += ["--log-level", level.name.lower()]
+    return args
+
+
+class BroadcasterProcess:
+    """The simulator's handle on its joint_state_broadcaster child (see the module docstring).
+
+    ``send`` only queues (never blocks the update); a sender thread writes the newest message,
+    a watcher thread reads the child's reports (``published``) and notices its end.
+    """
+
+    def __init__(self):
+        # Started first of all, so that its start-up (Python, rclpy) overlaps the simulator's.
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", __name__], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        try:
+            fcntl.fcntl(self.proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, PIPE_SIZE)
+        except (OSError, AttributeError):  # a smaller pipe only means more write calls
+            pass
+        self.published = (-1, -1)  # (stamp ns, sequence number) of the child's last publish
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._expected_end = threading.Event()
+        self._threads: list[threading.Thread] = []
+
+    def start(self, node: Node, *, publish_rate: float, joint_states_depth: int, joints,
+              state: ex.Sample, on_ready, on_lost) -> None:
+        """Configure the child as ``node``'s broadcaster; ``on_ready()`` once it publishes,
+        ``on_lost(status)`` if it ends while the simulator still runs."""
+        name = node.get_name()
+        config = dict(node=NODE_NAME if name == "robot_3r_sim" else f"{name}_{NODE_NAME}",
+                      namespace=node.get_namespace(), ros_args=_child_ros_args(node),
+                      use_sim_time=bool(node.get_parameter("use_sim_time").value),
+                      publish_rate=float(publish_rate), joint_states_depth=int(joint_states_depth),
+                      joints=list(joints), state=state)
+        try:
+            write_frame(self.proc.stdin.fileno(), config)  # small: fits into the empty pipe
+        except OSError:
+            pass  # the child is gone already: the watcher reports it
+        for target, label in ((self._send_loop, "sender"), (self._watch, "watcher")):
+            thread = threading.Thread(target=target, args=(on_ready, on_lost) if label == "watcher"
+                                      else (), daemon=True, name=f"robot_3r_sim broadcaster {label}")
+            thread.start()
+            self._threads.append(thread)
+
+    def send(self, seq: int, plan: ex.SplineTrajectory | None, held: ex.Sample) -> None:
+        """Queue a change of plan for the child (O(1); the update path calls it)."""
+        self._queue.put((seq, plan, held))
+
+    def _send_loop(self) -> None:
+        fd = self.proc.stdin.fileno()
+        while True:
+            message = self._queue.get()
+            try:  # only the newest counts: each message replaces the child's whole plan
+                while True:
+                    newer = self._queue.get_nowait()
+                    message = newer if message is not _CLOSE else message
+            except queue.Empty:
+                pass
+            if message is _CLOSE:
+                return
+            try:
+                write_frame(fd, message)
+            except OSError:  # the child is gone: the watcher reports it
+                return
+
+    def _watch(self, on_ready, on_lost) -> None:
+        for line in self.proc.stdout:
+            if line == b"ready\n":
+                on_ready()
+                continue
+            try:
+                stamp, seq = line.split()
+                self.published = (int(stamp), int(seq))
+            except ValueError:
+                pass
+        status = self.proc.wait()
+        # A Ctrl+C in a terminal reaches both processes; the simulator's own stop comes soon.
+        if not self._expected_end.wait(2.0):
+            on_lost(status)
+
+    def expect_end(self) -> None:
+        """The simulator is stopping: the child's end is no loss."""
+        self._expected_end.set()
+
+    def close(self, timeout: float = 3.0) -> None:
+        """Stop the child (SIGTERM: its quiet exit at any moment) and wait for it."""
+        self._expected_end.set()
+        self._queue.put(_CLOSE)
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        try:
+            self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        for thread in self._threads:
+            thread.join(1.0)
+        for stream in (self.proc.stdin, self.proc.stdout):
+            try:
+                stream.close()
+            except OSError:
+                pass
