@@ -15,6 +15,12 @@ table); nodes = tree / roadmap vertices at the end; path = length in the robot's
 the arm); success = 1 if a path was found within the limits.  Every path found is re-checked at a
 resolution ten times finer than the planner's (column path_valid of the CSV).
 
+Every trial is a run of the benchmark harness (``robot_3r_planners.bench.runner.run_task``, what
+``robot_3r_bench`` runs): each problem becomes a benchmark problem (kind ``cs460``; the two arm
+problems are the shipped ``cs460_env2_arm`` / ``cs460_env4_arm``) whose settings are those the
+scripts prm.py, rrt.py and rrt_star.py give their planners, and the table rows are read from the
+runner's records (its re-check is the path_valid column).
+
 The five problems (``cs460.COMPARISON_PROBLEMS``)::
 
     Env1 -robot freeBody -start 0 0 0 -goal 10 10 0 -goal_rad 0.1 -map Env1.txt
@@ -32,6 +38,7 @@ Examples::
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import sys
 import time
@@ -43,6 +50,7 @@ import numpy as np
 import prm
 import rrt
 import rrt_star
+from robot_3r_planners.bench import runner
 
 PLANNERS = ("prm", "rrt", "rrt_star")
 LABELS = {"prm": "PRM", "rrt": "RRT", "rrt_star": "RRT*"}
@@ -53,27 +61,43 @@ FIELDS = ("env", "robot", "planner", "trial", "seed", "time_s", "iterations", "n
           "success", "path_valid", "time_first_solution_s")
 
 
-def run_trial(planner_name: str, problem: cs460.Problem, seed: int, args) -> dict:
-    """One planner run on one problem; returns a CSV row."""
+#: the benchmark runner's planner for each script
+BENCH_PLANNERS = {"prm": "ours.PRM", "rrt": "ours.RRT", "rrt_star": "ours.RRTstar"}
+
+
+def bench_setup(number: int, problem: cs460.Problem, args) -> runner.BenchSetup:
+    """Comparison problem ``number`` as a benchmark problem, with the scripts' planner settings."""
     setup = cs460.build_problem(problem)
-    if planner_name == "prm":
-        planner = prm.make_planner(setup, seed, k=args.prm_k, batch=args.prm_batch)
-        termination = cs460.termination_for(math.ceil(args.prm_samples / args.prm_batch), args.time_limit)
-    elif planner_name == "rrt":
-        planner = rrt.make_planner(setup, seed)
-        termination = cs460.termination_for(args.rrt_max_iter, args.time_limit)
-    else:
-        planner = rrt_star.make_planner(setup, seed)
-        termination = cs460.termination_for(args.rrt_star_iter, args.time_limit)
-    result = planner.solve(termination)
-    valid = result.solved and cs460.path_is_valid(setup.checker, result.path, setup.resolution / 10)
-    iterations = planner.samples_drawn if planner_name == "prm" else result.iterations
+    settings = {"prm": prm.make_planner(setup, 0, k=args.prm_k, batch=args.prm_batch).settings,
+                "rrt": rrt.make_planner(setup, 0).settings, "rrt_star": rrt_star.make_planner(setup, 0).settings}
+    spec = runner.ProblemSpec(
+        name=f"cs460_env{number}_{setup.robot.name.lower()}", path=f"compare_planners.py Env{number}",
+        kind="cs460", description=cs460.COMPARISON_PROBLEMS[number - 1], start=list(problem.start),
+        goal=list(problem.goal), resolution=setup.resolution, robot=problem.robot, map=problem.map,
+        goal_rad=problem.goal_rad, settings={group: dataclasses.asdict(s) for group, s in settings.items()})
+    return runner.build_setup(spec)
+
+
+def run_trial(planner_name: str, setup: runner.BenchSetup, seed: int, args) -> dict:
+    """One planner run on one problem (a benchmark task); returns a CSV row."""
+    limits = {"prm": math.ceil(args.prm_samples / args.prm_batch), "rrt": args.rrt_max_iter,
+              "rrt_star": args.rrt_star_iter}
+    task = runner.Task(setup.spec.name, BENCH_PLANNERS[planner_name], args.time_limit, seed,
+                       experiment="compare_planners", max_iterations=limits[planner_name])
+    record = runner.run_task(task, setup)
+    if record["status"] == "Crash":
+        print(f"WARNING: {LABELS[planner_name]} on {setup.spec.name} seed {seed} crashed: {record['message']}",
+              file=sys.stderr)
+    solved = record["solved"]
+    iterations = record["iterations"] or 0
+    if planner_name == "prm":  # the report counts PRM's samples: batches x samples per batch
+        iterations *= record["settings"]["batch_size"]
     return {
-        "env": setup.map_name, "robot": setup.robot.name, "planner": planner_name, "seed": seed,
-        "time_s": result.time, "iterations": iterations, "nodes": result.graph_states,
-        "path_length": result.cost if result.solved else math.nan, "waypoints": len(result.path) if result.solved else 0,
-        "success": int(result.solved), "path_valid": int(valid),
-        "time_first_solution_s": result.time_first_solution,
+        "env": Path(setup.spec.map).stem, "robot": setup.spec.robot, "planner": planner_name, "seed": seed,
+        "time_s": record["time"], "iterations": iterations, "nodes": record["graph_states"],
+        "path_length": record["best_cost"] if solved else math.nan,
+        "waypoints": len(record["path"]) if solved else 0, "success": int(solved), "path_valid": int(record["valid"]),
+        "time_first_solution_s": math.nan if record["time_first_solution"] is None else record["time_first_solution"],
     }
 
 
@@ -178,10 +202,11 @@ def main(argv=None) -> int:
     rows = []
     for number, problem in problems:
         description = cs460.COMPARISON_PROBLEMS[number - 1]
+        setup = bench_setup(number, problem, args)
         for planner_name in args.planners:
             table = []
             for trial, seed in enumerate(seeds):
-                row = run_trial(planner_name, problem, seed, args)
+                row = run_trial(planner_name, setup, seed, args)
                 row["trial"] = trial
                 table.append(row)
                 bar.step(f"{LABELS[planner_name]} Env{number} seed {seed}")

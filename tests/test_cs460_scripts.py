@@ -216,6 +216,33 @@ def test_compare_planners_cli(tmp_path):
     assert (tmp_path / "compare_planners.png").stat().st_size > 5000
 
 
+def test_compare_planners_problems_are_the_bench_problems():
+    # every trial is a benchmark run: the arm problems are the shipped bench problem files, and the
+    # planners get the settings the scripts prm.py / rrt.py / rrt_star.py give them
+    import argparse
+
+    import compare_planners
+    import rrt_star
+    from robot_3r_planners.bench import runner
+
+    args = argparse.Namespace(prm_k=7, prm_batch=300)
+    for number in (2, 4):
+        setup = compare_planners.bench_setup(number, cs460.parse_problem(cs460.COMPARISON_PROBLEMS[number - 1]), args)
+        shipped = runner.load_problem(setup.spec.name)
+        assert setup.spec.name == f"cs460_env{number}_arm"
+        for key in ("kind", "robot", "map", "start", "goal", "goal_rad", "resolution"):
+            assert getattr(setup.spec, key) == getattr(shipped, key), key
+    env1 = compare_planners.bench_setup(1, cs460.parse_problem(cs460.COMPARISON_PROBLEMS[0]), args)
+    assert env1.spec.robot == "freeBody" and env1.spec.kind == "cs460"
+    assert env1.spec.settings["prm"]["k"] == 7 and env1.spec.settings["prm"]["batch_size"] == 300
+    assert env1.spec.settings["prm"]["connection"] == "k_nearest" and env1.spec.settings["prm"]["stop_at_first_solution"]
+    star = rrt_star.make_planner(cs460.build_problem(cs460.parse_problem(cs460.COMPARISON_PROBLEMS[0])), 0)
+    assert env1.spec.settings["rrt_star"]["expand_dist"] == star.settings.expand_dist == 2.0
+    row = compare_planners.run_trial("prm", env1, 5, argparse.Namespace(
+        prm_samples=3000, prm_batch=300, time_limit=30.0, rrt_max_iter=1, rrt_star_iter=1))
+    assert row["success"] == row["path_valid"] == 1 and row["iterations"] % 300 == 0 and row["env"] == "Env1"
+
+
 def test_compare_planners_progress_bar(tmp_path):
     result = script("compare_planners.py", "--trials", "2", "--envs", "1", "--planners", "rrt", "--progress", "always",
                     "--no_plot", cwd=tmp_path)

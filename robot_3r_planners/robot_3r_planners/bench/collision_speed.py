@@ -70,9 +70,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _rate(run, count: int, seconds: float) -> float:
-    """Configurations/s of ``run()`` (which checks ``count`` configurations), timed for ~seconds."""
-    run()  # warm-up (first-call allocations, caches)
+def configurations_per_second(run, count: int, seconds: float, warm_up: bool = True) -> float:
+    """Configurations/s of ``run()`` (which checks ``count`` configurations): a warm-up call, then
+    calls until ``seconds`` have passed (at least one). The one timing loop of the checker figures:
+    this script's and robot_3r_bench's (``runner.checking_speed``)."""
+    if warm_up:
+        run()  # first-call allocations, caches
     done, start = 0, time.perf_counter()
     while True:
         run()
@@ -90,7 +93,7 @@ def bench_scene(scene, args, rng, out=sys.stdout) -> dict:
     checker = ArmCollisionChecker(scene, clearance=args.clearance, self_collision=self_collision)
     robot = checker.robot
     qs = rng.uniform(robot.lower, robot.upper, size=(args.n, 3))
-    batched = _rate(lambda: checker.valid(qs), args.n, args.seconds)
+    batched = configurations_per_second(lambda: checker.valid(qs), args.n, args.seconds)
     answers = checker.valid(qs)
 
     loop_n = min(args.n, 2000)
@@ -98,7 +101,7 @@ def bench_scene(scene, args, rng, out=sys.stdout) -> dict:
     disagree = 0
     for mode, clearance in (("distance", args.clearance), ("collide", 0.0)):
         loop = FclLoopChecker(scene, clearance=clearance, self_collision=self_collision, mode=mode)
-        loops[mode] = _rate(lambda: loop.valid(qs[:loop_n]), loop_n, args.seconds)
+        loops[mode] = configurations_per_second(lambda loop=loop: loop.valid(qs[:loop_n]), loop_n, args.seconds)
         if mode == "distance":
             disagree = int(np.count_nonzero(loop.valid(qs[:loop_n]) != answers[:loop_n]))
 
@@ -117,7 +120,7 @@ def bench_scene(scene, args, rng, out=sys.stdout) -> dict:
     small = {}
     for k in args.batch_sizes:
         part = qs[:k]
-        small[k] = _rate(lambda: checker.valid(part), len(part), min(args.seconds, 1.0))
+        small[k] = configurations_per_second(lambda part=part: checker.valid(part), len(part), min(args.seconds, 1.0))
     if small:
         row = ", ".join(f"{k}: {rate:,.0f}/s" for k, rate in small.items())
         print(f"  batched, small calls (batch size: configurations/s): {row}", file=out)
@@ -153,8 +156,8 @@ def bench_edges(checker, args, rng, out=sys.stdout, resolution: float = 0.1) -> 
             checker.is_motion_valid(a, b, resolution)
 
     seconds = min(args.seconds, 1.0)
-    rate_plain = _rate(run_plain, len(q), seconds)
-    rate_refined = _rate(run_refined, len(q), seconds)
+    rate_plain = configurations_per_second(run_plain, len(q), seconds)
+    rate_refined = configurations_per_second(run_refined, len(q), seconds)
     accepted_plain = np.array([plain(a, b) for a, b in zip(q, ends)])
     accepted_refined = checker.motions_valid(q, ends, resolution)
     fine = np.array([plain(a, b, resolution / 10.0) for a, b in zip(q, ends)])

@@ -1,10 +1,10 @@
 """Benchmark of the planning core on the lab's arm problems (prints medians and ratios to targets).
 
 A thin caller of the benchmark harness (``robot_3r_bench``, bench/runner.py): the problems are its
-shipped problem files, every run is a ``runner.Task`` run by ``runner.run_tasks`` (one fresh
-process per run, as OMPL's seeding needs) and every figure below is read from the runner's
-records, so a path counts as found only when it passes the runner's re-check at a 10× finer
-resolution. This script adds the lab's targets and the variants of P1 it prints.
+shipped problem files, every run is a ``runner.Task`` run by ``runner.run_task`` (OMPL's in a
+fresh process each, through ``runner.run_tasks``, as OMPL's seeding needs), and every figure below
+is read from the runner's records: a path counts as found only when it passes the runner's
+re-check at a 10× finer resolution. This script adds the lab's targets and P1's variants.
 
 Problems
 --------
@@ -148,14 +148,22 @@ class Runs:
 
     def run(self, setup: "runner.BenchSetup", planner: str, budget: float, experiment: str,
             max_iterations=None) -> List[dict]:
-        """The records of ``planner`` on ``setup`` for every seed, in seed order. One worker
-        process at a time: the planners run alone on a core, as the targets assume."""
-        runner.register_setups({setup.spec.name: setup})  # the forked workers inherit it
+        """The records of ``planner`` on ``setup`` for every seed, in seed order, one run at a time
+        (the planners run alone on a core, as the targets assume).
+
+        OMPL's runs go through ``runner.run_tasks`` (a fresh process per run: OMPL's seed takes
+        effect once per process). Ours run in this process with ``runner.run_task``: a freshly
+        forked process adds 1-40 ms of cold memory to a run, which P1's millisecond first paths
+        would measure instead of the planner."""
         tasks = [runner.Task(setup.spec.name, planner, budget, seed, experiment=experiment,
                              max_iterations=max_iterations) for seed in self.seeds]
-        records: List[dict] = []
-        runner.run_tasks(tasks, 1, records.append, progress=False)
-        records.sort(key=lambda r: r["seed"])
+        if planner.startswith("ompl."):
+            records: List[dict] = []
+            runner.register_setups({setup.spec.name: setup})  # the forked workers inherit it
+            runner.run_tasks(tasks, 1, records.append, progress=False)
+            records.sort(key=lambda r: r["seed"])
+        else:
+            records = [runner.run_task(task, setup) for task in tasks]
         if self.jsonl is not None:
             for record in records:
                 self.jsonl.write(json.dumps(record, allow_nan=False) + "\n")

@@ -365,7 +365,7 @@ def applicable(planner: str, setup: BenchSetup) -> Optional[str]:
 
 
 def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float, max_iterations: Optional[int] = None) -> dict:
-    from ..core import PRMStar, RRT, InformedRRTStar, RRTConnect, RRTStar, any_of, iteration_limit, time_limit
+    from ..core import PRM, PRMStar, RRT, InformedRRTStar, RRTConnect, RRTStar, any_of, iteration_limit, time_limit
 
     settings = setup.spec.settings
     if planner == "ours.RRT":
@@ -378,6 +378,9 @@ def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float, max_ite
         options = dict(settings.get("rrt_star", {}))
         cls = RRTStar if planner == "ours.RRTstar" else InformedRRTStar
         instance = cls(setup.problem, setup.primitives, rng=seed, **options)
+    elif planner == "ours.PRM":  # fixed-k PRM of concepts/compare_planners.py (not in OURS)
+        options = dict(settings.get("prm", {}))
+        instance = PRM(setup.problem, setup.primitives, rng=seed, **options)
     else:
         options = dict(stop_at_first_solution=False, **settings.get("prm", {}))
         instance = PRMStar(setup.problem, setup.primitives, rng=seed, **options)
@@ -569,8 +572,12 @@ def checking_speed(setup: BenchSetup, edges: int = 400, edge_length: float = 0.5
 
     The per-state path is what a per-state validity checker (OMPL's StateValidityChecker +
     DiscreteMotionValidator) does: one ``valid`` call per configuration; the batched path is what our
-    planners and the ``edge`` OMPL variant do: one call per edge. Same edges, same configurations.
+    planners and the ``edge`` OMPL variant do: one call per edge. Same edges, same configurations,
+    timed by scripts/bench_collision's loop, one pass each without a warm-up (as the summary's figures
+    always were; it keeps the bench short).
     """
+    from .collision_speed import configurations_per_second
+
     rng = np.random.default_rng(seed)
     primitives = setup.primitives
     starts, ends = [], []
@@ -585,14 +592,16 @@ def checking_speed(setup: BenchSetup, edges: int = 400, edge_length: float = 0.5
     edge_states = [primitives.edge_states(a, b) for a, b in zip(starts, ends)]
     total = sum(len(e) for e in edge_states)
     valid = setup.checker.valid
-    began = time.perf_counter()
-    for states in edge_states:
-        valid(states)
-    batched = time.perf_counter() - began
-    began = time.perf_counter()
-    for states in edge_states:
-        for q in states:
-            valid(q[None, :])
-    per_state = time.perf_counter() - began
+
+    def edge_by_edge():
+        for states in edge_states:
+            valid(states)
+
+    def state_by_state():
+        for states in edge_states:
+            for q in states:
+                valid(q[None, :])
+
     return dict(edges=edges, edge_length=edge_length, states_per_edge=total / edges,
-                batched=total / batched, per_state=total / per_state)
+                batched=configurations_per_second(edge_by_edge, total, 0.0, warm_up=False),
+                per_state=configurations_per_second(state_by_state, total, 0.0, warm_up=False))
