@@ -50,28 +50,29 @@ if __name__ == "__main__":  # how the simulator starts it: python -m robot_3r_si
 
     sys.exit(_guarded.robot_3r_sim.joint_state_clock())
 
-import argparse  # noqa: E402  (after the guard above, on purpose)
-import fcntl  # noqa: E402
-import os  # noqa: E402
-import pickle  # noqa: E402
-import queue  # noqa: E402
-import signal  # noqa: E402
-import struct  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import threading  # noqa: E402
+import argparse
+import fcntl
+import os
+import pickle
+import queue
+import signal
+import struct
+import subprocess
+import sys
+import threading
 
-import rclpy  # noqa: E402
-from rcl_interfaces.msg import ParameterDescriptor  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
-from rclpy.logging import LoggingSeverity  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
 
-from . import conversions as conv  # noqa: E402
-from . import execution as ex  # noqa: E402
-from ._cli import init_ros, spin_until  # noqa: E402
+from robot_3r_description.processes import stop_process
+
+from . import conversions as conv
+from . import execution as ex
+from ._cli import init_ros, spin_until
 
 NODE_NAME = "joint_state_broadcaster"
 
@@ -145,6 +146,7 @@ class JointStateBroadcaster(Node):
         self._lock = threading.Lock()  # the plan: swapped by the receiver, read by the update
         self._seq, self._plan, self._held = 0, None, config["state"]
         self._reported_ready = False
+        self.get_logger().set_level(config["log_level"])
         # Reliable QoS keeps `depth` samples for a subscriber that falls behind (a recorder on a
         # busy machine, the burst after a stall: see _missed_samples).
         self._pub = self.create_publisher(JointState, "/joint_states", depth)
@@ -158,6 +160,11 @@ class JointStateBroadcaster(Node):
         """A change of plan from the simulator: (sequence number, plan or None, held state)."""
         with self._lock:
             self._seq, self._plan, self._held = message
+        plan = message[1]
+        if plan is not None:  # how long the samples came from the previous plan (docstring)
+            late = self.get_clock().now().nanoseconds - plan.takeup_ns
+            self.get_logger().debug(f"plan {message[0]} applied {late * 1e-6:.1f} ms after its "
+                                    f"take-up ({len(plan.trajectory.times)} points)")
 
     def _report(self, text: str) -> None:
         try:
@@ -255,17 +262,45 @@ def main(args=None) -> int:
 # ------------------------------------------------------------------------------ the parent's side
 def _child_ros_args(node: Node) -> list[str]:
     """The ROS arguments of the simulator that matter to the child: its /joint_states and /clock
-    names (remappings resolved by the simulator's node) and its log level. Namespace and
-    use_sim_time go in the configuration; the domain and the DDS set-up come with the environment."""
+    names (remappings resolved by the simulator's node). Namespace, use_sim_time and the log
+    level go in the configuration; the domain and the DDS set-up come with the environment."""
     args = ["--ros-args"]
     for topic in ("/joint_states", "/clock"):
         resolved = node.resolve_topic_name(topic)
         if resolved != topic:
             args += ["-r", f"{topic}:={resolved}"]
-    level = LoggingSeverity(node.get_logger().get_effective_level())
-    if level != LoggingSeverity.UNSET:
-        args += ["--log-level", level.name.lower()]
     return args
+
+
+def _child_environment() -> dict:
+    """The simulator's environment, with the folders of our packages first on PYTHONPATH: the
+    child imports them as the simulator did, however that one was started."""
+    import robot_3r_description
+    import robot_3r_trajectory
+
+    roots = [os.path.dirname(os.path.dirname(os.path.abspath(module.__file__)))
+             for module in (sys.modules[__package__], robot_3r_description, robot_3r_trajectory)]
+    # An installed package's folder is on the child's path anyway (and must not go before the
+    # standard library, as PYTHONPATH entries do).
+    roots = [r for r in roots if os.path.basename(r) not in ("site-packages", "dist-packages")]
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(
+        roots + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]))
+    return env
+
+
+def child_config(node: Node, *, publish_rate: float, joint_states_depth: int, joints,
+                 state: ex.Sample) -> dict:
+    """The child's configuration, its first message, as the broadcaster of ``node``: named
+    ``joint_state_broadcaster`` (``<name>_joint_state_broadcaster`` when ``node`` was renamed, so
+    that two simulators on one domain do not share a name), in ``node``'s namespace and clock."""
+    name = node.get_name()
+    return dict(node=NODE_NAME if name == "robot_3r_sim" else f"{name}_{NODE_NAME}",
+                namespace=node.get_namespace(), ros_args=_child_ros_args(node),
+                use_sim_time=bool(node.get_parameter("use_sim_time").value),
+                log_level=int(node.get_logger().get_effective_level()),
+                publish_rate=float(publish_rate), joint_states_depth=int(joint_states_depth),
+                joints=list(joints), state=state)
 
 
 class BroadcasterProcess:
@@ -278,7 +313,8 @@ class BroadcasterProcess:
     def __init__(self):
         # Started first of all, so that its start-up (Python, rclpy) overlaps the simulator's.
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", __name__], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+            [sys.executable, "-m", __name__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            env=_child_environment())
         try:
             fcntl.fcntl(self.proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, PIPE_SIZE)
         except (OSError, AttributeError):  # a smaller pipe only means more write calls
@@ -288,16 +324,9 @@ class BroadcasterProcess:
         self._expected_end = threading.Event()
         self._threads: list[threading.Thread] = []
 
-    def start(self, node: Node, *, publish_rate: float, joint_states_depth: int, joints,
-              state: ex.Sample, on_ready, on_lost) -> None:
-        """Configure the child as ``node``'s broadcaster; ``on_ready()`` once it publishes,
+    def start(self, config: dict, on_ready, on_lost) -> None:
+        """Configure the child (:func:`child_config`); ``on_ready()`` once it publishes,
         ``on_lost(status)`` if it ends while the simulator still runs."""
-        name = node.get_name()
-        config = dict(node=NODE_NAME if name == "robot_3r_sim" else f"{name}_{NODE_NAME}",
-                      namespace=node.get_namespace(), ros_args=_child_ros_args(node),
-                      use_sim_time=bool(node.get_parameter("use_sim_time").value),
-                      publish_rate=float(publish_rate), joint_states_depth=int(joint_states_depth),
-                      joints=list(joints), state=state)
         try:
             write_frame(self.proc.stdin.fileno(), config)  # small: fits into the empty pipe
         except OSError:
@@ -348,17 +377,12 @@ class BroadcasterProcess:
         """The simulator is stopping: the child's end is no loss."""
         self._expected_end.set()
 
-    def close(self, timeout: float = 3.0) -> None:
-        """Stop the child (SIGTERM: its quiet exit at any moment) and wait for it."""
+    def close(self) -> None:
+        """Stop the child and wait for it: SIGTERM (its quiet exit at any moment), SIGKILL after
+        3 s (the simulator's own stop must stay bounded)."""
         self._expected_end.set()
         self._queue.put(_CLOSE)
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-        try:
-            self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
+        stop_process(self.proc, ((signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0)))
         for thread in self._threads:
             thread.join(1.0)
         for stream in (self.proc.stdin, self.proc.stdout):

@@ -200,8 +200,8 @@ class KinematicArmSim(Node):
         monitor_rate = self.get_parameter("action_monitor_rate").value
         action_name = self.get_parameter("action_name").value
         self._broadcaster.start(
-            self, publish_rate=rate, joints=self._joints, state=self._state,
-            joint_states_depth=self.get_parameter("joint_states_depth").value,
+            jsc.child_config(self, publish_rate=rate, joints=self._joints, state=self._state,
+                             joint_states_depth=self.get_parameter("joint_states_depth").value),
             on_ready=lambda: self._ready("broadcaster"), on_lost=self._on_broadcaster_lost)
         # Its own mutually exclusive group: an update never overlaps the previous one; the action
         # callbacks (reentrant) run alongside.

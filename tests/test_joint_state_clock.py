@@ -1,0 +1,267 @@
+"""The simulator's joint_state_broadcaster child process (robot_3r_sim.joint_state_clock, issue 13).
+
+What it must do: publish exactly the plan the simulator sends it (the same deterministic function
+of clock time), under the simulator's name, namespace, remappings and parameters; end with the
+simulator however that one ends; and stop quietly, status 0, on SIGINT/SIGTERM at any moment of
+its own start-up. Real processes, real DDS, real pipes.
+"""
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from rcl_interfaces.srv import GetParameters  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from robot_3r_description.model import load_robot  # noqa: E402
+from robot_3r_sim import conversions as conv  # noqa: E402
+from robot_3r_sim import execution as ex  # noqa: E402
+from robot_3r_sim import joint_state_clock as jsc  # noqa: E402
+from rosutil import NodeProcess  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+JOINTS = ["joint1", "joint2", "joint3"]
+SEED = 13  # the signal moments below
+BAD_OUTPUT = ("Traceback", "Fatal Python error", "Exception ignored", "KeyboardInterrupt")
+
+
+@pytest.fixture(scope="module")
+def ros():
+    rclpy.init()
+    node = Node("joint_state_clock_test")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def plan_of(points: int, now_ns: int) -> ex.SplineTrajectory:
+    """A validated cubic trajectory of ``points`` points (10 ms apart) as executed from ``now_ns``."""
+    robot = load_robot()
+    t = 0.01 * np.arange(1, points + 1)
+    positions = 0.2 * np.sin(t)[:, None] * [1.0, -0.5, 0.25]
+    velocities = 0.2 * np.cos(t)[:, None] * [1.0, -0.5, 0.25]
+    velocities[-1] = 0.0
+    raw = conv.trajectory_from_msg(conv.trajectory_to_msg(JOINTS, t, positions, velocities))
+    trajectory = ex.validate_trajectory(raw, JOINTS, ex.Limits.from_robot(robot), now_ns)
+    return ex.SplineTrajectory(trajectory, now_ns, now_ns, ex.hold([0.0, 0.0, 0.0]))
+
+
+def test_a_plan_crosses_the_pipe_unchanged_and_its_arrays_out_of_band():
+    """write_frame/read_frame: the child samples bit for bit what the simulator samples, and a
+    100 000-point plan's arrays travel as raw buffers (the pickle itself stays small)."""
+    plan = plan_of(100_000, 5 * conv.NS)
+    message = (7, plan, ex.hold([0.1, 0.2, 0.3]))
+    read_end, write_end = os.pipe()
+    received = []
+    with os.fdopen(read_end, "rb", buffering=0) as stream:
+        reader = threading.Thread(target=lambda: received.append(jsc.read_frame(stream)))
+        reader.start()
+        jsc.write_frame(write_end, message)
+        reader.join(30)
+        os.close(write_end)
+        with pytest.raises(EOFError):
+            jsc.read_frame(stream)
+    seq, copy, held = received[0]
+    assert seq == 7 and held.positions.tolist() == [0.1, 0.2, 0.3]
+    for t_ns in np.linspace(4 * conv.NS, 5 * conv.NS + 1001 * conv.NS, 97).astype(np.int64):
+        a, b = plan.sample_at(int(t_ns)), copy.sample_at(int(t_ns))
+        assert a.positions.tolist() == b.positions.tolist()
+        assert a.velocities.tolist() == b.velocities.tolist()
+    buffers = []
+    pickled = __import__("pickle").dumps(message, protocol=5, buffer_callback=buffers.append)
+    assert len(pickled) < 10_000 and sum(b.raw().nbytes for b in buffers) > 10_000_000
+
+
+def _spawn_child() -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "robot_3r_sim.joint_state_clock"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+
+
+def _finish(proc: subprocess.Popen, timeout: float = 20.0) -> tuple[int, str]:
+    """(status, stderr) once the child has exited (it prints nothing when all is well)."""
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        pytest.fail(f"the child did not exit within {timeout} s")
+    return proc.returncode, proc.stderr.read().decode(errors="replace")
+
+
+def test_child_publishes_exactly_the_plan_it_is_sent(ros):
+    """A child configured as a test node's broadcaster: ready, then every /joint_states is the
+    held state or the plan's sample at its stamp (exact floats); Ctrl+C ends it quietly."""
+    states = []
+    got = threading.Condition()
+
+    def on_state(msg):
+        with got:
+            states.append(msg)
+            got.notify_all()
+
+    sub = ros.create_subscription(JointState, "/joint_states", on_state, 100)
+    proc = _spawn_child()
+    try:
+        config = jsc.child_config(ros, publish_rate=100.0, joint_states_depth=50, joints=JOINTS,
+                                  state=ex.hold([0.0, 0.0, 0.0]))
+        assert config["node"] == "joint_state_clock_test_joint_state_broadcaster"
+        jsc.write_frame(proc.stdin.fileno(), config)
+        assert proc.stdout.readline() == b"ready\n"
+        takeup = ros.get_clock().now().nanoseconds
+        plan = plan_of(300, takeup)
+        jsc.write_frame(proc.stdin.fileno(), (1, plan, ex.hold([0.0, 0.0, 0.0])))
+        stamp, seq = 0, 0
+        deadline = time.monotonic() + 30
+        while seq < 1 or stamp < takeup + conv.NS // 2:  # the child's reports: stamp, plan number
+            assert time.monotonic() < deadline, "the child never reported the plan published"
+            stamp, seq = map(int, proc.stdout.readline().split())
+        end = time.monotonic() + 30
+        while time.monotonic() < end:
+            rclpy.spin_once(ros, timeout_sec=0.05)
+            if any(conv.time_to_ns(m.header.stamp) >= stamp for m in states):
+                break
+        proc.send_signal(signal.SIGINT)
+        status, err = _finish(proc)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        ros.destroy_subscription(sub)
+    on_plan = 0
+    for msg in states:
+        t = conv.time_to_ns(msg.header.stamp)
+        if t >= takeup + 200_000_000:  # well after the plan arrived (it takes < 1 ms)
+            expected = plan.sample_at(t)
+            assert list(msg.position) == expected.positions.tolist()
+            assert list(msg.velocity) == expected.velocities.tolist()
+            on_plan += 1
+        elif t < takeup:
+            assert list(msg.position) == [0.0, 0.0, 0.0]
+    assert on_plan >= 10
+    assert list(states[0].name) == JOINTS
+    assert status == 0 and not any(word in err for word in BAD_OUTPUT), err
+
+
+def _guard_installed(pid: int) -> bool:
+    """SIGTERM caught: the start-up guard is in place (Python alone does not catch SIGTERM)."""
+    with open(f"/proc/{pid}/status") as f:
+        mask = next(line for line in f if line.startswith("SigCgt:")).split()[1]
+    return bool(int(mask, 16) & (1 << (signal.SIGTERM - 1)))
+
+
+def test_child_stops_quietly_whenever_a_signal_comes():
+    """SIGINT/SIGTERM at seeded moments of the child's start-up after its guard is in place
+    (imports, waiting for its configuration), and the end of stdin: status 0, no output."""
+    rng = random.Random(SEED)
+    cases = [(signal.SIGINT, 0.0), (signal.SIGINT, 0.05)] + [
+        (signal.SIGINT, round(rng.uniform(0.0, 1.5), 2)) for _ in range(3)] + [
+        (signal.SIGTERM, round(rng.uniform(0.0, 1.5), 2)) for _ in range(2)] + [(None, 0.0)]
+    procs = [(sig, delay, _spawn_child()) for sig, delay in cases]
+    for sig, delay, proc in procs:
+        deadline = time.monotonic() + 30
+        while not _guard_installed(proc.pid):
+            assert time.monotonic() < deadline and proc.poll() is None, "no start-up guard"
+            time.sleep(0.001)
+        guarded = time.monotonic()
+        time.sleep(max(0.0, guarded + delay - time.monotonic()))
+        if sig is None:
+            proc.stdin.close()  # the simulator went away before sending the configuration
+        else:
+            proc.send_signal(sig)
+    for sig, delay, proc in procs:
+        status, err = _finish(proc)
+        label = f"{signal.Signals(sig).name if sig else 'EOF'} at +{delay} s"
+        assert status == 0 and err.strip() == "", (label, status, err)
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/children") as f:
+            found += [int(c) for c in f.read().split()]
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _get_parameters(node: Node, service: str, names: list[str]) -> list:
+    client = node.create_client(GetParameters, service)
+    try:
+        assert client.wait_for_service(timeout_sec=30), service
+        future = client.call_async(GetParameters.Request(names=names))
+        rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+        return future.result().values
+    finally:
+        node.destroy_client(client)
+
+
+@pytest.mark.slow
+def test_broadcaster_takes_the_simulators_names_and_ends_with_it(ros):
+    """A renamed, namespaced, remapped simulator at 50 Hz: its broadcaster is
+    /jsc/jsc_sim_joint_state_broadcaster, the only publisher of the remapped topic, with the
+    simulator's publish_rate and joint_states_depth, publishing at 50 Hz; kill -9 of the simulator
+    ends it too (no orphan)."""
+    argv = ["robot_3r_sim", "--ros-args", "-r", "__node:=jsc_sim", "-r", "__ns:=/jsc",
+            "-p", "publish_rate:=50.0", "-p", "joint_states_depth:=30",
+            "-p", "action_name:=/jsc_test/follow_joint_trajectory",
+            "-r", "/joint_states:=/jsc_states"]
+    states = []
+    sub = ros.create_subscription(JointState, "/jsc_states", states.append, 100)
+    with NodeProcess(argv) as sim:
+        sim.wait_for("robot_3r_sim ready", timeout=60)
+        deadline = time.monotonic() + 30
+        while len(states) < 40:
+            assert time.monotonic() < deadline, "no /jsc_states"
+            rclpy.spin_once(ros, timeout_sec=0.05)
+        publishers = ros.get_publishers_info_by_topic("/jsc_states")
+        assert [(p.node_namespace, p.node_name) for p in publishers] == [
+            ("/jsc", "jsc_sim_joint_state_broadcaster")]
+        values = _get_parameters(ros, "/jsc/jsc_sim_joint_state_broadcaster/get_parameters",
+                                 ["publish_rate", "joint_states_depth"])
+        assert (values[0].double_value, values[1].integer_value) == (50.0, 30)
+        stamps = np.array([conv.time_to_ns(m.header.stamp) for m in states])
+        assert np.all(np.diff(stamps) > 0)
+        assert 15e6 < np.median(np.diff(stamps)) < 30e6  # 20 ms ticks (generous: a loaded box)
+        child = _children(sim.proc.pid)
+        assert len(child) == 1 and _alive(child[0])
+        os.kill(sim.proc.pid, signal.SIGKILL)
+        sim.proc.wait(10)
+        deadline = time.monotonic() + 10
+        while _alive(child[0]) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _alive(child[0]), "the broadcaster outlived a killed simulator"
+    ros.destroy_subscription(sub)
+
+
+@pytest.mark.slow
+def test_simulator_stops_when_its_broadcaster_is_killed():
+    """Without its broadcaster there are no /joint_states: the simulator says so in one line
+    and stops by itself, status 0."""
+    with NodeProcess(["robot_3r_sim", "--ros-args", "-r", "__node:=orphan_sim",
+                      "-p", "action_name:=/orphan_test/follow_joint_trajectory",
+                      "-r", "/joint_states:=/orphan_states"]) as sim:
+        sim.wait_for("robot_3r_sim ready", timeout=60)
+        (child,) = _children(sim.proc.pid)
+        os.kill(child, signal.SIGKILL)
+        sim.wait_for(r"the joint_state_broadcaster process ended \(status -9\), so /joint_states "
+                     r"stopped; stopping robot_3r_sim", timeout=30)
+        assert sim.wait_exit(30) == 0
+    assert "Traceback" not in sim.output
