@@ -25,6 +25,7 @@ def test_help_explains_the_flags_with_an_example():
     (["--budgets", "-1"], "a budget must be > 0 s"),
     (["--budgets", "fast"], "not a number of seconds"),
     (["--only", "mars"], "invalid choice"),
+    (["--seed", "-1"], "expected an integer >= 0"),
 ])
 def test_bad_values_are_usage_errors(args, message):
     done = _run(*args)

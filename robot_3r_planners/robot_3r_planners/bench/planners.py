@@ -57,6 +57,7 @@ from typing import Dict, List
 import numpy as np
 
 from robot_3r_description.cli_types import checked
+from robot_3r_description.cli_types import seed as seed_type
 
 from . import runner
 
@@ -164,6 +165,10 @@ class Runs:
             records.sort(key=lambda r: r["seed"])
         else:
             records = [runner.run_task(task, setup) for task in tasks]
+        for record in records:  # a crash is a record (unsolved in the tables): say so
+            if record["status"] == "Crash":
+                print(f"bench_planners: {planner} on {setup.spec.name}, seed {record['seed']} crashed: "
+                      f"{record['message']}", file=sys.stderr)
         if self.jsonl is not None:
             for record in records:
                 self.jsonl.write(json.dumps(record, allow_nan=False) + "\n")
@@ -275,7 +280,7 @@ def main(argv=None) -> int:
         prog="bench_planners", description=__doc__,
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=_positive_int, default=10, help="runs per planner and problem (default 10)")
-    parser.add_argument("--seed", type=int, default=0, help="first seed; runs use seed, seed+1, ... (default 0)")
+    parser.add_argument("--seed", type=seed_type, default=0, help="first seed; runs use seed, seed+1, ... (default 0)")
     parser.add_argument("--only", choices=("p1", "dense"), help="run one problem set only")
     parser.add_argument("--budgets", type=_budget, nargs="+", default=[0.25, 1.0, 5.0],
                         help="dense-scene time budgets in seconds (default 0.25 1 5)")
