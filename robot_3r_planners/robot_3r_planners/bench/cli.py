@@ -52,7 +52,7 @@ CS460 = ["cs460_env2_arm", "cs460_env4_arm"]
 #: variants find the same paths more slowly, docs/benchmarks.md); the quick mode a few of them.
 GENERATED_PLANNERS = ["ours", "ompl.RRTConnect/edge", "ompl.RRTstar/edge", "ompl.InformedRRTstar/edge",
                       "ompl.BITstar/edge", "ompl.PRMstar/edge"]
-QUICK_GENERATED_PLANNERS = ["ours", "ompl.RRTConnect/edge", "ompl.BITstar/edge"]
+QUICK_GENERATED_PLANNERS = ["ours.RRTConnect", "ours.InformedRRTstar", "ompl.RRTConnect/edge", "ompl.BITstar/edge"]
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -372,7 +372,8 @@ def _write_outputs(args, records, out, problems, speed_setup, skipped, info) -> 
                 "Per problem, medians over the seeds (unsolved = ∞): the planner's best cost ÷ that of the "
                 "OMPL planner with the lowest median on the problem, and its time to the first path ÷ "
                 "ompl.RRTConnect/edge's; then the median over the family's problems (those where the reference "
-                "solved). solved = valid runs ÷ all runs of the family.\n\n" + plots.family_table(records))
+                "solved; ∞: the planner's median is unsolved). solved = valid runs ÷ all runs of the family.\n\n"
+                + plots.family_table(records))
     with open(os.path.join(out, "summary.md"), "w", encoding="utf-8") as handle:
         handle.write(summary)
     if not args.no_plots:
