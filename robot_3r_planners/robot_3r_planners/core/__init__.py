@@ -5,6 +5,7 @@ No ROS, no plotting: the nodes, benchmark and concept scripts import from here.
 from .informed import (InformedSampler, ellipsoid_centre, ellipsoid_transform, rotation_to_world_frame,
                        sample_unit_ball)
 from .nearest import LinearNeighbors, kd_tree
+from .planner import Planner, PlanningAttempts, default_range
 from .prm import PRM, PRMSettings, PRMStar, prm_star_k
 from .problem import (GoalRegion, PlanningProblem, Primitives, Space, euclidean_space, make_primitives,
                       se2_space, torus_space, unit_ball_volume)
@@ -19,6 +20,7 @@ from .termination import (SearchProgress, Termination, all_of, any_of, cost_thre
 __all__ = [
     "InformedSampler", "ellipsoid_centre", "ellipsoid_transform", "rotation_to_world_frame", "sample_unit_ball",
     "LinearNeighbors", "kd_tree",
+    "Planner", "PlanningAttempts", "default_range",
     "PRM", "PRMSettings", "PRMStar", "prm_star_k",
     "GoalRegion", "PlanningProblem", "Primitives", "Space", "euclidean_space", "make_primitives", "se2_space",
     "torus_space",

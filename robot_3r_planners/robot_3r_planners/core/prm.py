@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
@@ -31,9 +30,9 @@ import numpy as np
 
 from .graph_search import astar_graph
 from .nearest import kd_coordinates, kd_tree
-from .problem import PlanningProblem, Primitives, invalid_goal_message
-from .result import PlanResult, Status
-from .termination import SearchProgress, Termination, as_termination
+from .planner import Planner
+from .problem import PlanningProblem, Primitives
+from .termination import SearchProgress
 
 __all__ = ["prm_star_k", "PRMSettings", "PRM", "PRMStar"]
 
@@ -64,27 +63,21 @@ class PRMSettings:
         return dataclasses.replace(self, **changes)
 
 
-class PRM:
+class PRM(Planner):
     """Multi-batch PRM over the primitives; vertex 0 is the start, vertices 1 … K the goal members."""
 
     name = "PRM"
+    settings_type = PRMSettings
 
-    def __init__(self, problem: PlanningProblem, primitives: Primitives,
-                 settings: Optional[PRMSettings] = None, rng=None, **overrides):
-        if problem.dimension != primitives.dimension:
-            raise ValueError("problem and primitives have different dimensions")
-        self.problem = problem
-        self.primitives = primitives
-        self.settings = (settings or PRMSettings()).replace(**overrides)
-        self.rng = np.random.default_rng(rng)
-        d = primitives.dimension
-        self.states = np.empty((0, d))
+    def clear(self) -> None:
+        self.states = np.empty((0, self.primitives.dimension))
         self.adjacency: List[List[Tuple[int, float]]] = []
         self._tried = set()  # vertex pairs whose edge was already checked
         self.num_edges = 0
         self.samples_drawn = 0
-        self.goal_members = np.arange(len(problem.goal_region))  # the valid ones, once checked
-        self.goals = problem.goal_region.states
+        self.best_vertices: Optional[List[int]] = None  # the best roadmap path found
+        self._query = (None, math.inf)  # the last query's (vertices, cost)
+        super().clear()
 
     # -- the named steps -----------------------------------------------------------------------
     def sample(self, n: int) -> np.ndarray:
@@ -170,61 +163,34 @@ class PRM:
             k = int(np.argmin(self.primitives.space.distances(self.goals, self.states[vertex])))
         return int(self.goal_members[k])
 
-    # -- driver --------------------------------------------------------------------------------
-    def solve(self, termination: Termination) -> PlanResult:
-        termination = as_termination(termination)
-        start_time = time.perf_counter()
-        progress = SearchProgress(start_time=start_time)
-        termination.start(progress)
-        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
-        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
-        status, message = Status.TIMEOUT, "no roadmap path before the termination condition (timeout)"
-        best_vertices = None
-        if not self.primitives.is_valid(self.problem.start):
-            status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
-        elif not (members_valid := self.primitives.valid(self.goals)).any():
-            status, message = Status.INVALID_GOAL, invalid_goal_message(self.problem.goal_region)
-        else:
-            if len(self.states) == 0:
-                self.goal_members = self.goal_members[members_valid]  # plan to the valid members only
-                self.goals = self.goals[members_valid]
-                self.add_vertices(np.vstack([self.problem.start, self.goals]))
-            best_vertices, cost = self.query()
-            while best_vertices is None or not self.settings.stop_at_first_solution:
-                if termination():
-                    break
-                progress.iterations += 1  # one growth batch
-                self.add_vertices(self.sample(self.settings.batch_size))
-                vertices, cost = self.query()
-                if vertices is not None and cost < progress.best_cost - 1e-12:
-                    now = time.perf_counter() - start_time
-                    if not progress.solved:
-                        result.time_first_solution = now
-                        result.iterations_first_solution = progress.iterations
-                        result.cost_first_solution = cost
-                    progress.solved, progress.best_cost = True, cost
-                    result.progress.append((now, progress.iterations, cost))
-                    best_vertices = vertices
-            if best_vertices is not None:
-                status, message = Status.EXACT_SOLUTION, "solved"
-                result.path = self.states[best_vertices].copy()
-                result.cost = float(sum(self.primitives.distance(a, b)
-                                        for a, b in zip(result.path[:-1], result.path[1:])))
-                result.goal_index = self.reached_member(best_vertices[-1])
-                result.goal_name = self.problem.goal_region.names[result.goal_index]
-                if math.isnan(result.time_first_solution):  # found before any growth
-                    result.time_first_solution = time.perf_counter() - start_time
-                    result.iterations_first_solution = 0
-                    result.cost_first_solution = result.cost
-        result.status = status
-        result.message = message
-        result.time = time.perf_counter() - start_time
-        result.iterations = progress.iterations
-        result.graph_states = len(self.states)
-        result.graph_motions = self.num_edges
-        result.state_checks = self.primitives.state_checks - checks0[0]
-        result.motion_checks = self.primitives.motion_checks - checks0[1]
-        return result
+    def iterate(self) -> None:
+        """One growth batch: steps 1–3."""
+        self.add_vertices(self.sample(self.settings.batch_size))
+        self._query = self.query()
+
+    # -- what the solve template asks ------------------------------------------------------------
+    def start_search(self) -> None:
+        """The roadmap starts as the start and the valid goal members, connected where free."""
+        self.add_vertices(np.vstack([self.problem.start, self.goals]))
+        self._query = self.query()
+
+    def update_best(self) -> bool:
+        vertices, cost = self._query
+        if vertices is None or not cost < self.best_cost - 1e-12:
+            return False
+        self.best_vertices, self.best_cost = vertices, float(cost)
+        return True
+
+    def stop_reason(self, progress: SearchProgress) -> Optional[str]:
+        return "" if progress.solved and self.settings.stop_at_first_solution else None
+
+    def solution(self):
+        path = self.states[self.best_vertices].copy()
+        cost = float(sum(self.primitives.distance(a, b) for a, b in zip(path[:-1], path[1:])))
+        return path, cost, self.reached_member(self.best_vertices[-1])
+
+    def graph_size(self):
+        return len(self.states), self.num_edges
 
 
 class PRMStar(PRM):

@@ -24,16 +24,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
-from .problem import PlanningProblem, Primitives, invalid_goal_message
-from .result import PlanResult, Status
+from .planner import Planner, default_range
 from .sampling import GoalBiasedSampler, UniformSampler
-from .termination import SearchProgress, Termination, as_termination
 from .tree import Tree
 
 __all__ = ["RRTSettings", "RRT"]
@@ -41,8 +38,11 @@ __all__ = ["RRTSettings", "RRT"]
 
 @dataclass(frozen=True)
 class RRTSettings:
-    #: η, the longest edge a steer produces (OMPL ``range``)
-    expand_dist: float = 0.3
+    """RRT options; a setting left at None is derived from the space in :meth:`RRT.setup`."""
+
+    #: η, the longest edge a steer produces (OMPL ``range``); None → 0.2 × the space's maximum
+    #: extent (OMPL's ``getMaximumExtent() * 0.2``, :func:`~.planner.default_range`)
+    expand_dist: Optional[float] = 0.3
     #: goal-biased sampling, manual eq. (2)
     use_goal_biased_sampling: bool = True
     #: ε of eq. (2) (OMPL's default goal_bias is 0.05)
@@ -55,7 +55,7 @@ class RRTSettings:
     connect_start_to_goal: bool = True
 
     def __post_init__(self):
-        if not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
+        if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
             raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
         if self.goal_connect_dist is not None and not self.goal_connect_dist > 0:
             raise ValueError("goal_connect_dist must be > 0")
@@ -64,32 +64,28 @@ class RRTSettings:
         return dataclasses.replace(self, **changes)
 
 
-class RRT:
+class RRT(Planner):
     """LaValle's RRT; ``solve(termination)`` returns at the first path or when told to stop."""
 
     name = "RRT"
+    settings_type = RRTSettings
 
-    def __init__(self, problem: PlanningProblem, primitives: Primitives,
-                 settings: Optional[RRTSettings] = None, rng=None, **overrides):
-        if problem.dimension != primitives.dimension:
-            raise ValueError("problem and primitives have different dimensions")
-        self.problem = problem
-        self.primitives = primitives
-        self.settings = (settings or RRTSettings()).replace(**overrides)
-        self.rng = np.random.default_rng(rng)
-        self.goal_connect_dist = (self.settings.expand_dist if self.settings.goal_connect_dist is None
-                                  else self.settings.goal_connect_dist)
-        self.tree = Tree(primitives.space, problem.start)
+    def setup(self) -> None:
+        s = self.settings
+        #: η in use: the setting, or 0.2 × maximum extent when none was given
+        self.expand_dist = default_range(self.primitives.space) if s.expand_dist is None else float(s.expand_dist)
+        self.goal_connect_dist = self.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
+
+    def clear(self) -> None:
+        self.tree = Tree(self.primitives.space, self.problem.start)
         self.goal_vertex = -1
         self.goal_edge = 0.0
         self.goal_member = -1  # index into self.goals of the member reached
-        self._use_goal_members(np.arange(len(problem.goal_region)))
+        super().clear()
 
     def _use_goal_members(self, members) -> None:
-        """Plan towards these members of the goal region (the valid ones, once checked)."""
+        super()._use_goal_members(members)
         s = self.settings
-        self.goal_members = np.asarray(members, int)  # indices into problem.goal_region
-        self.goals = self.problem.goal_region.states[self.goal_members]
         self.sampler = (GoalBiasedSampler(self.primitives.space, self.goals, s.goal_sample_rate, s.goal_noise_sigma)
                         if s.use_goal_biased_sampling else UniformSampler(self.primitives.space))
 
@@ -101,7 +97,7 @@ class RRT:
         return self.tree.nn.nearest(q_rand)
 
     def steer(self, i_nearest: int, q_rand) -> np.ndarray:
-        return self.primitives.steer(self.tree.state(i_nearest), q_rand, self.settings.expand_dist)
+        return self.primitives.steer(self.tree.state(i_nearest), q_rand, self.expand_dist)
 
     def motion_valid(self, q_from, q_to) -> bool:
         """Is the local path q_from → q_to free? (Override with :meth:`steer` for other local
@@ -137,6 +133,7 @@ class RRT:
         return False
 
     def iterate(self) -> bool:
+        """Steps 1–5; True once the goal is reached."""
         q_rand = self.sample()
         i_nearest = self.nearest(q_rand)
         q_new = self.steer(i_nearest, q_rand)
@@ -145,50 +142,24 @@ class RRT:
         i_new = self.add(i_nearest, q_new)
         return i_new >= 0 and self.try_connect_goal(i_new)
 
-    # -- driver --------------------------------------------------------------------------------
-    def solve(self, termination: Termination) -> PlanResult:
-        termination = as_termination(termination)
-        start_time = time.perf_counter()
-        progress = SearchProgress(start_time=start_time)
-        termination.start(progress)
-        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
-        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
-        status = None
-        if not self.primitives.is_valid(self.problem.start):
-            status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
-        elif not (members_valid := self.primitives.valid(self.goals)).any():
-            status, message = Status.INVALID_GOAL, invalid_goal_message(self.problem.goal_region)
-        else:
-            if not members_valid.all() and self.goal_vertex < 0:  # plan to the valid members only
-                self._use_goal_members(self.goal_members[members_valid])
-            direct = math.inf if self.settings.connect_start_to_goal else None
-            solved = self.goal_vertex >= 0 or self.try_connect_goal(0, direct)
-            while not solved:
-                if termination():
-                    break
-                progress.iterations += 1
-                solved = self.iterate()
-            if solved:
-                status, message = Status.EXACT_SOLUTION, "solved"
-                path = self.tree.path_to(self.goal_vertex)
-                if self.goal_edge > 0.0:
-                    path = np.vstack([path, self.goals[self.goal_member]])
-                result.path = path
-                result.goal_index = int(self.goal_members[self.goal_member])
-                result.goal_name = self.problem.goal_region.names[result.goal_index]
-                result.cost = float(self.tree.cost[self.goal_vertex] + self.goal_edge)
-                result.time_first_solution = time.perf_counter() - start_time
-                result.iterations_first_solution = progress.iterations
-                result.cost_first_solution = result.cost
-                result.progress.append((result.time_first_solution, progress.iterations, result.cost))
-            else:
-                status, message = Status.TIMEOUT, "no solution before the termination condition (timeout)"
-        result.status = status
-        result.message = message
-        result.time = time.perf_counter() - start_time
-        result.iterations = progress.iterations
-        result.graph_states = len(self.tree)
-        result.graph_motions = self.tree.num_edges
-        result.state_checks = self.primitives.state_checks - checks0[0]
-        result.motion_checks = self.primitives.motion_checks - checks0[1]
-        return result
+    # -- what the solve template asks ------------------------------------------------------------
+    def start_search(self) -> None:
+        """The straight start → goal edge first (any length), or the start inside a goal ball."""
+        direct = math.inf if self.settings.connect_start_to_goal else None
+        self.try_connect_goal(0, direct)
+
+    def update_best(self) -> bool:
+        """RRT stops at its first path: the best cost is set once, when the goal is reached."""
+        if self.goal_vertex < 0 or math.isfinite(self.best_cost):
+            return False
+        self.best_cost = float(self.tree.cost[self.goal_vertex] + self.goal_edge)
+        return True
+
+    def solution(self):
+        path = self.tree.path_to(self.goal_vertex)
+        if self.goal_edge > 0.0:
+            path = np.vstack([path, self.goals[self.goal_member]])
+        return path, self.best_cost, int(self.goal_members[self.goal_member])
+
+    def graph_size(self):
+        return len(self.tree), self.tree.num_edges

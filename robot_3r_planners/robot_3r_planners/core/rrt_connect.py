@@ -35,24 +35,17 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-import time
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
 import numpy as np
 
-from .problem import PlanningProblem, Primitives, invalid_goal_message
-from .result import PlanResult, Status, path_cost
+from .planner import Planner, default_range
+from .result import path_cost
 from .sampling import UniformSampler
-from .termination import SearchProgress, Termination, as_termination
 from .tree import NO_PARENT, Tree
 
 __all__ = ["RRTConnectSettings", "RRTConnect", "ExtendStatus", "default_range"]
-
-
-def default_range(space) -> float:
-    """OMPL's default steer range of the RRT family: 0.2 × the space's maximum extent."""
-    return 0.2 * space.maximum_extent
 
 
 class ExtendStatus(enum.Enum):
@@ -78,26 +71,24 @@ class RRTConnectSettings:
         return dataclasses.replace(self, **changes)
 
 
-class RRTConnect:
+class RRTConnect(Planner):
     """Kuffner & LaValle's RRT-Connect; ``solve(termination)`` returns at the first path or when told to stop."""
 
     name = "RRTConnect"
+    settings_type = RRTConnectSettings
 
-    def __init__(self, problem: PlanningProblem, primitives: Primitives,
-                 settings: Optional[RRTConnectSettings] = None, rng=None, **overrides):
-        if problem.dimension != primitives.dimension:
-            raise ValueError("problem and primitives have different dimensions")
-        self.problem = problem
-        self.primitives = primitives
-        self.settings = (settings or RRTConnectSettings()).replace(**overrides)
-        self.rng = np.random.default_rng(rng)
-        self.expand_dist = (default_range(primitives.space) if self.settings.expand_dist is None
-                            else float(self.settings.expand_dist))
-        self.sampler = UniformSampler(primitives.space)
-        self.start_tree = Tree(primitives.space, problem.start)
-        self.goal_tree: Optional[Tree] = None  # rooted at the valid goal members in solve()
+    def setup(self) -> None:
+        s = self.settings
+        self.expand_dist = default_range(self.primitives.space) if s.expand_dist is None else float(s.expand_dist)
+        self.sampler = UniformSampler(self.primitives.space)
+
+    def clear(self) -> None:
+        self.start_tree = Tree(self.primitives.space, self.problem.start)
+        self.goal_tree: Optional[Tree] = None  # rooted at the valid goal members in start_search()
         #: goal-tree root vertex → index of its member in problem.goal_region
         self.root_member: dict = {}
+        self.found: Optional[Tuple[np.ndarray, int]] = None  # (path, member) once the trees met
+        super().clear()
 
     # -- the named steps -----------------------------------------------------------------------
     def random_config(self) -> np.ndarray:
@@ -160,27 +151,32 @@ class RRTConnect:
             root = tree_b.parent[root]
         return np.vstack([to_meeting, from_meeting[1:]]), self.root_member[root]
 
-    def iterate(self) -> Optional[Tuple[np.ndarray, int]]:
-        """One iteration: steps 1–3 (the caller swaps); (path, member) once the trees meet."""
+    def iterate(self) -> None:
+        """One iteration: steps 1–5; ``found`` holds (path, member) once the trees meet."""
         q_rand = self.random_config()
         status, i_new = self.extend(self.tree_a, q_rand)
-        if status is ExtendStatus.TRAPPED:
-            return None
-        q_new = self.tree_a.state(i_new)
-        status, i_other = self.connect(self.tree_b, q_new)
-        if status is ExtendStatus.REACHED:
-            return self.path(self.tree_a, i_new, self.tree_b, i_other)
-        return None
+        if status is not ExtendStatus.TRAPPED:
+            q_new = self.tree_a.state(i_new)
+            status, i_other = self.connect(self.tree_b, q_new)
+            if status is ExtendStatus.REACHED:
+                self.found = self.path(self.tree_a, i_new, self.tree_b, i_other)
+        self.swap()
 
     def swap(self) -> None:
         """SWAP(T_a, T_b)."""
         self.tree_a, self.tree_b = self.tree_b, self.tree_a
 
-    # -- driver --------------------------------------------------------------------------------
+    # -- what the solve template asks ------------------------------------------------------------
+    def start_search(self) -> None:
+        """Root the goal tree at the valid members; try the straight start → goal edges."""
+        self._root_goal_tree(self.goal_members)
+        if self.settings.connect_start_to_goal:
+            self.found = self._direct(self.goal_members)
+
     def _root_goal_tree(self, members: np.ndarray) -> None:
+        """T_b: one root per goal member (indices into problem.goal_region)."""
         region = self.problem.goal_region
-        space = self.primitives.space
-        self.goal_tree = Tree(space, region.states[members[0]])
+        self.goal_tree = Tree(self.primitives.space, region.states[members[0]])
         self.root_member = {0: int(members[0])}
         for k in members[1:]:
             self.root_member[self.goal_tree.add(region.states[k], NO_PARENT, 0.0)] = int(k)
@@ -188,8 +184,7 @@ class RRTConnect:
 
     def _direct(self, members: np.ndarray) -> Optional[Tuple[np.ndarray, int]]:
         """The straight start → member edge, nearest free member first (one batched check)."""
-        region = self.problem.goal_region
-        goals = region.states[members]
+        goals = self.problem.goal_region.states[members]
         free = self.primitives.motions_valid(self.problem.start[None, :], goals)
         if not free.any():
             return None
@@ -197,53 +192,18 @@ class RRTConnect:
         k = int(np.flatnonzero(free)[np.argmin(distances[free])])
         return np.vstack([self.problem.start, goals[k]]), int(members[k])
 
-    def _graph_size(self) -> Tuple[int, int]:
+    def update_best(self) -> bool:
+        if self.found is None or math.isfinite(self.best_cost):
+            return False
+        self.best_cost = path_cost(self.found[0], self.primitives.distance)
+        return True
+
+    def solution(self):
+        path, member = self.found
+        return path, self.best_cost, member
+
+    def graph_size(self) -> Tuple[int, int]:
         trees: List[Tree] = [self.start_tree] + ([self.goal_tree] if self.goal_tree is not None else [])
         states = sum(len(t) for t in trees)
         roots = 1 + (len(self.root_member) if self.goal_tree is not None else 0)
         return states, states - roots
-
-    def solve(self, termination: Termination) -> PlanResult:
-        termination = as_termination(termination)
-        start_time = time.perf_counter()
-        progress = SearchProgress(start_time=start_time)
-        termination.start(progress)
-        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
-        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
-        region = self.problem.goal_region
-        if not self.primitives.is_valid(self.problem.start):
-            status, message = Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
-        elif not (members_valid := self.primitives.valid(region.states)).any():
-            status, message = Status.INVALID_GOAL, invalid_goal_message(region)
-        else:
-            members = np.flatnonzero(members_valid)
-            if self.goal_tree is None:
-                self._root_goal_tree(members)
-            found = self._direct(members) if self.settings.connect_start_to_goal else None
-            while found is None:
-                if termination():
-                    break
-                progress.iterations += 1
-                found = self.iterate()
-                self.swap()
-            if found is not None:
-                path, member = found
-                status, message = Status.EXACT_SOLUTION, "solved"
-                result.path = path
-                result.goal_index = member
-                result.goal_name = region.names[member]
-                result.cost = path_cost(path, self.primitives.distance)
-                result.time_first_solution = time.perf_counter() - start_time
-                result.iterations_first_solution = progress.iterations
-                result.cost_first_solution = result.cost
-                result.progress.append((result.time_first_solution, progress.iterations, result.cost))
-            else:
-                status, message = Status.TIMEOUT, "no solution before the termination condition (timeout)"
-        result.status = status
-        result.message = message
-        result.time = time.perf_counter() - start_time
-        result.iterations = progress.iterations
-        result.graph_states, result.graph_motions = self._graph_size()
-        result.state_checks = self.primitives.state_checks - checks0[0]
-        result.motion_checks = self.primitives.motion_checks - checks0[1]
-        return result

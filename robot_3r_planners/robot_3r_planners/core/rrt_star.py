@@ -47,17 +47,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from dataclasses import dataclass
 from typing import Dict, Optional
 
 import numpy as np
 
 from .informed import InformedSampler
-from .problem import PlanningProblem, Primitives, invalid_goal_message, unit_ball_volume
-from .result import PlanResult, Status
+from .planner import Planner, default_range
+from .problem import PlanningProblem, Primitives, unit_ball_volume
 from .sampling import GoalBiasedSampler, UniformSampler
-from .termination import SearchProgress, Termination, as_termination
+from .termination import SearchProgress
 from .tree import Tree
 
 __all__ = [
@@ -152,7 +151,7 @@ class RRTStarSettings:
     sample_batch: int = 32
 
     def __post_init__(self):
-        if not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
+        if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
             raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
         if self.radius_rule not in ("lab", "gamma", "k_nearest"):
             raise ValueError(f"radius_rule must be 'lab', 'gamma' or 'k_nearest', got {self.radius_rule!r}")
@@ -179,53 +178,43 @@ GOAL = -2
 ZERO_STEP = 1e-12
 
 
-class RRTStar:
+class RRTStar(Planner):
     """RRT* over a :class:`PlanningProblem` with :class:`Primitives`; see the module docstring.
 
     ``solve(termination)`` may be called again to continue the same search; :meth:`clear` restarts.
     """
 
     name = "RRTstar"
-
-    def __init__(self, problem: PlanningProblem, primitives: Primitives,
-                 settings: Optional[RRTStarSettings] = None, rng=None, **overrides):
-        if problem.dimension != primitives.dimension:
-            raise ValueError("problem and primitives have different dimensions")
-        self.problem = problem
-        self.primitives = primitives
-        self.settings = (settings or RRTStarSettings()).replace(**overrides)
-        self.rng = np.random.default_rng(rng)
-        if self.settings.informed_sampling and not primitives.space.is_euclidean:
-            raise ValueError("informed sampling needs a Euclidean space")
-        self.clear()
+    settings_type = RRTStarSettings
 
     # -- state ---------------------------------------------------------------------------------
-    def clear(self) -> None:
+    def setup(self) -> None:
         s = self.settings
+        if s.informed_sampling and not self.primitives.space.is_euclidean:
+            raise ValueError("informed sampling needs a Euclidean space")
+        #: η in use: the setting, or 0.2 × maximum extent when none was given
+        self.expand_dist = default_range(self.primitives.space) if s.expand_dist is None else float(s.expand_dist)
+        self.goal_connect_dist = self.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
+
+    def clear(self) -> None:
         space = self.primitives.space
         self.tree = Tree(space, self.problem.start)
-        self.goal_connect_dist = s.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
         # goal parents: vertex -> cost of its final edge to the goal (0 if it lies in the goal ball),
         # and the goal member that edge reaches
         self.goal_links: Dict[int, float] = {}
         self.goal_link_member: Dict[int, int] = {}
-        self.best_cost = math.inf
         self.best_vertex = -1
-        self.rewires = 0
-        self.total_iterations = 0
         self.uniform = UniformSampler(space)
         self.informed = None
-        self._use_goal_members(np.arange(len(self.problem.goal_region)))
-        self._start_checked = False
         self._free_samples = np.empty((0, space.dimension))  # sample_free buffer, used from the end
+        super().clear()
 
     def _use_goal_members(self, members: np.ndarray) -> None:
         """Plan towards these members of the goal region (the valid ones, once checked)."""
         s = self.settings
         space = self.primitives.space
         focused = self.informed.c_best if self.informed is not None else math.inf  # keep a focus()
-        self.goal_members = np.asarray(members, int)  # indices into problem.goal_region
-        self.goals = self.problem.goal_region.states[self.goal_members]  # (K, d)
+        super()._use_goal_members(members)
         to_goals = space.distances(self.goals, self.problem.start)
         self.goal = self.goals[int(np.argmin(to_goals))]  # the nearest member
         self.c_min = float(np.min(to_goals))
@@ -292,7 +281,7 @@ class RRTStar:
 
     def steer(self, i_nearest: int, q_rand: np.ndarray) -> np.ndarray:
         """Step 3: q_new at most η from q_nearest on the way to q_rand."""
-        return self.primitives.steer(self.tree.state(i_nearest), q_rand, self.settings.expand_dist)
+        return self.primitives.steer(self.tree.state(i_nearest), q_rand, self.expand_dist)
 
     def near_radius(self) -> float:
         """r(n) for the current tree, n = |V| + 1 (see :func:`rrt_star_radius`)."""
@@ -300,11 +289,11 @@ class RRTStar:
         n = len(self.tree) + 1
         d = self.primitives.dimension
         if s.radius_rule == "lab":
-            return rrt_star_radius(n, d, max_radius=s.expand_dist, connect_circle_dist=s.connect_circle_dist)
+            return rrt_star_radius(n, d, max_radius=self.expand_dist, connect_circle_dist=s.connect_circle_dist)
         measure = self.primitives.space.measure
         if s.pruned_measure and self.informed is not None:
             measure = self.informed.measure()
-        return rrt_star_radius(n, d, max_radius=s.expand_dist, measure=measure, rewire_factor=s.rewire_factor)
+        return rrt_star_radius(n, d, max_radius=self.expand_dist, measure=measure, rewire_factor=s.rewire_factor)
 
     def near(self, q_new: np.ndarray, i_nearest: int):
         """Neighbour set of q_new (indices, distances); always contains q_nearest."""
@@ -312,7 +301,7 @@ class RRTStar:
         if self.settings.radius_rule == "k_nearest":
             k = rrt_star_k(len(self.tree) + 1, self.primitives.dimension, self.settings.rewire_factor)
             near, near_d = self.tree.nn.k_nearest(q_new, k, distances)
-            keep = near_d <= self.settings.expand_dist  # OMPL: never connect beyond the range
+            keep = near_d <= self.expand_dist  # OMPL: never connect beyond the range
             near, near_d = near[keep], near_d[keep]
         else:
             near, near_d = self.tree.nn.within(q_new, self.near_radius(), distances)
@@ -520,7 +509,40 @@ class RRTStar:
         self.rewire(i_new, near, near_d, cache)
         self.try_connect_goal(i_new, cache)
 
-    # -- driver --------------------------------------------------------------------------------
+    # -- what the solve template asks ------------------------------------------------------------
+    def start_search(self) -> None:
+        """The start in a goal ball, or the straight start → goal edges (one checker call)."""
+        k_goal, d_goal = self._nearest_goal(self.problem.start)
+        if d_goal <= self.problem.goal_tolerance:
+            self.goal_links[0], self.goal_link_member[0] = 0.0, k_goal
+        elif self.settings.connect_start_to_goal:
+            # free straight lines to the members (one checker call); the nearest free one wins
+            free = self.primitives.motions_valid(self.problem.start[None, :], self.goals)
+            if free.any():
+                to_goals = self.primitives.distances(self.goals, self.problem.start)
+                k_goal = int(np.flatnonzero(free)[np.argmin(to_goals[free])])
+                self.goal_links[0], self.goal_link_member[0] = float(to_goals[k_goal]), k_goal
+            else:
+                self.try_connect_goal(0)
+        else:
+            self.try_connect_goal(0)
+
+    def stop_reason(self, progress: SearchProgress) -> Optional[str]:
+        """Anytime: after the first path only with ``search_until_max_iter`` and above c_min."""
+        s = self.settings
+        if not progress.solved:
+            return None
+        if not s.search_until_max_iter:
+            return ""
+        if s.stop_at_lower_bound and self.best_cost <= self.c_min * (1.0 + 1e-9) + 1e-12:
+            return "the best path reached the straight-line lower bound"
+        return None
+
+    def improved_solution(self) -> None:
+        """Step 8 after every improvement (Informed RRT*)."""
+        if self.settings.prune:
+            self.prune()
+
     def best_path(self) -> Optional[np.ndarray]:
         if self.best_vertex < 0:
             return None
@@ -536,92 +558,11 @@ class RRTStar:
             return -1
         return int(self.goal_members[self.goal_link_member[self.best_vertex]])
 
-    def solve(self, termination: Termination) -> PlanResult:
-        """Grow the tree until ``termination`` says stop (or the first solution, if configured)."""
-        termination = as_termination(termination)
-        start_time = time.perf_counter()
-        progress = SearchProgress(start_time=start_time, best_cost=self.best_cost,
-                                  solved=math.isfinite(self.best_cost))
-        termination.start(progress)
-        checks0 = (self.primitives.state_checks, self.primitives.motion_checks)
-        rewires0 = self.rewires
-        result = PlanResult(status=Status.TIMEOUT, planner=self.name)
+    def solution(self):
+        return self.best_path(), self.best_cost, self.best_goal_index
 
-        if not self._start_checked:
-            if not self.primitives.is_valid(self.problem.start):
-                return self._finish(result, Status.INVALID_START, start_time, checks0, rewires0, progress,
-                                    "start configuration is invalid (in collision or out of bounds)")
-            members_valid = self.primitives.valid(self.goals)
-            if not members_valid.any():
-                return self._finish(result, Status.INVALID_GOAL, start_time, checks0, rewires0, progress,
-                                    invalid_goal_message(self.problem.goal_region))
-            if not members_valid.all():  # plan to the valid members only
-                self._use_goal_members(self.goal_members[members_valid])
-            self._start_checked = True
-            k_goal, d_goal = self._nearest_goal(self.problem.start)
-            if d_goal <= self.problem.goal_tolerance:
-                self.goal_links[0], self.goal_link_member[0] = 0.0, k_goal
-            elif self.settings.connect_start_to_goal:
-                # free straight lines to the members (one checker call); the nearest free one wins
-                free = self.primitives.motions_valid(self.problem.start[None, :], self.goals)
-                if free.any():
-                    to_goals = self.primitives.distances(self.goals, self.problem.start)
-                    k_goal = int(np.flatnonzero(free)[np.argmin(to_goals[free])])
-                    self.goal_links[0], self.goal_link_member[0] = float(to_goals[k_goal]), k_goal
-                else:
-                    self.try_connect_goal(0)
-            else:
-                self.try_connect_goal(0)
-            self._record(result, progress, start_time)
-
-        s = self.settings
-        while True:
-            if progress.solved:
-                if not s.search_until_max_iter:
-                    break
-                if s.stop_at_lower_bound and self.best_cost <= self.c_min * (1.0 + 1e-9) + 1e-12:
-                    result.message = "the best path reached the straight-line lower bound"
-                    break
-            if termination():
-                break
-            progress.iterations += 1  # before anything that can skip the rest of the pass
-            self.iterate()
-            self._record(result, progress, start_time)
-        self.total_iterations += progress.iterations
-        status = Status.EXACT_SOLUTION if progress.solved else Status.TIMEOUT
-        return self._finish(result, status, start_time, checks0, rewires0, progress, result.message)
-
-    def _record(self, result: PlanResult, progress: SearchProgress, start_time: float) -> None:
-        if self.update_best():
-            now = time.perf_counter() - start_time
-            if not progress.solved:
-                progress.solved = True
-                result.time_first_solution = now
-                result.iterations_first_solution = progress.iterations
-                result.cost_first_solution = self.best_cost
-            progress.best_cost = self.best_cost
-            result.progress.append((now, progress.iterations, self.best_cost))
-            if self.settings.prune:
-                self.prune()
-
-    def _finish(self, result, status, start_time, checks0, rewires0, progress, message) -> PlanResult:
-        result.status = status
-        result.time = time.perf_counter() - start_time
-        result.iterations = progress.iterations
-        result.graph_states = len(self.tree)
-        result.graph_motions = self.tree.num_edges
-        result.state_checks = self.primitives.state_checks - checks0[0]
-        result.motion_checks = self.primitives.motion_checks - checks0[1]
-        result.rewires = self.rewires - rewires0
-        if status is Status.EXACT_SOLUTION:
-            result.path = self.best_path()
-            result.cost = self.best_cost
-            result.goal_index = self.best_goal_index
-            result.goal_name = self.problem.goal_region.names[result.goal_index]
-            result.progress.append((result.time, progress.iterations, self.best_cost))
-        result.message = message or ("solved" if status is Status.EXACT_SOLUTION
-                                     else f"no solution before the termination condition ({status.value})")
-        return result
+    def graph_size(self):
+        return len(self.tree), self.tree.num_edges
 
 
 class InformedRRTStar(RRTStar):

@@ -57,7 +57,7 @@ import sys
 import textwrap
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
 import numpy as np
@@ -82,6 +82,7 @@ from robot_3r_description.startup import stop_on_signals
 from robot_3r_planners import conversions, markers, params as planner_params, path_markers
 from robot_3r_planners.collision import ArmCollisionChecker
 from robot_3r_planners.arm_problem import arm_primitives
+from robot_3r_planners.core.planner import PlanningAttempts
 from robot_3r_planners.core.problem import GoalRegion, PlanningProblem
 from robot_3r_planners.core.result import PlanResult
 from robot_3r_planners.core.rrt import RRT, RRTSettings
@@ -244,13 +245,16 @@ class PlanSession:
     rng: np.random.Generator
     checker: Optional[ArmCollisionChecker] = None
     planner: Optional[RRTStar] = None
-    attempt: int = 0
-    best: Optional[PlanResult] = None
     best_stamp: object = None  # node-clock time (builtin_interfaces/Time) the best path was found
-    first: Optional[PlanResult] = None
     first_path: Optional[np.ndarray] = None
-    results: list = field(default_factory=list)
     goal_region: Optional[GoalRegion] = None  # the IK branches of a tool goal (goal = nearest one)
+    #: the core's attempt policy (max_planning_attempts, stop_if_plan_found, c_min)
+    attempts: Optional[PlanningAttempts] = None
+
+    def __post_init__(self):
+        if self.attempts is None:
+            self.attempts = PlanningAttempts(self.params.max_planning_attempts,
+                                             self.params.stop_if_plan_found, self.c_min)
 
     @property
     def c_min(self) -> float:
@@ -258,7 +262,23 @@ class PlanSession:
 
     @property
     def max_attempts(self) -> int:
-        return self.params.max_planning_attempts
+        return self.attempts.max_attempts
+
+    @property
+    def attempt(self) -> int:
+        return self.attempts.attempt
+
+    @property
+    def results(self) -> list:
+        return self.attempts.results
+
+    @property
+    def first(self) -> Optional[PlanResult]:
+        return self.attempts.first
+
+    @property
+    def best(self) -> Optional[PlanResult]:
+        return self.attempts.best
 
 
 class PlanJob:
@@ -717,7 +737,7 @@ class PlannerNode(Node):
         return iteration_limit(params.rrts_max_iter)
 
     def _start_attempt(self, session: PlanSession) -> None:
-        session.attempt += 1
+        session.attempts.begin()
         self.get_logger().info(f"Planning attempt {session.attempt}/{session.max_attempts}")
         session.planner = self.make_planner(session)
         self._job = PlanJob(session, session.planner, self._termination(session.params)).start()
@@ -730,19 +750,16 @@ class PlannerNode(Node):
             self._planning_failed(session, permanent=True)
             return
         result = job.result
-        session.results.append(result)
+        improved = session.attempts.record(result)
         if params.verbose:
             log.info(f"Iteration {result.iterations}, number of nodes in tree: "
                      f"{result.graph_states}")
         if params.rrts_search_until_max_iter and result.iterations >= params.rrts_max_iter:
             log.info(f"Reached max iteration of {params.rrts_max_iter}")
         if result.solved:
-            improved = session.best is None or result.cost < session.best.cost - 1e-12
-            if session.first is None:
-                session.first = result
+            if session.first is result:
                 session.first_path = np.array(result.path)
             if improved:
-                session.best = result
                 session.best_stamp = self.get_clock().now().to_msg()
             self.on_attempt_solved(session, result, improved)
             if session.goal_region is not None and improved:
@@ -756,15 +773,12 @@ class PlannerNode(Node):
                      f"configurations collision-checked, {result.time:.3f} s")
         if session is not self._session:  # a hook ended or replaced the session
             return
-        optimal = session.best is not None and \
-            session.best.cost <= session.c_min * (1.0 + 1e-9) + 1e-12
+        optimal = session.attempts.optimal
         if optimal and session.attempt < session.max_attempts and not params.stop_if_plan_found:
             # the straight line (e.g. connect_start_to_goal) is the shortest path there is
             log.info(f"Path cost {session.best.cost:.3f} equals the straight-line lower bound "
                      f"c_min = {session.c_min:.3f}: no further attempt can improve it.")
-        done = (session.best is not None and params.stop_if_plan_found) or optimal or \
-            session.attempt >= session.max_attempts
-        if done:
+        if session.attempts.done:
             self._session = None
             if session.best is None:
                 self._planning_failed(session, permanent=False)
