@@ -28,10 +28,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 
+from robot_3r_description import parameters
 from robot_3r_description.expr import AngleExpressionError, parse_angle
 
 __all__ = [
@@ -83,22 +83,16 @@ class GoalPositionError(ParameterError):
 
 
 @dataclass(frozen=True)
-class ParamSpec:
-    """One declared parameter: name, default, description and optional constraints.
+class ParamSpec(parameters.ParamSpec):
+    """A row of the planner nodes' table: robot_3r_description's parameter row (name, default,
+    description, range, choices; it builds the descriptor and the ``--help`` line) plus the
+    differences of the Informed RRT* node.
 
-    ``default`` fixes the ROS type (bool, int, float, str or a list of floats). ``informed_default``
-    overrides the default on the Informed RRT* node. ``low``/``high`` become an IntegerRange or
-    FloatingPointRange in the descriptor (both ends allowed), ``choices`` a one-of check done in the
-    on-set callback and quoted in ``additional_constraints``.
+    ``informed_default``/``informed_choices`` override the default/choices on the Informed RRT*
+    node; ``variants`` are the nodes that declare the parameter. :func:`param_specs` resolves them
+    into plain rows for one node.
     """
 
-    name: str
-    default: Any
-    description: str
-    low: float | int | None = None
-    high: float | int | None = None
-    choices: tuple[str, ...] = ()
-    constraints: str = ""
     informed_default: Any = None
     informed_choices: tuple[str, ...] | None = None
     variants: tuple[str, ...] = (SAMPLING, INFORMED)
@@ -107,33 +101,6 @@ class ParamSpec:
         if variant == INFORMED and self.informed_default is not None:
             return self.informed_default
         return self.default
-
-    @property
-    def kind(self) -> type:
-        """Python type of the value (bool before int: bool is a subclass of int)."""
-        if isinstance(self.default, bool):
-            return bool
-        if isinstance(self.default, int):
-            return int
-        if isinstance(self.default, float):
-            return float
-        if isinstance(self.default, str):
-            return str
-        return list
-
-    def descriptor(self) -> ParameterDescriptor:
-        text = self.constraints
-        if self.choices:
-            text = (text + " " if text else "") + "One of: " + ", ".join(self.choices) + "."
-        descriptor = ParameterDescriptor(description=self.description, additional_constraints=text)
-        if self.low is not None and self.high is not None:
-            if self.kind is int:
-                descriptor.integer_range = [IntegerRange(
-                    from_value=int(self.low), to_value=int(self.high), step=1)]
-            elif self.kind is float:
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=float(self.low), to_value=float(self.high), step=0.0)]
-        return descriptor
 
 
 # The table of parameters. Order = declaration order = the order `robot_3r_param list` shows.

@@ -50,14 +50,11 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from action_msgs.msg import GoalStatus
 from control_msgs.action import FollowJointTrajectory
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.action import ActionClient
-from rclpy.exceptions import InvalidTopicNameException, ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
 from rclpy.validate_topic_name import validate_topic_name
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -66,6 +63,8 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.model import JOINT_NAMES, load_robot
+from robot_3r_description.node_main import NodeArgumentParser, run_node
+from robot_3r_description.parameters import ParamSpec, declare_parameters
 from robot_3r_description.ik import ToolIK
 from robot_3r_description.scene import Scene
 from robot_3r_planners.collision import ArmCollisionChecker
@@ -105,13 +104,61 @@ class ParameterValueError(ValueError):
     """A parameter value the node cannot work with (one-line message, exit 2)."""
 
 
-def _describe(description: str, *, floating=None, integer=None, read_only=False) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
-    if floating is not None:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=floating[0], to_value=floating[1])]
-    if integer is not None:
-        descriptor.integer_range = [IntegerRange(from_value=integer[0], to_value=integer[1], step=1)]
-    return descriptor
+#: The node's parameters: declared from this table (descriptors with ranges) and listed by --help.
+PARAMETERS = (
+    ParamSpec("trajectory_duration", 2.0,
+              "Duration of every segment between two via points, in seconds (ignored when "
+              "time_from_limits is true)", low=0.01, high=600.0),
+    ParamSpec("points_per_segment", 10,
+              "Points sampled on each segment, both ends included; the first point of every later "
+              "segment is left out because it repeats the previous segment's last one", low=2, high=1000),
+    ParamSpec("controller_action_topic", DEFAULT_ACTION,
+              "FollowJointTrajectory action served by the trajectory controller"),
+    ParamSpec("marker_scale", 0.05,
+              "Via-point sphere diameter in metres; the end-effector line is 0.3 times as wide",
+              low=0.001, high=1.0),
+    ParamSpec("marker_frame", "world", "Frame the via-point markers are stamped in (the robot's world frame)"),
+    ParamSpec("via_points_source", "default",
+              "Where the via points come from: 'default' = the lab's 19 via points, 'planner' = the "
+              "latest JointTrajectory on planner_path_topic, 'cartesian' = a straight tool line to "
+              "cartesian_target", choices=SOURCES),
+    ParamSpec("planner_path_topic", PLANNER_TOPICS[0],
+              "Planned path topic used with via_points_source 'planner': 'inf_smpb_planner/jsp_path' "
+              "(informed_rrts_planner) or 'smpb_planner/jsp_path' (sampling_based_planner)"),
+    ParamSpec("smooth", False,
+              "false: every segment starts and ends at rest (the lab); true: clamped cubic spline with "
+              "continuous velocity and acceleration through the via points"),
+    ParamSpec("time_from_limits", False,
+              "true: give every segment the shortest duration that respects the URDF velocity limit "
+              "and the 0.8 rad/s^2 acceleration limit instead of trajectory_duration"),
+    ParamSpec("time_parameterization", "cubic",
+              "How the via points are timed: 'cubic' = rest-to-rest cubic segments (trajectory_duration "
+              "each, or time_from_limits), 'spline' = the clamped cubic spline (what smooth:=true selects), "
+              "'toppra' = time-optimal along a spline through the via points within the URDF velocity and "
+              "joint_limits.yaml acceleration limits (TOPP-RA; ignores trajectory_duration, "
+              "points_per_segment and time_from_limits)", choices=tuple(TIMINGS)),
+    ParamSpec("cartesian_step", DEFAULT_STEP,
+              "With via_points_source 'cartesian': distance in metres between two samples of the tool "
+              "line (MoveIt's eef_step)", low=0.0001, high=1.0),
+    ParamSpec("cartesian_jump_threshold", DEFAULT_JUMP_THRESHOLD,
+              "With via_points_source 'cartesian': the line stops where a joint would move more than "
+              "this many radians between two samples (MoveIt's revolute jump threshold); 0 = no check",
+              low=0.0, high=6.3),
+    ParamSpec("cartesian_target", None,
+              "With via_points_source 'cartesian': the tool target [x, y, z] in metres, frame "
+              "world, e.g. \"[0.4, 0.3, 1.5]\" (text such as \"'0.4, 0, 1.5'\" is accepted too)",
+              dynamic_typing=True),
+    ParamSpec("clearance_warning", 0.1,
+              "Warn when the trajectory passes closer than this to an obstacle, in metres (the "
+              "planners' min_obs_dist)", low=0.0, high=1.0),
+    ParamSpec("obstacle_topic", "/obstacle_markers", "MarkerArray of CUBE obstacles used for the clearance check"),
+    ParamSpec("planner_path_timeout", PLANNER_PATH_TIMEOUT,
+              "With via_points_source 'planner': seconds to wait for the planned path on "
+              "planner_path_topic before giving up with exit code 1; 0 waits forever", low=0.0, high=86400.0),
+    ParamSpec("keep_running", False,
+              "false: exit when the goal finishes (0 on success); true: keep publishing the markers "
+              "after a success until Ctrl-C"),
+)
 
 
 class ViaPointTrajectoryNode(Node):
@@ -170,63 +217,24 @@ class ViaPointTrajectoryNode(Node):
 
     # ---------------------------------------------------------------- parameters
     def _declare_parameters(self) -> None:
-        p = self.declare_parameter
-        self.duration = p("trajectory_duration", 2.0, _describe(
-            "Duration of every segment between two via points, in seconds (ignored when "
-            "time_from_limits is true)", floating=(0.01, 600.0))).value
-        self.points_per_segment = p("points_per_segment", 10, _describe(
-            "Points sampled on each segment, both ends included; the first point of every later "
-            "segment is left out because it repeats the previous segment's last one",
-            integer=(2, 1000))).value
-        self.action_topic = p("controller_action_topic", DEFAULT_ACTION, _describe(
-            "FollowJointTrajectory action served by the trajectory controller")).value
-        self.marker_scale = p("marker_scale", 0.05, _describe(
-            "Via-point sphere diameter in metres; the end-effector line is 0.3 times as wide",
-            floating=(0.001, 1.0))).value
-        self.marker_frame = p("marker_frame", "world", _describe(
-            "Frame the via-point markers are stamped in (the robot's world frame)")).value
-        self.source = p("via_points_source", "default", _describe(
-            "Where the via points come from: 'default' = the lab's 19 via points, 'planner' = the "
-            "latest JointTrajectory on planner_path_topic")).value
-        self.planner_path_topic = p("planner_path_topic", PLANNER_TOPICS[0], _describe(
-            "Planned path topic used with via_points_source 'planner': 'inf_smpb_planner/jsp_path' "
-            "(informed_rrts_planner) or 'smpb_planner/jsp_path' (sampling_based_planner)")).value
-        self.smooth = p("smooth", False, _describe(
-            "false: every segment starts and ends at rest (the lab); true: clamped cubic spline with "
-            "continuous velocity and acceleration through the via points")).value
-        self.time_from_limits = p("time_from_limits", False, _describe(
-            "true: give every segment the shortest duration that respects the URDF velocity limit "
-            "and the 0.8 rad/s^2 acceleration limit instead of trajectory_duration")).value
-        self.time_parameterization = p("time_parameterization", "cubic", _describe(
-            "How the via points are timed: 'cubic' = rest-to-rest cubic segments (trajectory_duration "
-            "each, or time_from_limits), 'spline' = the clamped cubic spline (what smooth:=true selects), "
-            "'toppra' = time-optimal along a spline through the via points within the URDF velocity and "
-            "joint_limits.yaml acceleration limits (TOPP-RA; ignores trajectory_duration, "
-            "points_per_segment and time_from_limits)")).value
-        self.cartesian_step = p("cartesian_step", DEFAULT_STEP, _describe(
-            "With via_points_source 'cartesian': distance in metres between two samples of the tool "
-            "line (MoveIt's eef_step)", floating=(0.0001, 1.0))).value
-        self.cartesian_jump_threshold = p("cartesian_jump_threshold", DEFAULT_JUMP_THRESHOLD, _describe(
-            "With via_points_source 'cartesian': the line stops where a joint would move more than "
-            "this many radians between two samples (MoveIt's revolute jump threshold); 0 = no check",
-            floating=(0.0, 6.3))).value
-        target = self.declare_parameter("cartesian_target", None, ParameterDescriptor(
-            description="With via_points_source 'cartesian': the tool target [x, y, z] in metres, frame "
-                        "world, e.g. \"[0.4, 0.3, 1.5]\" (text such as \"'0.4, 0, 1.5'\" is accepted too)",
-            dynamic_typing=True)).value
-        self.cartesian_target = _parse_target(target)
-        self.clearance_warning = p("clearance_warning", 0.1, _describe(
-            "Warn when the trajectory passes closer than this to an obstacle, in metres (the "
-            "planners' min_obs_dist)", floating=(0.0, 1.0))).value
-        self.obstacle_topic = p("obstacle_topic", "/obstacle_markers", _describe(
-            "MarkerArray of CUBE obstacles used for the clearance check")).value
-        self.planner_path_timeout = p("planner_path_timeout", PLANNER_PATH_TIMEOUT, _describe(
-            "With via_points_source 'planner': seconds to wait for the planned path on "
-            "planner_path_topic before giving up with exit code 1; 0 waits forever",
-            floating=(0.0, 86400.0))).value
-        self.keep_running = p("keep_running", False, _describe(
-            "false: exit when the goal finishes (0 on success); true: keep publishing the markers "
-            "after a success until Ctrl-C")).value
+        v = declare_parameters(self, PARAMETERS)
+        self.duration = v["trajectory_duration"]
+        self.points_per_segment = v["points_per_segment"]
+        self.action_topic = v["controller_action_topic"]
+        self.marker_scale = v["marker_scale"]
+        self.marker_frame = v["marker_frame"]
+        self.source = v["via_points_source"]
+        self.planner_path_topic = v["planner_path_topic"]
+        self.smooth = v["smooth"]
+        self.time_from_limits = v["time_from_limits"]
+        self.time_parameterization = v["time_parameterization"]
+        self.cartesian_step = v["cartesian_step"]
+        self.cartesian_jump_threshold = v["cartesian_jump_threshold"]
+        self.cartesian_target = _parse_target(v["cartesian_target"])
+        self.clearance_warning = v["clearance_warning"]
+        self.obstacle_topic = v["obstacle_topic"]
+        self.planner_path_timeout = v["planner_path_timeout"]
+        self.keep_running = v["keep_running"]
         if self.source not in SOURCES:
             raise ParameterValueError(f"via_points_source must be one of {list(SOURCES)}, got {self.source!r}")
         if self.time_parameterization not in TIMINGS:
@@ -614,74 +622,19 @@ def _parse_target(value) -> np.ndarray | None:
     return target
 
 
-def _wants_help(argv) -> bool:
-    """-h/--help before any --ros-args (after it, arguments belong to ROS)."""
-    for arg in argv[1:]:
-        if arg == "--ros-args":
-            return False
-        if arg in ("-h", "--help"):
-            return True
-    return False
+def build_parser() -> NodeArgumentParser:
+    return NodeArgumentParser("via_point_trajectory", __doc__.strip(), PARAMETERS,
+                              ros_args_example="--ros-args -p via_points_source:=planner")
 
 
 def main(args=None) -> int:
-    argv = list(sys.argv if args is None else args)
-    if _wants_help(argv):
-        print("usage: via_point_trajectory [-h] [--ros-args -p NAME:=VALUE ...]\n")
-        print(__doc__.strip())
-        print(_parameter_help())
-        return EXIT_SUCCESS
-    try:
-        rclpy.init(args=argv)
-    except RuntimeError as exc:  # rclpy's RCLError: malformed --ros-args
-        text = str(exc).replace("\n", " ")
-        text = text[text.index("Couldn't parse"):].split(", at ")[0] if "Couldn't parse" in text else text
-        print(f"via_point_trajectory: error: invalid --ros-args: {text}", file=sys.stderr)
-        return EXIT_USAGE
-    node = None
-    try:
-        node = ViaPointTrajectoryNode()
-        while rclpy.ok() and node.exit_code is None:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        return EXIT_FAILURE if node.exit_code is None else node.exit_code
-    except (ParameterValueError, ParameterException, InvalidTopicNameException) as exc:
-        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        if "expecting type 'DOUBLE'" in message:
-            message += " (write a decimal point, e.g. 2.0)"
-        print(f"via_point_trajectory: error: {message}", file=sys.stderr)
-        return EXIT_USAGE
-    except (KeyboardInterrupt, ExternalShutdownException):
+    """``args``: the command line after the program name (default ``sys.argv[1:]``)."""
+    return run_node(
+        "via_point_trajectory", ViaPointTrajectoryNode, build_parser(), args=args,
+        user_errors=(ParameterValueError, InvalidTopicNameException),
+        exit_status=lambda node: node.exit_code,
         # Ctrl-C after a success with keep_running is a normal end; before the result it is not.
-        succeeded = node is not None and node.result_succeeded
-        return EXIT_SUCCESS if succeeded else EXIT_FAILURE
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
-def _parameter_help() -> str:
-    return """
-Parameters (--ros-args -p name:=value):
-  trajectory_duration      seconds per segment (default 2.0)
-  points_per_segment       samples per segment, ends included (default 10)
-  controller_action_topic  FollowJointTrajectory action (default
-                           /threedofbot_joint_trajectory_controller/follow_joint_trajectory)
-  marker_scale             via-point sphere diameter in m (default 0.05)
-  marker_frame             frame of the via_point_markers (default world)
-  via_points_source        default | planner | cartesian (default default)
-  cartesian_target         with cartesian: tool target "[x, y, z]" in m, frame world
-  cartesian_step           with cartesian: metres between samples of the tool line (default 0.01)
-  cartesian_jump_threshold with cartesian: largest joint move in rad between samples, 0 = off (default 0.5)
-  planner_path_topic       inf_smpb_planner/jsp_path | smpb_planner/jsp_path (default the informed one)
-  planner_path_timeout     seconds to wait for the planned path, then exit 1; 0 = forever (default 120.0)
-  time_parameterization    cubic | spline | toppra (default cubic; toppra = time-optimal, TOPP-RA)
-  smooth                   continuous-velocity spline instead of rest-to-rest segments (default false)
-  time_from_limits         shortest segment durations within the URDF limits (default false)
-  clearance_warning        warn below this obstacle distance in m (default 0.1)
-  obstacle_topic           obstacle MarkerArray (default /obstacle_markers)
-  keep_running             keep running after success instead of exiting 0 (default false)
-"""
+        interrupted=lambda node: EXIT_SUCCESS if node is not None and node.result_succeeded else EXIT_FAILURE)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from typing import Sequence
 import yaml
 
 from robot_3r_description.cli_types import positive_float
+from robot_3r_description.node_main import init_ros, split_ros_args
 
 EXAMPLES = """\
 examples:
@@ -211,17 +212,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv if argv is None else argv)
-    from ..nodes._entry import plain_arguments
-    plain = plain_arguments("robot_3r_param", argv)
-    if plain is None:
-        return 2
-    args = build_parser().parse_args(plain)
+    """``argv``: the command line after the program name (default ``sys.argv[1:]``)."""
+    ours, ros = split_ros_args(list(sys.argv[1:] if argv is None else argv))
+    args = build_parser().parse_args(ours)
     import rclpy
-    from rclpy.signals import SignalHandlerOptions
-    # No rclpy signal handlers: Ctrl+C is a plain KeyboardInterrupt (from the start-up guard)
-    # instead of a context shut down under the running wait.
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+
+    # No signal take-over: Ctrl+C is a plain KeyboardInterrupt (from the start-up guard) that
+    # ends the running wait; exit status 130 as for any interrupted tool.
+    init_ros("robot_3r_param", ros, take_signals=False)
     try:
         return run(args)
     except ToolError as exc:

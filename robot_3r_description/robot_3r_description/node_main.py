@@ -1,0 +1,211 @@
+"""The ``main()`` of every robot_3r ROS node: our flags, ``--ros-args``, signals, spin, exit status.
+
+The pattern of the ros2/examples nodes (``rclpy.init``, build the node, spin, destroy, shut down),
+with what a user of the command line needs around it:
+
+* ``--help`` is generated from the node's parameter table (:mod:`robot_3r_description.parameters`),
+  so it lists what the node really declares; a stray argument is one line and exit status 2;
+* everything between ``--ros-args`` and ``--`` goes to ``rclpy.init``; a malformed rule is one line
+  (``invalid --ros-args: ...``) and exit status 2, as argparse does for our own flags;
+* SIGINT/SIGTERM only set an Event, taken over from the start-up guard before ``rclpy.init``
+  (:func:`robot_3r_description.startup.stop_on_signals`; rclpy's own handlers would shut the
+  context down under the running spin); the spin checks it every 0.1 s, so a signal at any moment,
+  even while the node is still being built, ends in the same clean shutdown;
+* the node's own "bad input" exceptions and rejected parameter overrides are one line
+  ``prog: error: ...`` and exit status 2; the node is always destroyed and rclpy shut down.
+
+rclpy is imported inside the functions: the bottom layer stays importable without ROS.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import textwrap
+import time
+from typing import Any, Callable, Optional, Sequence
+
+from robot_3r_description.parameters import ParamSpec, parameter_help
+
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+SPIN_PERIOD = 0.1  # s between two looks at the stop Event
+
+
+def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """(our arguments, ROS arguments) from a full argv without the program name.
+
+    ROS arguments are everything between ``--ros-args`` and ``--`` (or the end); several
+    ``--ros-args`` blocks are allowed.
+    """
+    ours: list[str] = []
+    ros: list[str] = []
+    inside = False
+    for arg in argv:
+        if arg == "--ros-args":
+            inside = True
+            ros.append(arg)
+        elif inside and arg == "--":
+            inside = False
+            ros.append(arg)
+        elif inside:
+            ros.append(arg)
+        else:
+            ours.append(arg)
+    return ours, ros
+
+
+def ros_args_error(exc: Exception) -> str:
+    """One line from rcl's complaint about ``--ros-args`` (without its C source locations)."""
+    text = " ".join(str(exc).split())
+    if type(exc).__name__ == "UnknownROSArgsError":
+        return f"unknown ROS arguments {text}"
+    for prefix in ("failed to initialize rcl: ", "Failed to parse ROS arguments: "):
+        text = text.replace(prefix, "")
+    text = text.split(", at ")[0]
+    if "same type" in text:
+        text += " (write every number of a list the same way, e.g. [1.5, 2.0, 1.0])"
+    return text
+
+
+def error_line(exc: BaseException) -> str:
+    """The first line of an exception's message, with a hint where rclpy's is cryptic."""
+    message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    if "expecting type 'DOUBLE'" in message:
+        message += " (write a decimal point, e.g. 2.0)"
+    return message
+
+
+def _wrap(paragraph: str, width: int = 100) -> str:
+    """A one-line paragraph wrapped to ``width``; a paragraph already laid out in lines as it is."""
+    return paragraph if "\n" in paragraph.strip() else textwrap.fill(paragraph.strip(), width=width)
+
+
+class NodeArgumentParser(argparse.ArgumentParser):
+    """argparse for a node: the usage names ``--ros-args``, ``--help`` ends with the parameter
+    table and the examples, a usage error is one line with exit status 2."""
+
+    def __init__(self, prog: str, description: str, params: Sequence[ParamSpec] = (),
+                 examples: Sequence[str] = (), notes: str = "",
+                 ros_args_example: str = "--ros-args -p NAME:=VALUE", **kwargs: Any):
+        self.ros_args_example = ros_args_example
+        paragraphs = [_wrap(p) for p in description.split("\n\n")]
+        epilog = [parameter_help(params)] if params else []
+        if examples:
+            epilog.append("example" + ("s" if len(examples) > 1 else "") + ":\n"
+                          + "\n".join(f"  {e}" for e in examples))
+        if notes:
+            epilog += [_wrap(p) for p in notes.split("\n\n")]
+        kwargs.setdefault("usage", f"{prog} [-h] [--ros-args -p NAME:=VALUE ...]")
+        super().__init__(prog=prog, description="\n\n".join(paragraphs), epilog="\n\n".join(epilog),
+                         formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
+
+    def error(self, message: str):
+        if message.startswith("unrecognized arguments"):
+            message += f" (parameters go after --ros-args, e.g. {self.ros_args_example})"
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def init_ros(program: str, ros_args: Sequence[str], take_signals: bool = True):
+    """``rclpy.init`` with our own SIGINT/SIGTERM handling; returns the stop Event they set.
+
+    The handlers are installed *before* ``rclpy.init``, which takes over from the start-up guard
+    without a gap (robot_3r_description.startup.stop_on_signals explains why none is lost).
+    ``take_signals=False`` (a tool that waits in plain calls): no Event (None is returned), Ctrl+C
+    stays the start-up guard's KeyboardInterrupt. rclpy's own handlers are never installed.
+    A malformed ``--ros-args`` ends the program with one line and exit status 2.
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from robot_3r_description.startup import stop_on_signals
+
+    stop = stop_on_signals() if take_signals else None
+    try:
+        rclpy.init(args=[program] + list(ros_args), signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # RCLError (a bad rule), UnknownROSArgsError
+        print(f"{program}: error: invalid --ros-args: {ros_args_error(exc)}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE) from None
+    return stop
+
+
+def spin_until(executor, stop, period: float = SPIN_PERIOD,
+               done: Callable[[], bool] = lambda: False) -> None:
+    """Spin ``executor`` until ``stop`` is set or ``done()`` (checked at least every ``period`` s).
+
+    Once ``stop`` is set the process is tearing down; an error that ``spin_once`` raises then
+    (a callback that touched a guard condition the shutdown had just destroyed) belongs to the
+    teardown, not to the node, so it ends the loop quietly instead of printing a traceback.
+    """
+    while not stop.is_set() and not done():
+        try:
+            executor.spin_once(timeout_sec=period)
+        except Exception:
+            if stop.is_set():
+                return
+            raise
+
+
+def stop_executor(executor, nodes, timeout: float = 1.0) -> None:
+    """Detach ``nodes`` from ``executor`` and let callbacks in flight finish (≤ ``timeout`` s)
+    before the caller destroys the nodes; otherwise a worker thread may touch a destroyed node.
+    Call it only after the thread that spins ``executor`` has returned from :func:`spin_until`.
+
+    rclpy 7.1's ``Executor.shutdown(timeout_sec)`` does not actually wait for running callbacks,
+    hence the wait on its work tracker when it exists.
+    """
+    deadline = time.monotonic() + timeout
+    for node in nodes:
+        executor.remove_node(node)
+    # A MultiThreadedExecutor's handlers that are queued in its pool but not yet inside the
+    # work tracker still trigger the executor's guard condition; shutting down under them
+    # destroys it and they fail with InvalidHandle. Let them finish first.
+    for task in list(getattr(executor, "_futures", ())):
+        while not task.done() and time.monotonic() < deadline:
+            time.sleep(0.005)
+    tracker = getattr(executor, "_work_tracker", None)
+    if tracker is not None:
+        tracker.wait(max(0.0, deadline - time.monotonic()))
+    executor.shutdown(timeout_sec=0)
+
+
+def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentParser, *,
+             args: Optional[Sequence[str]] = None, user_errors: tuple = (),
+             exit_status: Callable[[Any], Optional[int]] = lambda node: None,
+             interrupted: Callable[[Any], int] = lambda node: EXIT_OK,
+             before_destroy: Callable[[Any], None] = lambda node: None,
+             make_executor: Optional[Callable[[], Any]] = None) -> int:
+    """Run ``make_node()`` until Ctrl+C, SIGTERM or ``exit_status(node)`` is not None; the exit status.
+
+    ``args``: the command line after the program name (default ``sys.argv[1:]``).
+    ``user_errors``: exception types that mean bad input (a malformed scene file, a parameter the
+    node refuses): one line, exit status 2, as are rclpy's rejected overrides.
+    ``interrupted(node)``: the status of a run ended by a signal (``node`` None when it came while
+    the node was being built). ``before_destroy(node)``: e.g. cancel a worker thread.
+    ``make_executor``: default a SingleThreadedExecutor.
+    """
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    ours, ros = split_ros_args(list(sys.argv[1:] if args is None else args))
+    parser.parse_args(ours)  # --help (exit 0); unknown flags (exit 2)
+    stop = init_ros(prog, ros)
+    executor = (make_executor or SingleThreadedExecutor)()
+    node = None
+    code: Optional[int] = None
+    try:
+        node = make_node()
+        executor.add_node(node)
+        spin_until(executor, stop, done=lambda: exit_status(node) is not None)
+        code = exit_status(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (*user_errors, ParameterException) as exc:
+        print(f"{prog}: error: {error_line(exc)}", file=sys.stderr)
+        code = EXIT_USAGE
+    finally:
+        stop_executor(executor, [node] if node is not None else [], timeout=1.0)
+        if node is not None:
+            before_destroy(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return interrupted(node) if code is None else code
