@@ -8,6 +8,7 @@ its own start-up. Real processes, real DDS, real pipes.
 from __future__ import annotations
 
 import os
+import pickle
 import random
 import signal
 import subprocess
@@ -80,7 +81,7 @@ def test_a_plan_crosses_the_pipe_unchanged_and_its_arrays_out_of_band():
         assert a.positions.tolist() == b.positions.tolist()
         assert a.velocities.tolist() == b.velocities.tolist()
     buffers = []
-    pickled = __import__("pickle").dumps(message, protocol=5, buffer_callback=buffers.append)
+    pickled = pickle.dumps(message, protocol=5, buffer_callback=buffers.append)
     assert len(pickled) < 10_000 and sum(b.raw().nbytes for b in buffers) > 10_000_000
 
 

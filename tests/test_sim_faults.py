@@ -1,33 +1,40 @@
 """Fault injection against the simulator over real DDS: a huge goal, a burst of goals.
 
-What a hostile or careless client does must not stall ``/joint_states`` (issue 13): the simulator
-prepares a trajectory (validation, interpolation set-up, feasibility) on the goal's executor
-thread, never on the update path and never under the lock the update timer takes, and
-preemption never waits on an executor thread.
+What a hostile or careless client does must not stall ``/joint_states`` (issue 13): they come
+from the simulator's child process (node ``joint_state_broadcaster``), which no goal reaches, so
+not even rclpy's deserialisation of a huge goal (one C call holding the simulator's GIL for
+~150 ms) delays them; the simulator prepares a trajectory on the goal's executor thread, never on
+the update path, and preemption never waits on an executor thread.
 
 The watcher is a real, separate subscriber: the MCAP recorder records ``/joint_states`` while the
 test sends goals, and the assertions are made on the recorded stamps. The stamps are the
-simulator's update times, so a stalled update timer shows as a stamp gap however late the
-samples arrive; the recorder's receive times (MCAP ``log_time``) are reported as well, and
-bounded loosely, because the simulator re-publishes the samples of missed ticks after a stall
-(they would hide a stall in the stamps once a trajectory runs).
+broadcaster's update times, so a stalled update timer shows as a stamp gap however late the
+samples arrive, except while a trajectory runs: then the samples of missed ticks are published
+after the stall with their own stamps, and the broadcaster's debug log gives the stall itself
+(``max_update_gap_ms``, the figure asserted). The recorder's receive times (MCAP ``log_time``)
+are reported as well and bounded loosely: the recorder is a process of its own that a loaded
+machine starves too.
 
 Bounds. The target is a largest stamp gap of 30 ms (three update periods at 100 Hz). Other
 processes on a loaded 2-core machine (a parallel test run) starve any process of the CPU now and
 then for tens of milliseconds, which says nothing about the simulator. So each test first
 records a control window of the same simulator left alone for :data:`CONTROL_S` seconds; under
 fault at most 1 % of the intervals may exceed ``max(30 ms, 3 × the control's largest gap)``
-(on a quiet machine the 30 ms target itself), and no gap may reach a stall: 1 s for the huge
-goal (the old take-up stall lasted 4.7-7.3 s), 250 ms for the burst (the old code left 1 s
-gaps and answered 11 of 100 goals). Why a few gaps remain for the huge goal: see that test.
-The largest receive gap must stay ≤ 1 s. The figures (both windows, the number of gaps over
-30 ms and over the bound, the load average) go to
-``artifacts/sim_faults.json`` and the test output.
+(on a quiet machine the 30 ms target itself), and no gap may reach :data:`STALL_MS`, the same
+for both tests now. The largest receive gap must stay ≤ 1 s. The figures (both windows, the
+number of gaps over 30 ms and over the bound, the load average, how late the child had the huge
+plan) go to ``artifacts/sim_faults.json`` and the test output.
+
+Measured (largest stamp gap under a 100 000-point goal, 1-minute load average of this 2-core
+machine): 42 ms at load 4.7 with /joint_states still published by the simulator's own timer
+(50-250 ms in issue 13's runs; before issue 13 the take-up alone stalled 4.7-7.3 s); 17 ms at
+load 7.1 from the child process, with no gap over 30 ms. The burst: 15-19 ms either way.
 """
 from __future__ import annotations
 
 import json
 import os
+import re
 import threading
 import time
 
@@ -55,8 +62,9 @@ MAX_STAMP_GAP_MS = 30.0
 NOISE_FACTOR = 3.0
 CONTROL_S = 3.0
 MAX_RECEIVE_GAP_MS = 1000.0
-STALL_MS = 1000.0      # no gap of a second: the old take-up stall was 4.7-7.3 s
-BURST_STALL_MS = 250.0  # small goals: 5 x the worst gap seen under load 16 (old: 1 s)
+STALL_MS = 250.0  # 5 x the worst gap seen under load 16; before issue 13: 1 s gaps in a burst,
+                  # 4.7-7.3 s at a huge goal's take-up, then 50-250 ms from its deserialisation
+PLAN_LATE_MS = 2000.0  # the huge plan reaches the child within tens of ms (generous bound)
 RARE = 0.01            # at most 1 % of the intervals above the noise bound
 BURST = 100
 FIGURES: dict = {}
@@ -104,7 +112,9 @@ def wait(future, timeout=60.0):
 @pytest.fixture(scope="module")
 def sim():
     # A deep /joint_states history, so that the recorder misses no sample even when it lags.
-    proc = NodeProcess(["robot_3r_sim", "--ros-args", "-p", "joint_states_depth:=2000"])
+    # Debug level for the node (and so its broadcaster): the child logs how late each plan came.
+    proc = NodeProcess(["robot_3r_sim", "--ros-args", "-p", "joint_states_depth:=2000",
+                        "--log-level", "robot_3r_sim:=debug"])
     proc.wait_for("robot_3r_sim ready", timeout=30)
     yield proc
     proc.stop()
@@ -166,12 +176,24 @@ def control_window(client) -> tuple[int, int]:
     return start, client.node.get_clock().now().nanoseconds
 
 
-def figures(name: str, recorded, control, window, **extra) -> dict:
-    """Gaps of the control and the fault window; stored in FIGURES[name] and printed."""
+def update_gaps(lines) -> list[float]:
+    """The broadcaster's update gaps (ms) that its catch-up samples hide in the stamps (it logs
+    each at debug level, see the ``sim`` fixture)."""
+    pattern = re.compile(r"update ([\d.]+) ms after the previous one: \d+ missed samples")
+    return [float(m.group(1)) for m in map(pattern.search, lines) if m]
+
+
+def figures(name: str, recorded, control, window, lines=(), **extra) -> dict:
+    """Gaps of the control and the fault window (``lines``: the simulator's output meanwhile);
+    stored in FIGURES[name] and printed. ``max_update_gap_ms`` is the broadcaster's largest
+    timer gap: the largest stamp gap, or a stall its catch-up samples filled in."""
     control_gap, control_receive, _, _ = gaps(recorded, *control)
     stamp_gap, receive_gap, samples, steps = gaps(recorded, *window)
     bound = stamp_bound(control_gap)
+    hidden = update_gaps(lines)
     FIGURES[name] = dict(extra, max_stamp_gap_ms=round(stamp_gap, 2),
+                         max_update_gap_ms=round(max([stamp_gap] + hidden), 2),
+                         stalls_filled_in=len(hidden),
                          gaps_over_30ms=int(np.sum(steps > MAX_STAMP_GAP_MS)),
                          gaps_over_bound=int(np.sum(steps > bound)),
                          max_receive_gap_ms=round(receive_gap, 2), samples=samples,
@@ -220,18 +242,19 @@ def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim
     window_end = client.node.get_clock().now().nanoseconds
     time.sleep(0.3)  # let the last samples of the window reach the recorder
     recorded = rec.stop()["/joint_states"]
-    f = figures("huge_goal", recorded, control, (window_start, window_end), points=100_000,
-                accept_s=round(accept_s, 3))
+    late = sim.wait_for(r"plan \d+ applied (-?[\d.]+) ms after its take-up \(100000 points\)",
+                        timeout=30, start=mark)
+    f = figures("huge_goal", recorded, control, (window_start, window_end), sim.lines[mark:],
+                points=100_000,
+                accept_s=round(accept_s, 3), plan_late_ms=float(late.group(1)))
     assert "Accepted new action goal" in "\n".join(sim.lines[mark:])
-    # No stall (before issue 13: 4.7-7.3 s at take-up, 0.3-0.5 s full garbage collections),
-    # and the gaps over the noise bound stay rare. Those that remain come from rclpy: its take
-    # of the request turns 7 MB of CDR into C structures in one call that holds the GIL (0.2 s
-    # of a loaded machine's time for this message in rclpy.serialization.deserialize_message,
-    # in any process), and its deserialisation into 300 000 Python objects keeps one thread
-    # busy for seconds: on an overloaded machine the OS deschedules it while it holds the GIL.
-    assert f["max_stamp_gap_ms"] <= STALL_MS, f
+    # No stall (before issue 13: 4.7-7.3 s at take-up, 0.3-0.5 s full garbage collections, then
+    # 50-250 ms while rclpy deserialised the request in the publishing process), and the gaps
+    # over the noise bound stay rare: the same bounds as for the burst of small goals.
+    assert f["max_update_gap_ms"] <= STALL_MS, f
     assert f["gaps_over_bound"] <= RARE * f["samples"], f
     assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
+    assert 0.0 <= f["plan_late_ms"] <= PLAN_LATE_MS, f  # the child's samples follow the new plan
     assert accept_s < 40.0  # seconds here; 45-55 s (minutes under load) before issue 13
 
 
@@ -261,7 +284,8 @@ def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim
     window_end = client.node.get_clock().now().nanoseconds
     time.sleep(0.3)
     recorded = rec.stop()["/joint_states"]
-    f = figures("burst", recorded, control, (window_start, window_end), goals=BURST,
+    f = figures("burst", recorded, control, (window_start, window_end), sim.lines[mark:],
+                goals=BURST,
                 answered=len(handles), accepted=len(accepted), rejected=rejected)
     assert len(handles) == BURST
     assert rejected == BURST // 5 and len(accepted) == BURST - BURST // 5
@@ -278,7 +302,7 @@ def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim
                if "Rejected goal: Non-finite position nan of joint joint2" in line]
     assert len(reasons) == rejected
     # Before issue 13: 1 s gaps, and 11 of 100 goals answered within 90 s.
-    assert f["max_stamp_gap_ms"] <= BURST_STALL_MS, f
+    assert f["max_update_gap_ms"] <= STALL_MS, f
     assert f["gaps_over_bound"] <= RARE * f["samples"], f
     assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
 

@@ -18,7 +18,9 @@ per point). They can disagree only while such a message is in flight: samples th
 after the simulator's take-up time but before the message arrives (under 1 ms for a small plan,
 tens of ms for a huge one) still come from the previous plan. That is harmless: a new plan starts
 from the previous one's state at take-up (same position and velocity), so the two differ only to
-second order in the delay, and a hold stops the arm at most that delay's travel further on.
+second order in the delay; a hold (at the plan's position at the cancel) comes after samples at
+most that delay's travel beyond it (1.25 mrad per ms at the URDF's 1.25 rad/s). No result is
+handed over before the child has applied the change (see below).
 
 The child reports back on its stdout, one line per publish: the stamp and the last sequence
 number applied. The simulator hands a goal's result over only once the child has published the
@@ -183,8 +185,13 @@ class JointStateBroadcaster(Node):
         with self._lock:
             seq, plan, held = self._seq, self._plan, self._held
         # Samples of ticks a stall made this timer miss go out first, in stamp order.
-        for sample in self._missed_samples(plan, now):
+        missed = self._missed_samples(plan, now)
+        for sample in missed:
             self._pub.publish(sample)
+        if missed:  # the stall itself, which these samples hide in the stamps
+            self.get_logger().debug(
+                f"update {(now - self._last_stamp_ns) * 1e-6:.1f} ms after the previous one: "
+                f"{len(missed)} missed samples published")
         self._pub.publish(conv.joint_state_msg(self._joints, state_at(plan, held, now), now))
         self._last_stamp_ns = now
         if not self._reported_ready:
