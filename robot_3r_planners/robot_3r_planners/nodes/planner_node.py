@@ -53,22 +53,17 @@ from __future__ import annotations
 
 import math
 import os
-import sys
-import textwrap
 import threading
 import time
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
 import numpy as np
-import rclpy
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
-from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
@@ -78,7 +73,7 @@ from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.ik import tool_ik
 from robot_3r_description.model import load_robot
-from robot_3r_description.startup import stop_on_signals
+from robot_3r_description.node_main import NodeArgumentParser, run_node
 from robot_3r_planners import conversions, markers, params as planner_params, path_markers
 from robot_3r_planners.collision import ArmCollisionChecker
 from robot_3r_planners.arm_problem import arm_primitives
@@ -131,8 +126,6 @@ EXIT_DISCOVERY_MIN = 3.0
 EXIT_ACK_TIMEOUT = 5.0
 #: How long Ctrl+C waits for the worker to leave solve() (one iteration takes milliseconds).
 CANCEL_JOIN_TIMEOUT = 1.0
-#: Longest time (s) the executor waits in one spin: how late a Ctrl+C is seen at the latest.
-SPIN_TIMEOUT = 0.1
 
 #: TEST HOOK, not a user setting: seconds of sleep added to every batched call of the collision
 #: checker (``valid`` / ``valid_two``), to reproduce a slow or heavily loaded machine in tests
@@ -928,118 +921,42 @@ class PlannerNode(Node):
 
 
 # ---------------------------------------------------------------------------------- main
-def _usage(executable: str, variant: PlannerVariant, description: str) -> str:
-    lines = [
-        f"usage: {executable} [-h] [--ros-args -p NAME:=VALUE ...]",
-        "",
-        textwrap.fill(description, width=100),
-        "",
-        textwrap.fill(
-            f"ROS node name: {variant.node_name}. Publishes {variant.topic_ns}/jsp_path "
-            f"(trajectory_msgs/JointTrajectory), {variant.topic_ns}/ee_path (nav_msgs/Path), "
-            "planned_jsp_path_markers, ee_path_marker and tool_goal_marker "
-            "(visualization_msgs/MarkerArray), all latched; subscribes /joint_states, "
-            "/obstacle_markers (replans when the scene changes under its plan) and goal_point "
-            "(geometry_msgs/PointStamped in frame world: a new tool goal).", width=100),
-        "",
-        "parameters (name, default):",
-    ]
-    for spec in planner_params.param_specs(variant.params_variant):
-        default = spec.default
-        if isinstance(default, bool):
-            default = str(default).lower()
-        lines.append(f"  {spec.name} (default {default})")
-        lines.append(textwrap.fill(" ".join(spec.description.split()), width=96,
-                                   initial_indent="      ", subsequent_indent="      "))
-    lines += [
-        "",
-        "example:",
-        f"  {executable} --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\" "
-        "-p check_collision:=True",
-        f"  {executable} --ros-args -p goal_position:=\"[0.3, 0.4, 1.5]\"   "
-        "(tool goal in m, frame world; instead of goal_config)",
-        f"  (ROS 2 install: ros2 run robot_3r_planners {executable} --ros-args ...)",
-        "",
-        "after success the node keeps running and holds the latched path until Ctrl+C; with "
-        "-p exit_after_plan:=true it exits 0 once the matched subscribers got the path.",
-        "exit codes: 0 stopped by Ctrl+C (or exit_after_plan), 1 planning failed with "
-        "stop_on_failure, 2 bad parameter or --ros-args (also goal_config with goal_position, or "
-        "a goal_position that is unreachable, NaN or whose every IK branch is in collision).",
-    ]
-    return "\n".join(lines)
-
-
-def _wants_help(argv: Sequence[str]) -> bool:
-    own = list(argv[1:])
-    if "--ros-args" in own:
-        own = own[:own.index("--ros-args")]
-    return any(a in ("-h", "--help") for a in own)
-
-
-def _rcl_error_line(exc: Exception) -> str:
-    text = str(exc).replace("\n", " ")
-    if "Couldn't parse parameter override rule" in text:
-        text = text[text.index("Couldn't parse"):]
-        text = text.split(", at ")[0]
-        if "same type" in text:
-            text += " (write every number of a list the same way, e.g. [1.5, 2.0, 1.0])"
-    return text
+def build_parser(variant: PlannerVariant, description: str) -> NodeArgumentParser:
+    """The ``--help`` of a planner node; its parameters come from the table that declares them."""
+    executable = variant.executable
+    node_info = (
+        f"ROS node name: {variant.node_name}. Publishes {variant.topic_ns}/jsp_path "
+        f"(trajectory_msgs/JointTrajectory), {variant.topic_ns}/ee_path (nav_msgs/Path), "
+        "planned_jsp_path_markers, ee_path_marker and tool_goal_marker "
+        "(visualization_msgs/MarkerArray), all latched; subscribes /joint_states, "
+        "/obstacle_markers (replans when the scene changes under its plan) and goal_point "
+        "(geometry_msgs/PointStamped in frame world: a new tool goal).")
+    return NodeArgumentParser(
+        executable, description + "\n\n" + node_info,
+        planner_params.param_specs(variant.params_variant),
+        examples=[f"{executable} --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\" -p check_collision:=True",
+                  f"{executable} --ros-args -p goal_position:=\"[0.3, 0.4, 1.5]\"   "
+                  "(tool goal in m, frame world; instead of goal_config)",
+                  f"(ROS 2 install: ros2 run robot_3r_planners {executable} --ros-args ...)"],
+        notes="after success the node keeps running and holds the latched path until Ctrl+C; with "
+              "-p exit_after_plan:=true it exits 0 once the matched subscribers got the path.\n\n"
+              "exit codes: 0 stopped by Ctrl+C (or exit_after_plan), 1 planning failed with "
+              "stop_on_failure, 2 bad parameter or --ros-args (also goal_config with goal_position, or "
+              "a goal_position that is unreachable, NaN or whose every IK branch is in collision).",
+        ros_args_example="--ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\"")
 
 
 def run_planner_node(node_factory: Callable[[], PlannerNode], variant: PlannerVariant,
                      description: str, args: Sequence[str] | None = None) -> int:
-    """main() of a planner node: init, spin until finished or Ctrl+C, shut down; the exit code.
+    """main() of a planner node: the project's one node entry point
+    (:func:`robot_3r_description.node_main.run_node`); the exit code.
 
-    SIGINT/SIGTERM only set an Event, taken over from the start-up guard before ``rclpy.init``
-    (:func:`robot_3r_description.startup.stop_on_signals`; rclpy's own handlers, which shut the
-    context down under whatever runs, stay out). The spin checks it every SPIN_TIMEOUT s, so Ctrl+C
-    at any moment (while the node is built, waits, plans or publishes) cancels the worker's search,
-    which stops at its next iteration, and ends in the same clean shutdown with exit code 0.
+    It spins until the node is finished (``exit_after_plan``, a failure with ``stop_on_failure``)
+    or a signal: Ctrl+C or SIGTERM at any moment (while the node is built, waits, plans or
+    publishes) cancels the worker's search, which stops at its next iteration, and ends in the
+    same clean shutdown with exit code 0. ``args``: the command line after the program name.
     """
-    try:
-        return _run_planner_node(node_factory, variant, description, args)
-    except KeyboardInterrupt:  # Ctrl+C before the signals were taken over
-        return EXIT_OK
-
-
-def _run_planner_node(node_factory, variant: PlannerVariant, description: str,
-                      args: Sequence[str] | None) -> int:
-    argv = list(sys.argv if args is None else args)
-    executable = variant.executable
-    if _wants_help(argv):
-        print(_usage(executable, variant, description))
-        return EXIT_OK
-    own = [a for a in argv[1:argv.index("--ros-args")]] if "--ros-args" in argv else argv[1:]
-    if own:
-        print(f"{executable}: error: unrecognized arguments: {' '.join(own)} (parameters go "
-              f"after --ros-args, e.g. --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\")",
-              file=sys.stderr)
-        return EXIT_USAGE
-    stop = stop_on_signals()
-    try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:  # rclpy's RCLError for malformed --ros-args  # noqa: BLE001
-        print(f"{executable}: error: invalid --ros-args: {_rcl_error_line(exc)}", file=sys.stderr)
-        return EXIT_USAGE
-    node = None
-    code = EXIT_OK
-    executor = SingleThreadedExecutor()
-    try:
-        node = node_factory()
-        executor.add_node(node)
-        while not stop.is_set() and not node.finished.done():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
-        if node.finished.done():
-            code = int(node.finished.result())
-    except ParameterError as exc:
-        rclpy.logging.get_logger(variant.node_name).error(f"Invalid parameter: {exc}")
-        code = EXIT_USAGE
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = EXIT_OK
-    finally:
-        executor.shutdown(timeout_sec=0)
-        if node is not None:
-            node.cancel_planning()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(variant.executable, node_factory, build_parser(variant, description), args=args,
+                    user_errors=(ParameterError,),
+                    exit_status=lambda node: int(node.finished.result()) if node.finished.done() else None,
+                    before_destroy=lambda node: node.cancel_planning())
