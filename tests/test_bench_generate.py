@@ -92,25 +92,28 @@ def test_the_files_load_with_the_bench_loaders(three, written):
         assert not setup.contact_motions_valid(start, goal)[0]
 
 
-def test_a_tiny_run_on_a_generated_problem_gives_records_and_the_family_table(written, tmp_path):
+def test_a_tiny_run_on_generated_problems_gives_records_and_the_family_table(written, tmp_path):
     out, files = written
-    problem = next(p for p in files if p.parent.name == "problems")
-    completed = run(["robot_3r_bench", "--problem", str(problem), "--planners", "ours.RRTConnect", "--budgets", "1",
-                     "--seeds", "1", "--jobs", "1", "--out", str(tmp_path), "--no-plots", "--no-progress"],
-                    timeout=180)
+    problems = [p for p in files if p.parent.name == "problems"][:2]
+    # --problem takes several files, as a shell glob DIR/problems/*.yaml hands them over
+    completed = run(["robot_3r_bench", "--problem", *map(str, problems), "--planners", "ours.RRTConnect",
+                     "--budgets", "1", "--seeds", "1", "--jobs", "2", "--out", str(tmp_path), "--no-plots",
+                     "--no-progress"], timeout=180)
     assert completed.returncode == 0, completed.stderr
     records = read_jsonl(tmp_path / "runs.jsonl")
-    assert len(records) == 1
-    record = records[0]
-    assert record["problem"] == problem.stem and record["family"] == GENERATED_FAMILY
-    assert record["planner"] == "ours.RRTConnect" and record["collision_checks"] > 0
-    if record["valid"]:  # a detour: longer than the blocked straight line
-        assert record["best_cost"] > float(np.linalg.norm(np.subtract(record["path"][-1], record["path"][0])))
+    assert sorted(r["problem"] for r in records) == sorted(p.stem for p in problems)
+    for record in records:
+        assert record["family"] == GENERATED_FAMILY
+        assert record["planner"] == "ours.RRTConnect" and record["collision_checks"] > 0
+        if record["valid"]:  # a detour: longer than the blocked straight line
+            path = np.array(record["path"])
+            assert len(path) > 2 and record["best_cost"] > float(np.linalg.norm(path[-1] - path[0]))
     summary = (tmp_path / "summary.md").read_text()
     assert "## Per family" in summary
-    solved = "1/1 (100 %)" if record["valid"] else "0/1 (0 %)"
+    solved = sum(r["valid"] for r in records)
     # no OMPL planner in this run: no reference, so no ratios
-    assert f"| generated | 1 | ours.RRTConnect | 1 | {solved} | — | — | — | — |" in summary
+    assert (f"| generated | 1 | ours.RRTConnect | 2 | {solved}/2 ({50 * solved} %) | — | — | — | — |"
+            in summary), summary
 
 
 def _record(problem, planner, seed, cost, first, family=None, budget=1.0):

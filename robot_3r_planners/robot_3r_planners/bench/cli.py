@@ -93,8 +93,9 @@ def make_parser() -> OneLineParser:
     parser.add_argument("--out", metavar="DIR", help="output folder (default out/bench; with --quick out/bench_quick)")
     parser.add_argument("--problems", nargs="+", metavar="NAME",
                         help="shipped problems to run (default: those of the mode; see --list)")
-    parser.add_argument("--problem", action="append", default=[], metavar="FILE.yaml",
-                        help="add your own problem file (repeatable; format in docs/benchmarks.md)")
+    parser.add_argument("--problem", action="extend", nargs="+", default=[], metavar="FILE.yaml",
+                        help="add your own problem files (one or more, e.g. out/generated/problems/*.yaml; "
+                        "repeatable; format in docs/benchmarks.md)")
     parser.add_argument("--planners", nargs="+", metavar="NAME", help="planners to run (default: all)")
     parser.add_argument("--ompl-checkers", nargs="+", choices=("state", "edge"), default=["state", "edge"],
                         help="how OMPL gets our checker when a planner has no /state or /edge suffix")
