@@ -62,6 +62,7 @@ import struct
 import subprocess
 import sys
 import threading
+import time
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -329,6 +330,8 @@ class BroadcasterProcess:
         self.published = (-1, -1)  # (stamp ns, sequence number) of the child's last publish
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._expected_end = threading.Event()
+        self._ready = threading.Event()  # the child publishes
+        self._ended = threading.Event()  # the child's stdout closed: it ended
         self._threads: list[threading.Thread] = []
 
     def start(self, config: dict, on_ready, on_lost) -> None:
@@ -369,16 +372,26 @@ class BroadcasterProcess:
         for line in self.proc.stdout:
             if line == b"ready\n":
                 on_ready()
+                self._ready.set()
                 continue
             try:
                 stamp, seq = line.split()
                 self.published = (int(stamp), int(seq))
             except ValueError:
                 pass
+        self._ended.set()
         status = self.proc.wait()
         # A Ctrl+C in a terminal reaches both processes; the simulator's own stop comes soon.
         if not self._expected_end.wait(2.0):
             on_lost(status)
+
+    def wait_ready(self, timeout: float) -> bool:
+        """Wait until the child publishes (True), ends or ``timeout`` s pass (False)."""
+        deadline = time.monotonic() + timeout
+        while not self._ready.wait(0.05):
+            if self._ended.is_set() or time.monotonic() > deadline:
+                return False
+        return True
 
     def expect_end(self) -> None:
         """The simulator is stopping: the child's end is no loss."""

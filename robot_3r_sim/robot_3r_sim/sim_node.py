@@ -99,6 +99,10 @@ PARAMETERS = (
 #: with their result and cancel requests (rclpy's default of 10 answered 12-16 of 50 goals)
 ACTION_QUEUE_DEPTH = 256
 
+#: longest wait in the constructor for the joint_state_broadcaster child to publish, s (it takes
+#: ~0.5 s on a quiet machine, a few s on a loaded one)
+BROADCASTER_START_S = 30.0
+
 #: a goal this long is frozen out of the garbage collector's full collections once prepared
 LARGE_GOAL_POINTS = 10_000
 
@@ -226,6 +230,10 @@ class KinematicArmSim(Node):
         keep_update_path_responsive()
         self._ready_text = (f"robot_3r_sim ready: /joint_states at {rate:g} Hz, action "
                             f"{action_name}, topic {topic}, start {initial.tolist()}")
+        # Ready when constructed, as before the child existed (bringup prints "running" next).
+        if not self._broadcaster.wait_ready(BROADCASTER_START_S):
+            self.get_logger().warning(f"the {jsc.NODE_NAME} process is not publishing after "
+                                      f"{BROADCASTER_START_S:g} s; going on without waiting")
         self._ready("node")
 
     def _ready(self, part: str) -> None:
