@@ -17,8 +17,16 @@ from typing import Any, Callable, Optional
 
 from robot_3r_description.expr import angle_type
 
-__all__ = ["checked", "positive_int", "nonnegative_int", "seed", "int_at_least", "positive_float",
+__all__ = ["OneLineArgumentParser", "checked", "positive_int", "nonnegative_int", "seed", "int_at_least", "positive_float",
            "nonnegative_float", "finite_float", "probability", "boolean", "angle", "angle_type"]
+
+
+class OneLineArgumentParser(argparse.ArgumentParser):
+    """argparse whose usage errors are the one line ``prog: error: message`` (exit status 2), without
+    the usage block above it: the line says what is wrong, ``--help`` says the rest."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def checked(convert: Callable[[str], Any], accept: Callable[[Any], bool], rejected: str,

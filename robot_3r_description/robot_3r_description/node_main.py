@@ -24,6 +24,7 @@ import textwrap
 import time
 from typing import Any, Callable, Optional, Sequence
 
+from robot_3r_description.cli_types import OneLineArgumentParser
 from robot_3r_description.parameters import ParamSpec, parameter_help
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
@@ -79,9 +80,10 @@ def _wrap(paragraph: str, width: int = 100) -> str:
     return paragraph if "\n" in paragraph.strip() else textwrap.fill(paragraph.strip(), width=width)
 
 
-class NodeArgumentParser(argparse.ArgumentParser):
+class NodeArgumentParser(OneLineArgumentParser):
     """argparse for a node: the usage names ``--ros-args``, ``--help`` ends with the parameter
-    table and the examples, a usage error is one line with exit status 2."""
+    table and the examples, a usage error is one line with exit status 2. ``ros_args_example``
+    is quoted when a parameter was given without ``--ros-args``."""
 
     def __init__(self, prog: str, description: str, params: Sequence[ParamSpec] = (),
                  examples: Sequence[str] = (), notes: str = "",
@@ -98,10 +100,6 @@ class NodeArgumentParser(argparse.ArgumentParser):
         super().__init__(prog=prog, description="\n\n".join(paragraphs), epilog="\n\n".join(epilog),
                          formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
 
-    def error(self, message: str):
-        if message.startswith("unrecognized arguments"):
-            message += f" (parameters go after --ros-args, e.g. {self.ros_args_example})"
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
 def init_ros(program: str, ros_args: Sequence[str], take_signals: bool = True):
@@ -187,7 +185,12 @@ def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentP
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     ours, ros = split_ros_args(list(sys.argv[1:] if args is None else args))
-    parser.parse_args(ours)  # --help (exit 0); unknown flags (exit 2)
+    _, unknown = parser.parse_known_args(ours)  # --help: exit 0
+    if unknown:  # one line, whatever kind of parser the node brings
+        example = getattr(parser, "ros_args_example", "--ros-args -p NAME:=VALUE")
+        print(f"{prog}: error: unrecognized arguments: {' '.join(unknown)} (parameters go after "
+              f"--ros-args, e.g. {example})", file=sys.stderr)
+        return EXIT_USAGE
     stop = init_ros(prog, ros)
     executor = (make_executor or SingleThreadedExecutor)()
     node = None

@@ -24,11 +24,12 @@ import time
 
 import numpy as np
 
+from robot_3r_description.cli_types import OneLineArgumentParser
 from robot_3r_description.processes import stop_process
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = OneLineArgumentParser(
         prog="bench_sim",
         description="Measure robot_3r_sim: /joint_states rate and FollowJointTrajectory latency.",
         epilog="example:\n  scripts/bench_sim --duration 10 --goals 20",

@@ -34,7 +34,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from robot_3r_description.cli_types import boolean as parse_bool
+from robot_3r_description.cli_types import OneLineArgumentParser, boolean as parse_bool
 from robot_3r_description.processes import stop_processes
 from robot_3r_description.startup import exit_now
 
@@ -49,7 +49,7 @@ ARGUMENTS = {  # name: (default, help) — the launch file's DeclareLaunchArgume
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="robot_3r_bringup",
         description="Run the kinematic 3R simulator with the obstacle and robot geometry "
                     "publishers in one process (the pip counterpart of "

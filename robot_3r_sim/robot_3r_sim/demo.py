@@ -34,6 +34,7 @@ import time
 
 import numpy as np
 
+from robot_3r_description.cli_types import OneLineArgumentParser
 from robot_3r_description.expr import AngleExpressionError, parse_angle, shield_negative_angles
 from robot_3r_description.processes import stop_process, stop_processes
 
@@ -62,7 +63,7 @@ def _repo_root() -> pathlib.Path:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="scripts/demo",
         description="Run the robot_3r stack headless once: simulator, obstacles, Informed RRT* to a goal, "
                     "the via-point trajectory of the planned path, and a recorder; then write out/demo.mcap, "

@@ -46,6 +46,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
+from robot_3r_description.cli_types import OneLineArgumentParser
 from robot_3r_description.startup import stop_on_signals
 
 from ._cli import split_ros_args
@@ -319,7 +320,7 @@ def recover(source: pathlib.Path, output: pathlib.Path | None) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(
+    return OneLineArgumentParser(
         prog="robot_3r_record",
         description="Record ROS 2 topics into an MCAP file (profile ros2, full ros2msg schemas, "
                     "CDR, QoS and type-hash metadata) that ros2 bag, Foxglove and mcap_ros2 read. "

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robot_3r_description.cli_types import int_at_least, positive_float
+from robot_3r_description.cli_types import OneLineArgumentParser, int_at_least, positive_float
 
 __all__ = ["Recording", "RecordingError", "load_recording", "describe_recording", "render_png",
            "render_animation", "main"]
@@ -504,7 +504,7 @@ def render_animation(recording: Recording, robot, out_dir, stem: str = "run", fp
 
 # -------------------------------------------------------------------------------- CLI
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="robot_3r_render",
         description="Draw a recorded robot_3r run (MCAP): a 3-D PNG of obstacles, arm at start and goal,\n"
                     "planned and executed end-effector paths, and a GIF (plus MP4 with imageio-ffmpeg)\n"

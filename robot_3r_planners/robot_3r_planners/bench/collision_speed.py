@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+from robot_3r_description.cli_types import OneLineArgumentParser
 from robot_3r_description.cli_types import nonnegative_float as _non_negative_float
 from robot_3r_description.cli_types import nonnegative_int as _non_negative_int
 from robot_3r_description.cli_types import positive_float as _positive_float
@@ -43,7 +44,7 @@ EPILOG = """examples:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="bench_collision",
         description="Configurations checked per second: the batched 3R collision checker side by "
                     "side with a plain per-configuration python-fcl loop, with their ratio.",

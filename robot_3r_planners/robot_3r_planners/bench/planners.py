@@ -56,7 +56,7 @@ from typing import Dict, List
 
 import numpy as np
 
-from robot_3r_description.cli_types import checked
+from robot_3r_description.cli_types import OneLineArgumentParser, checked
 from robot_3r_description.cli_types import seed as seed_type
 
 from . import runner
@@ -276,7 +276,7 @@ _positive_int = checked(int, lambda v: v >= 1, "must be >= 1, got {value}", "not
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="bench_planners", description=__doc__,
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=_positive_int, default=10, help="runs per planner and problem (default 10)")

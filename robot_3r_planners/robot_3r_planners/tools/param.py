@@ -23,7 +23,7 @@ from typing import Sequence
 
 import yaml
 
-from robot_3r_description.cli_types import positive_float
+from robot_3r_description.cli_types import OneLineArgumentParser, positive_float
 from robot_3r_description.node_main import init_ros, split_ros_args
 
 EXAMPLES = """\
@@ -56,7 +56,7 @@ class ToolError(Exception):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="robot_3r_param",
         description="List, get, describe, dump or set the parameters of a running ROS 2 node "
                     "(a stand-in for `ros2 param` without ros2cli).",
