@@ -14,7 +14,7 @@ specific to the assignment's 2-D world:
 * the three robots ``freeBody`` (a 0.5 m x 0.3 m rectangle, C-space R^2 x S^1), ``arm`` (two links of
   2.0 m and 1.5 m based at (10, 10), C-space the torus S^1 x S^1) and ``car`` (the rectangle driven by
   the kinematic bicycle model);
-* metrics (wrapped angles), edge discretisation, path length;
+* metrics (wrapped angles), the motion validator (edges checked with a grown footprint), path length;
 * plotting and animation helpers (matplotlib; the scripts pick the Agg backend unless ``--show``);
 * command-line parsing that accepts the report's single-dash long flags (``-robot arm``) as well as
   the usual double-dash ones (``--robot arm``), and turns every usage error into one line + exit 2.
@@ -43,6 +43,7 @@ from robot_3r_description.expr import angle_type, shield_negative_angles
 from robot_3r_description.safe_yaml import InputFileError, read_text_file
 from robot_3r_planners.core import (PlanningProblem, PlanResult, Primitives, Space, Termination, any_of, iteration_limit,
                                     se2_space, time_limit, torus_space)
+from robot_3r_planners.core.problem import MotionValidator
 
 HERE = Path(__file__).resolve().parent
 #: Folder with the shipped maps Env1.txt .. Env5.txt and the example configuration files.
@@ -537,39 +538,13 @@ def make_robot(name: str, **options) -> Robot:
 # Collision checking
 
 
-def edge_configurations(robot: Robot, starts, ends, resolution: float, wrap: bool = True):
-    """Discretise the motions starts[i] -> ends[i] (shortest way) for checking, all at once.
-
-    Edge i gets n_i = ceil(d_i / resolution) equal steps; its states are at t = 1/n_i, ..., 1 (the
-    start excluded, as in OMPL's DiscreteMotionValidator and the core's ``Space.edge_states``).
-    Returns (configurations (sum n_i, d), owner (sum n_i,) = index of the edge of each row).
-    With ``wrap=False`` the angles are left unwrapped (the SAT only needs their cosines and sines).
-    """
-    ends = np.atleast_2d(np.asarray(ends, dtype=float))
-    starts = np.atleast_2d(np.asarray(starts, dtype=float))
-    if len(starts) == 1 and len(ends) == 1:  # one edge: the same arithmetic, fewer array calls
-        delta = robot.difference(starts[0], ends[0])
-        weighted = delta * robot.space.weights
-        n = max(1, int(math.ceil(math.sqrt(float(weighted @ weighted)) / resolution - 1e-9)))
-        configs = starts[0] + (np.arange(1, n + 1) / n)[:, None] * delta
-        return (robot.canonical(configs) if wrap else configs), np.zeros(n, dtype=int)
-    starts, ends = np.broadcast_arrays(starts, ends)
-    delta = robot.difference(starts, ends)
-    weighted = delta * robot.space.weights
-    n = np.maximum(1, np.ceil(np.sqrt(np.sum(weighted * weighted, axis=1)) / resolution - 1e-9).astype(int))
-    offsets = np.concatenate([[0], np.cumsum(n)])
-    owner = np.repeat(np.arange(len(ends)), n)
-    t = (np.arange(offsets[-1]) - offsets[owner] + 1) / n[owner]
-    configs = starts[owner] + t[:, None] * delta[owner]
-    return (robot.canonical(configs) if wrap else configs), owner
-
-
 class CollisionChecker:
     """Validity of configurations and motions of one robot among one map's obstacles (batched SAT).
 
     ``valid(Q)`` checks many configurations in one vectorised SAT call (N configurations x K robot
-    rectangles x M obstacles); ``motions_valid`` discretises many edges at a resolution and checks all
-    their configurations in one such call.  ``checks`` counts the configurations checked.
+    rectangles x M obstacles); ``motions_valid`` discretises many edges at a resolution (the core's
+    ``Space.edges_states``, the robot's metric) and checks all their configurations in one such call.
+    ``checks`` counts the configurations checked.
 
     Motions are checked conservatively: between two checked states of an edge (at most ``resolution``
     apart) no point of the robot strays further than L * resolution / 2 from where it is at the nearer
@@ -654,7 +629,7 @@ class CollisionChecker:
 
     def edge(self, q_from, q_to, resolution: float) -> np.ndarray:
         """Configurations along the shortest motion, at most ``resolution`` apart, both ends included."""
-        configs, _ = edge_configurations(self.robot, q_from, q_to, resolution)
+        configs, _ = self.robot.space.edges_states(q_from, q_to, resolution)
         return np.vstack([np.asarray(q_from, dtype=float), configs])
 
     def is_motion_valid(self, q_from, q_to, resolution: float) -> bool:
@@ -665,14 +640,15 @@ class CollisionChecker:
 
         ``conservative`` grows the robot by :func:`edge_margin` (a proof for the continuous motion);
         without it the discrete states are checked exactly (what a finer re-check does)."""
+        starts = np.atleast_2d(np.asarray(starts, dtype=float))
         ends = np.atleast_2d(np.asarray(ends, dtype=float))
-        if len(ends) == 0:
+        if len(starts) == 0 or len(ends) == 0:
             return np.zeros(0, dtype=bool)
-        configs, owner = edge_configurations(self.robot, starts, ends, resolution)
+        configs, counts = self.robot.space.edges_states(starts, ends, resolution)
         margin = edge_margin(self.robot, resolution) if conservative else 0.0
         ok = self.robot.in_bounds(configs) & self.collision_free(configs, margin)
         # An edge is free when none of its configurations collides.
-        return np.bincount(owner[~ok], minlength=len(ends)) == 0
+        return np.logical_and.reduceat(ok, np.cumsum(counts) - counts)
 
 
 def edge_margin(robot: Robot, resolution: float) -> float:
@@ -683,56 +659,39 @@ def edge_margin(robot: Robot, resolution: float) -> float:
     return 0.5 * robot.point_speed_bound * resolution
 
 
-class SATPrimitives(Primitives):
-    """The core's ``Primitives`` with the edge checks batched over all edges of a call.
+@dataclass(frozen=True)
+class SATMotionValidator(MotionValidator):
+    """The CS460 world's motion validator (the core's seam, OMPL ``setMotionValidator``): conservative edges.
 
-    The core discretises each edge in a Python loop; here :func:`edge_configurations` builds every
-    edge's configurations with array arithmetic and the checker tests them in one SAT call, the same
-    states at the same resolution, with the core's counters kept.  Edge states are checked with the
-    robot grown by :func:`edge_margin`, so an accepted edge is free along its whole length.
+    An edge's states are the core's (``Space.edges_states`` at ``primitives.resolution``), checked
+    with the robot grown by :func:`edge_margin` (``CollisionChecker.motions_valid``), so an accepted
+    edge is free along its whole length, not only at its states. Every edge of a call goes to the
+    checker in one batched SAT call.
     """
 
-    def motion_states_valid(self, states) -> np.ndarray:
-        """(N,) bool for states along a motion (the car's simulated trajectory): bounds, and the
-        conservative (grown) collision test."""
-        states = np.atleast_2d(np.asarray(states, dtype=float))
-        self.state_checks += len(states)
-        inside = np.all((states >= self.space.lower) & (states <= self.space.upper), axis=1)
-        ok = np.zeros(len(states), dtype=bool)
-        if inside.any():
-            ok[inside] = self.checker.collision_free(states[inside], self.margin)
+    checker: CollisionChecker
+
+    def motions_valid(self, primitives: Primitives, starts, ends) -> np.ndarray:
+        before = self.checker.checks
+        ok = self.checker.motions_valid(starts, ends, primitives.resolution)
+        primitives.count_state_checks(self.checker.checks - before)
         return ok
 
-    def is_motion_valid(self, a, b) -> bool:
-        return bool(self.motions_valid(np.asarray(a, dtype=float)[None], np.asarray(b, dtype=float)[None])[0])
-
-    def motions_valid(self, starts, ends) -> np.ndarray:
-        starts = np.atleast_2d(np.asarray(starts, dtype=float))
-        ends = np.atleast_2d(np.asarray(ends, dtype=float))
-        if len(starts) == 0 or len(ends) == 0:
-            return np.zeros(0, dtype=bool)
-        count = max(len(starts), len(ends))
-        self.motion_checks += count
-        configs, owner = edge_configurations(self.robot, starts, ends, self.resolution, wrap=False)
-        self.state_checks += len(configs)
-        # Angles are left unwrapped (the SAT uses their cosines and sines); only the bounded
-        # coordinates need the bounds test, and the ends of edges between valid states are in bounds
-        # already when every coordinate wraps (the arm).
-        ok = self.checker.collision_free(configs, self.margin)
-        if self._bounded.any():
-            b = self._bounded
-            ok &= np.all((configs[:, b] >= self.space.lower[b]) & (configs[:, b] <= self.space.upper[b]), axis=1)
-        return np.bincount(owner[~ok], minlength=count) == 0
+    def motion_states_valid(self, primitives: Primitives, states) -> np.ndarray:
+        """States along a motion (the car's simulated trajectory): bounds, and the conservative (grown)
+        collision test."""
+        primitives.count_state_checks(len(states))
+        inside = primitives.inside(states)
+        ok = np.zeros(len(states), dtype=bool)
+        if inside.any():
+            ok[inside] = self.checker.collision_free(states[inside], edge_margin(self.checker.robot, primitives.resolution))
+        return ok
 
 
-def make_primitives(checker: CollisionChecker, resolution: float) -> SATPrimitives:
-    """Bind a map's collision checker to the core's planner interface."""
-    primitives = SATPrimitives(space=checker.robot.space, valid_batch=checker.collision_free, resolution=float(resolution))
-    primitives.robot = checker.robot
-    primitives.checker = checker
-    primitives.margin = edge_margin(checker.robot, resolution)
-    primitives._bounded = ~checker.robot.space.wrapped
-    return primitives
+def make_primitives(checker: CollisionChecker, resolution: float) -> Primitives:
+    """Bind a map's collision checker to the core's planner interface (states exact, edges conservative)."""
+    return Primitives(space=checker.robot.space, valid_batch=checker.collision_free, resolution=float(resolution),
+                      motion_validator=SATMotionValidator(checker))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -763,7 +722,7 @@ def densify(robot: Robot, path, resolution: float) -> np.ndarray:
     path = np.atleast_2d(np.asarray(path, dtype=float))
     if len(path) < 2:
         return path
-    configs, _ = edge_configurations(robot, path[:-1], path[1:], resolution)
+    configs, _ = robot.space.edges_states(path[:-1], path[1:], resolution)
     return np.vstack([path[:1], configs])
 
 
@@ -1071,7 +1030,7 @@ class Setup:
     robot: Robot
     obstacles: list
     checker: CollisionChecker
-    primitives: SATPrimitives
+    primitives: Primitives
     problem: PlanningProblem
     map_name: str
     resolution: float

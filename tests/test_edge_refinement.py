@@ -7,10 +7,11 @@ least 0.1 m from the obstacles in between too.
 import numpy as np
 import pytest
 
-from robot_3r_planners.arm_edges import RefinedEdgePrimitives
+from robot_3r_planners.arm_edges import RefinedMotionValidator
 from robot_3r_planners.arm_problem import arm_primitives, make_arm_setup
 from robot_3r_planners.collision import EDGE_DIP_PER_RAD, ArmCollisionChecker, edge_configurations
 from robot_3r_planners.core import InformedRRTStar, RRTStar, euclidean_space, iteration_limit, make_primitives
+from robot_3r_planners.core.problem import DiscreteMotionValidator
 
 DENSE_GOALS = {"G1": [-1.5, 1.5, 0.0], "G2": [2.0, -0.75, -1.0], "G3": [-3.0, -1.25, -0.5]}
 # the benchmark's dense-scene settings (bench/planners.py DENSE_SETTINGS)
@@ -110,7 +111,8 @@ def test_edge_ends_count_and_bad_arguments(checker):
 
 def test_arm_primitives_use_the_refined_edges(checker):
     primitives = arm_primitives(checker, 0.1)
-    assert isinstance(primitives, RefinedEdgePrimitives)
+    assert isinstance(primitives.motion_validator, RefinedMotionValidator)
+    assert primitives.motion_validator.checker is checker
     rng = np.random.default_rng(4)
     starts, ends = near_obstacle_edges(checker, rng, 200)
     np.testing.assert_array_equal(primitives.motions_valid(starts, ends), checker.motions_valid(starts, ends, 0.1))
@@ -118,10 +120,12 @@ def test_arm_primitives_use_the_refined_edges(checker):
     for a, b in zip(starts[:20], ends[:20]):
         assert primitives.is_motion_valid(a, b) == checker.is_motion_valid(a, b, 0.1)
     # a narrowed planning box (the benchmark's "bounds") still bounds the edges
-    primitives.space = euclidean_space([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0])
-    assert not primitives.is_motion_valid([0.0, 0.0, 0.0], [1.2, 0.0, 0.0])
-    assert primitives.is_motion_valid([0.0, 0.0, 0.0], [0.5, 0.0, 0.0])
-    assert not isinstance(arm_primitives(None), RefinedEdgePrimitives)
+    boxed = arm_primitives(checker, 0.1, space=euclidean_space([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]))
+    assert isinstance(boxed.motion_validator, RefinedMotionValidator)
+    assert not boxed.is_motion_valid([0.0, 0.0, 0.0], [1.2, 0.0, 0.0])
+    assert boxed.is_motion_valid([0.0, 0.0, 0.0], [0.5, 0.0, 0.0])
+    assert not boxed.is_valid([1.2, 0.0, 0.0]) and primitives.is_valid([1.2, 0.0, 0.0])
+    assert isinstance(arm_primitives(None).motion_validator, DiscreteMotionValidator)
 
 
 @pytest.mark.parametrize("goal_name", sorted(DENSE_GOALS))

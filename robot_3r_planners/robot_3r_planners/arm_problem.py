@@ -2,12 +2,13 @@
 
 The joint space is the box of the URDF joint limits (±3.14 rad) with the Euclidean metric, so path
 cost is the lab's "Path cost" (sum of joint-space distances, rad). Validity is
-``ArmCollisionChecker.valid`` (batched: many configurations per call). An edge is checked on the
-checker's discretisation (``collision.edge_configurations``: equal steps of at most ``resolution``
-rad in every joint, the lab's ``rrts_path_resolution``; ``step_norm="max"``), and the steps next to
-configurations close to the clearance margin are refined (``ArmCollisionChecker.motions_valid``),
-so that a returned path also passes a re-check at a 10x finer resolution. Because every call of
-the checker has a fixed overhead, the core hands it whole edges, or several edges, at once.
+``ArmCollisionChecker.valid`` (batched: many configurations per call). An edge is checked by the
+motion validator ``arm_edges.RefinedMotionValidator``: on the core's discretisation
+(``Space.edges_states``: equal steps of at most ``resolution`` rad in every joint, the lab's
+``rrts_path_resolution``; ``step_norm="max"``), with the steps next to configurations close to the
+clearance margin refined (``ArmCollisionChecker.motions_valid``), so that a returned path also
+passes a re-check at a 10x finer resolution. Because every call of the checker has a fixed
+overhead, the core hands it whole edges, or several edges, at once.
 
 Example::
 
@@ -23,7 +24,7 @@ import numpy as np
 
 from robot_3r_description.model import RobotModel, load_robot
 
-from .arm_edges import RefinedEdgePrimitives
+from .arm_edges import RefinedMotionValidator
 from .collision import ArmCollisionChecker
 from .core.problem import PlanningProblem, Primitives, Space, euclidean_space, make_primitives
 
@@ -37,26 +38,24 @@ def arm_space(robot: Optional[RobotModel] = None) -> Space:
 
 
 def arm_primitives(checker: Optional[ArmCollisionChecker], resolution: float = 0.1,
-                   robot: Optional[RobotModel] = None) -> Primitives:
+                   robot: Optional[RobotModel] = None, space: Optional[Space] = None) -> Primitives:
     """Primitives over ``checker`` (``None``: no collision checks, joint limits only).
 
-    With a checker, edges go to ``checker.motions_valid`` (arm_edges.RefinedEdgePrimitives): the
-    steps next to configurations close to the margin are refined, so that returned paths also pass
-    a re-check at a 10x finer resolution.
+    With a checker, the motion validator is ``arm_edges.RefinedMotionValidator``: the steps next to
+    configurations close to the margin are refined, so that returned paths also pass a re-check at
+    a 10x finer resolution; without one, the core's discrete validator. ``space`` replaces the
+    joint-limit box (e.g. the benchmark's narrower "bounds"; it must lie inside the limits).
     """
     robot = robot if robot is not None else (checker.robot if checker is not None else load_robot())
-    space = arm_space(robot)
+    space = space if space is not None else arm_space(robot)
     if checker is None:
         def valid_batch(states):
             return np.asarray(robot.within_limits(states), bool).reshape(-1)
     else:
         valid_batch = checker.valid
     # "max": steps of at most `resolution` rad in every joint, as collision.edge_configurations
-    plain = make_primitives(space, valid_batch=valid_batch, resolution=resolution, step_norm="max")
-    if checker is None:
-        return plain
-    return RefinedEdgePrimitives(space=plain.space, valid_batch=plain.valid_batch, resolution=plain.resolution,
-                                 step_norm=plain.step_norm, checker=checker)
+    return make_primitives(space, valid_batch=valid_batch, resolution=resolution, step_norm="max",
+                           motion_validator=None if checker is None else RefinedMotionValidator(checker))
 
 
 def resolve_configuration(value: Union[str, np.ndarray, list, tuple], robot: RobotModel) -> np.ndarray:

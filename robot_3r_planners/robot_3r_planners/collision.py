@@ -30,11 +30,13 @@ run only on the box pairs the previous stage could not decide:
    edge-edge pairs (``boxdist.separated_distance``).
 
 Edges: ``motions_valid(starts, ends, resolution)`` (and ``is_motion_valid`` for one edge) checks
-the edge's configurations at ``resolution`` and refines the steps next to configurations within
-tau = 0.1 m/rad · resolution of the margin, so that an accepted edge keeps the margin between its
-checked configurations too (the planners' paths then pass a re-check at a 10x finer resolution;
-the scheme and the measured dip figures are in its docstring). ``valid_two`` answers at two
-margins in one pass for it, and ``valid(qs, clearance=...)`` overrides the margin for one call.
+the edge's configurations at ``resolution`` (the core's ``Space.edges_states``, max-norm steps) and
+refines the steps next to configurations within tau = 0.1 m/rad · resolution of the margin, so that
+an accepted edge keeps the margin between its checked configurations too (the planners' paths then
+pass a re-check at a 10x finer resolution; the scheme and the measured dip figures are in its
+docstring). The planners reach it through their motion validator,
+``arm_edges.RefinedMotionValidator``. ``valid_two`` answers at two margins in one pass for it, and
+``valid(qs, clearance=...)`` overrides the margin for one call.
 
 Distances are exact (``boxdist`` module): python-fcl's box-box distance overestimates some
 separations by up to ~0.1 m (fcl issue #508), which near a 0.1 m margin would accept
@@ -56,6 +58,7 @@ from robot_3r_description.model import RobotModel, load_robot
 from robot_3r_description.scene import Scene, load_scene
 
 from . import boxdist
+from .core.problem import euclidean_space
 
 __all__ = ["ArmCollisionChecker", "FclLoopChecker", "OBSTACLE_LINKS", "TOUCH_TOLERANCE",
            "EDGE_DIP_PER_RAD", "EDGE_REFINE_LEVELS", "EDGE_REFINE_FACTOR", "edge_configurations"]
@@ -77,9 +80,10 @@ EDGE_REFINE_FACTOR = 10
 def edge_configurations(q1, q2, resolution: float) -> np.ndarray:
     """Configurations along the straight joint-space segment q1 → q2, both ends included.
 
-    With K = ceil(‖q2 - q1‖∞ / resolution) steps (at least 1), q_k = q1 + (k/K)(q2 - q1) for
-    k = 0..K, so consecutive configurations are at most ``resolution`` apart in every joint
-    (max-norm), as the lab's path_resolution intends. Returns an array (K+1, 3).
+    q1 followed by the core's ``Space.edges_states`` with max-norm steps: K = ceil(‖q2 - q1‖∞ /
+    resolution) steps (at least 1), q_k = q1 + (k/K)(q2 - q1) for k = 0..K, so consecutive
+    configurations are at most ``resolution`` apart in every joint, as the lab's path_resolution
+    intends. Returns an array (K+1, 3).
     """
     a = np.asarray(q1, dtype=float).reshape(-1)
     b = np.asarray(q2, dtype=float).reshape(-1)
@@ -89,11 +93,10 @@ def edge_configurations(q1, q2, resolution: float) -> np.ndarray:
         raise ValueError(f"resolution must be a positive number, got {resolution}")
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
         raise ValueError("edge ends must be finite")
-    span = float(np.max(np.abs(b - a))) if a.size else 0.0
-    # The tiny relative slack keeps 0.3/0.1 = 3.0000000000000004 from adding a needless step.
-    steps = max(1, math.ceil(span / resolution * (1.0 - 1e-12)))
-    t = np.linspace(0.0, 1.0, steps + 1)[:, None]
-    return a + t * (b - a)
+    # joint space of the segment (Euclidean: its bounds play no part in the interpolation)
+    space = euclidean_space(np.minimum(a, b) - 1.0, np.maximum(a, b) + 1.0)
+    states, _ = space.edges_states(a, b, resolution, "max")
+    return np.vstack([a[None, :], states])
 
 
 class ArmCollisionChecker:
@@ -136,6 +139,8 @@ class ArmCollisionChecker:
         self.chunk_size = int(chunk_size)
         self.fast_path = bool(fast_path)
         self.checks = 0
+        # the joint-limit box, whose Space.edges_states gives the edge checks their configurations
+        self._joint_space = euclidean_space(self.robot.lower, self.robot.upper)
         self._build_bodies()
 
     # ------------------------------------------------------------------ set-up
@@ -469,11 +474,10 @@ class ArmCollisionChecker:
         if n_edges == 0:
             return ok
         delta = b - a
-        span = np.max(np.abs(delta), axis=1)
-        # Level 0: one interval per edge, [0, 1] in steps like edge_configurations.
+        # Level 0: one interval per edge, [0, 1] in the steps of Space.edges_states (max-norm).
         edge = np.arange(n_edges)
         t0, t1 = np.zeros(n_edges), np.ones(n_edges)
-        parts = np.maximum(1, np.ceil(span / resolution * (1.0 - 1e-12))).astype(int)
+        level0, parts = self._joint_space.edges_states(a, b, resolution, "max")
         step = resolution
         for level in range(levels + 1):
             counts = parts + 1
@@ -481,7 +485,14 @@ class ArmCollisionChecker:
             owner = np.repeat(np.arange(edge.size), counts)  # interval of every point
             t = t0[owner] + (t1 - t0)[owner] * ((np.arange(owner.size) - first[owner]) / parts[owner])
             e = edge[owner]
-            qs = a[e] + t[:, None] * delta[e]
+            if level == 0:  # each edge's start, then its edges_states (the same t = k / K)
+                qs = np.empty((owner.size, a.shape[1]))
+                qs[first] = a
+                later = np.ones(owner.size, dtype=bool)
+                later[first] = False
+                qs[later] = level0
+            else:  # a step split into `factor` equal parts of t: refinement, not a new resolution
+                qs = a[e] + t[:, None] * delta[e]
             tau = EDGE_DIP_PER_RAD * step
             if level == 0:
                 free, far = self.valid_two(qs, c, c + tau)

@@ -26,6 +26,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from robot_3r_planners.core.problem import euclidean_space
 from robot_3r_planners.markers import quaternion_from_matrix
 
 __all__ = [
@@ -125,17 +126,16 @@ def joint_trajectory_to_path(msg: JointTrajectory, joint_names: Sequence[str]) -
 def densify_path(path: np.ndarray, step: float) -> np.ndarray:
     """The path with configurations every ≤ ``step`` rad (Euclidean) along each straight edge.
 
-    Waypoints are kept exactly; an edge of length L gets ceil(L / step) sub-segments.
+    The first waypoint, then the core's ``Space.edges_states`` of every edge (an edge of length L
+    gets ceil(L / step) sub-segments, ending on its waypoint).
     """
     path = np.asarray(path, dtype=float)
     if path.shape[0] < 2:
         return path.copy()
-    pieces = [path[:1]]
-    for a, b in zip(path[:-1], path[1:]):
-        count = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
-        t = np.arange(1, count + 1)[:, None] / count
-        pieces.append(a + t * (b - a))
-    return np.vstack(pieces)
+    # joint space around the path (Euclidean: its bounds play no part in the interpolation)
+    space = euclidean_space(path.min(axis=0) - 1.0, path.max(axis=0) + 1.0)
+    states, _ = space.edges_states(path[:-1], path[1:], step)
+    return np.vstack([path[:1], states])
 
 
 def ee_path_msg(transforms: np.ndarray, frame_id: str = "base_link",

@@ -276,10 +276,9 @@ def build_setup(spec: ProblemSpec, scene=None, cs460_folder: Optional[Path] = No
         if np.any(lower < robot.lower - 1e-12) or np.any(upper > robot.upper + 1e-12) or np.any(upper <= lower):
             raise ProblemError(f"{spec.path}: bounds must lie inside the URDF limits with lower < upper")
     problem = PlanningProblem(start=start, goal=goal, lower=lower, upper=upper)
-    primitives = arm_primitives(checker, spec.resolution, robot)
-    if not np.array_equal(lower, robot.lower) or not np.array_equal(upper, robot.upper):
-        from ..core import euclidean_space
-        primitives.space = euclidean_space(lower, upper)
+    from ..core import euclidean_space
+    narrowed = not np.array_equal(lower, robot.lower) or not np.array_equal(upper, robot.upper)
+    primitives = arm_primitives(checker, spec.resolution, robot, space=euclidean_space(lower, upper) if narrowed else None)
     # The re-checks are the plain discretised check at a 10x finer resolution (OMPL's "correct
     # solution strict"), independent of the planner's own refined edge check.
     from ..core import make_primitives

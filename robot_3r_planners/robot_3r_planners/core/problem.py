@@ -7,9 +7,15 @@ The split follows OMPL's vocabulary:
   angles that wrap around (a torus for a 2-link arm, the heading of an R^2 x S^1 body); distance
   and interpolation then take the short way round.
 * :class:`Primitives` adds validity: ``is_valid(q)`` (OMPL ``StateValidityChecker``) and
-  ``is_motion_valid(a, b)`` (OMPL ``DiscreteMotionValidator``: the straight local path is checked
-  at a fixed ``resolution``), with batched variants so that a collision checker that checks many
-  configurations at once (the 3R arm's) is called once per edge, or once per *set* of edges.
+  ``is_motion_valid(a, b)``, which asks the primitives' :class:`MotionValidator` (OMPL's seam
+  ``SpaceInformation::setMotionValidator``), with batched variants so that a collision checker that
+  checks many configurations at once (the 3R arm's) is called once per edge, or once per *set* of edges.
+* :class:`MotionValidator` decides whether the local path between two states is valid, the start
+  assumed valid (OMPL ``ompl/base/MotionValidator.h``). The core ships :class:`DiscreteMotionValidator`
+  (OMPL ``DiscreteMotionValidator``): the states of :meth:`Space.edges_states` at ``resolution``,
+  each checked for validity. A problem with a better edge test brings its own validator (the 3R
+  arm's refinement near the clearance margin, ``robot_3r_planners.arm_edges``; the CS460 world's
+  grown-footprint test, ``concepts/cs460.py``); the planners never know which one they have.
 * :class:`PlanningProblem` is data only: start, goal, bounds and a goal tolerance.
 * :class:`GoalRegion` is the goal as a set of states with a tolerance ball around each (OMPL's
   ``GoalStates``; one state with tolerance 0 is OMPL's ``GoalState``). A query may have several
@@ -33,6 +39,8 @@ __all__ = [
     "invalid_goal_message",
     "Space",
     "Primitives",
+    "MotionValidator",
+    "DiscreteMotionValidator",
     "euclidean_space",
     "torus_space",
     "se2_space",
@@ -316,11 +324,11 @@ class Space:
 
     def edge_steps(self, starts: np.ndarray, ends: np.ndarray, resolution: float,
                    step_norm: str = "metric") -> np.ndarray:
-        """Number of equal steps n per edge so that each step is ≤ ``resolution``.
+        """Number of equal steps n per edge so that each step is ≤ ``resolution``: n = max(1, ⌈L / r⌉).
 
-        ``step_norm`` "metric": measured with :meth:`distance` (OMPL DiscreteMotionValidator);
-        "max": the largest single-coordinate change (the lab's "radians per cell side length",
-        also the 3R collision checker's ``edge_configurations``).
+        ``step_norm`` "metric": L measured with :meth:`distance` (OMPL's ``validSegmentCount``);
+        "max": L is the largest single-coordinate change (the lab's "radians per cell side length",
+        the 3R arm's ``rrts_path_resolution``).
         """
         delta = self.difference(starts, ends)
         if step_norm == "max":
@@ -331,18 +339,29 @@ class Space:
         return np.maximum(1, np.ceil(span / resolution * (1.0 - 1e-12))).astype(int)
 
     def edge_states(self, a, b, resolution: float, step_norm: str = "metric") -> np.ndarray:
-        """States checked along the straight local path a → b, excluding ``a``, including ``b``.
-
-        n equal steps (:meth:`edge_steps`), so the states are at t = 1/n, 2/n, …, 1.
-        """
-        n = int(self.edge_steps(np.asarray(a, float), np.asarray(b, float), resolution, step_norm))
-        return self.interpolate(a, b, np.arange(1, n + 1) / n)
+        """:meth:`edges_states` of the one edge a → b: its states (n, d), ``a`` excluded, ``b`` included."""
+        return self.edges_states(a, b, resolution, step_norm)[0]
 
     def edges_states(self, starts: np.ndarray, ends: np.ndarray, resolution: float,
                      step_norm: str = "metric"):
-        """The states of many edges at once: (states (Σn, d), n per edge (E,)), edge after edge."""
-        starts = np.atleast_2d(np.asarray(starts, float))
-        ends = np.atleast_2d(np.asarray(ends, float))
+        """Discretise many straight local paths at once: (states (Σn, d), n per edge (E,)), edge after edge.
+
+        ``starts`` and ``ends`` are (E, d), or one of them (d,) against the other's E rows.
+
+        Edge i gets n_i equal steps (:meth:`edge_steps`), so its states are at t = 1/n_i, 2/n_i, …, 1
+        of the way (``starts[i]`` excluded: a motion validator assumes it valid, as OMPL's does).
+        This is the project's one discretiser: the motion validators, the re-checks of returned
+        paths and the drawing of a path all take their states from here.
+
+        Why the resolution matters: only these states are checked, so an obstacle thinner than
+        one step can sit between two of them and the edge is accepted through it. A finer
+        resolution misses less and costs proportionally more checks (LaValle, *Planning
+        Algorithms*, 2006, sec. 5.3.4); an edge test that proves the continuous motion free
+        needs more than states: a bound on what happens between them (the arm's refinement near
+        the clearance margin, the CS460 world's grown footprint).
+        """
+        starts, ends = np.broadcast_arrays(np.atleast_2d(np.asarray(starts, float)),
+                                           np.atleast_2d(np.asarray(ends, float)))  # one start, many ends
         steps = self.edge_steps(starts, ends, resolution, step_norm)
         edge = np.repeat(np.arange(len(steps)), steps)
         first = np.cumsum(steps) - steps
@@ -369,17 +388,63 @@ def se2_space(lower_xy: Sequence[float], upper_xy: Sequence[float], heading_weig
     return Space(lower, upper, wrapped=[False, False, True], weights=[1.0, 1.0, heading_weight])
 
 
+class MotionValidator:
+    """Decides whether the straight local path between two states is valid (OMPL ``MotionValidator``).
+
+    OMPL separates the two questions a sampling planner asks: is a state valid
+    (``StateValidityChecker``), and is the motion between two states valid (``MotionValidator``,
+    installed with ``SpaceInformation::setMotionValidator``; ``ompl/base/MotionValidator.h``). The
+    second is where a problem can do better than checking states: refine near obstacles (the 3R
+    arm), or grow the robot so that checked states cover the motion between them (CS460).
+
+    A validator is handed to :class:`Primitives` (``motion_validator=``) and called with them, so it
+    reads the space, the resolution and the state checker from there and keeps no reference back.
+    Subclasses implement :meth:`motions_valid`; :meth:`motion_states_valid` has a default.
+    """
+
+    def motions_valid(self, primitives: "Primitives", starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """bool (E,): whether starts[i] → ends[i] is valid; both (E, d), E ≥ 1, starts assumed valid.
+
+        A validator that checks states without ``primitives.valid`` reports how many with
+        ``primitives.count_state_checks`` (the counters of a plan result).
+        """
+        raise NotImplementedError
+
+    def motion_states_valid(self, primitives: "Primitives", states: np.ndarray) -> np.ndarray:
+        """bool (N,): states a motion passes through that is not a straight edge (a car's simulated arc),
+        checked as this validator checks the inside of an edge. Default: plain state validity."""
+        return primitives.valid(states)
+
+
+@dataclass(frozen=True)
+class DiscreteMotionValidator(MotionValidator):
+    """The core's validator: the edge's :meth:`Space.edges_states` at ``primitives.resolution``, all valid.
+
+    OMPL's ``DiscreteMotionValidator`` checks the same states (n = ⌈L / longest valid segment⌉
+    equal steps, start excluded), one by one; here every state of every edge of a call goes to the
+    checker in one batched ``valid`` call. A free edge is only as sure as its resolution: see
+    :meth:`Space.edges_states`.
+    """
+
+    def motions_valid(self, primitives: "Primitives", starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        states, counts = primitives.space.edges_states(starts, ends, primitives.resolution, primitives.step_norm)
+        ok = primitives.valid(states)
+        return np.logical_and.reduceat(ok, np.cumsum(counts) - counts)
+
+
 @dataclass
 class Primitives:
     """The callbacks a planner uses, with counters of the collision checks it made.
 
     Build it with :func:`make_primitives`. ``valid_batch(Q (N, d)) -> bool (N,)`` is the one
-    validity callback; single-state and edge checks are expressed through it so that one call
-    checks a whole edge (or several edges) at once.
+    validity callback; edges go to ``motion_validator`` (default :class:`DiscreteMotionValidator`),
+    which is handed whole edges, or several edges, at once. Everything is fixed at construction:
+    to change the space or the validator, build new primitives.
     """
 
     space: Space
     valid_batch: Callable[[np.ndarray], np.ndarray]
+    #: longest step between two checked states of an edge, measured with ``step_norm``
     resolution: float = 0.1
     #: how the step length of an edge check is measured: "metric" or "max" (see Space.edge_steps)
     step_norm: str = "metric"
@@ -387,6 +452,8 @@ class Primitives:
     state_checks: int = field(default=0)
     #: number of local paths (edges) checked
     motion_checks: int = field(default=0)
+    #: decides the edges (OMPL ``setMotionValidator``)
+    motion_validator: MotionValidator = field(default_factory=DiscreteMotionValidator)
 
     @property
     def dimension(self) -> int:
@@ -413,39 +480,48 @@ class Primitives:
         """Batched state validity, bounds included."""
         states = np.atleast_2d(np.asarray(states, float))
         self.state_checks += len(states)
-        inside = np.all((states >= self.space.lower) & (states <= self.space.upper), axis=1)
+        inside = self.inside(states)
         result = np.zeros(len(states), bool)
         if inside.any():
             result[inside] = np.asarray(self.valid_batch(states[inside]), bool).reshape(-1)
         return result
 
+    def inside(self, states: np.ndarray) -> np.ndarray:
+        """bool (N,): states (N, d) inside the space's bounds (no checker call, nothing counted)."""
+        return np.all((states >= self.space.lower) & (states <= self.space.upper), axis=1)
+
+    def count_state_checks(self, n: int) -> None:
+        """Add ``n`` states that a motion validator checked without :meth:`valid`."""
+        self.state_checks += int(n)
+
     def is_valid(self, q) -> bool:
         return bool(self.valid(np.asarray(q, float)[None, :])[0])
 
     def is_motion_valid(self, a, b) -> bool:
-        """Straight local path a → b checked at ``resolution`` (``a`` is assumed valid)."""
-        self.motion_checks += 1
-        return bool(np.all(self.valid(self.edge_states(a, b))))
+        """Local path a → b, asked of the motion validator (``a`` is assumed valid)."""
+        return bool(self.motions_valid(a, b)[0])
 
     def edge_states(self, a, b) -> np.ndarray:
-        """States checked along a → b (``a`` excluded, ``b`` included)."""
+        """The states the discrete check visits along a → b (``a`` excluded, ``b`` included)."""
         return self.space.edge_states(a, b, self.resolution, self.step_norm)
 
     def motions_valid(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Several edges in one validity call: result[i] tells whether starts[i] → ends[i] is free."""
-        starts = np.atleast_2d(starts)
-        ends = np.atleast_2d(ends)
-        if len(starts) == 0:
+        """Several edges in one validator call: result[i] tells whether starts[i] → ends[i] is free.
+
+        One start (or end) against several ends (or starts) broadcasts.
+        """
+        starts = np.atleast_2d(np.asarray(starts, float))
+        ends = np.atleast_2d(np.asarray(ends, float))
+        if len(starts) == 0 or len(ends) == 0:
             return np.zeros(0, bool)
-        if len(ends) == 1 and len(starts) > 1:
-            ends = np.repeat(ends, len(starts), axis=0)
-        if len(starts) == 1 and len(ends) > 1:
-            starts = np.repeat(starts, len(ends), axis=0)
+        starts, ends = np.broadcast_arrays(starts, ends)
         self.motion_checks += len(starts)
-        states, counts = self.space.edges_states(starts, ends, self.resolution, self.step_norm)
-        ok = self.valid(states)
-        offsets = np.cumsum(counts) - counts
-        return np.logical_and.reduceat(ok, offsets)
+        return np.asarray(self.motion_validator.motions_valid(self, starts, ends), bool)
+
+    def motion_states_valid(self, states: np.ndarray) -> np.ndarray:
+        """States along a motion that is not a straight edge, checked as the validator checks edges."""
+        return np.asarray(self.motion_validator.motion_states_valid(self, np.atleast_2d(np.asarray(states, float))),
+                          bool)
 
     def path_valid(self, path: np.ndarray) -> bool:
         """Every state and every edge of a path (K, d) is valid at this resolution."""
@@ -463,18 +539,22 @@ class Primitives:
 
 def make_primitives(space: Space, is_valid: Optional[Callable[[np.ndarray], bool]] = None,
                     valid_batch: Optional[Callable[[np.ndarray], np.ndarray]] = None,
-                    resolution: float = 0.1, step_norm: str = "metric") -> Primitives:
-    """Bundle a space with a validity checker.
+                    resolution: float = 0.1, step_norm: str = "metric",
+                    motion_validator: Optional[MotionValidator] = None) -> Primitives:
+    """Bundle a space with a validity checker and a motion validator.
 
     Give ``valid_batch(Q) -> bool (N,)`` when the checker is vectorised (preferred), else
     ``is_valid(q) -> bool``; with neither, every state inside the bounds is free.
     ``resolution`` is the longest step between two checked states of an edge, in metric units
-    (``step_norm`` "metric") or per coordinate (``step_norm`` "max").
+    (``step_norm`` "metric") or per coordinate (``step_norm`` "max"). ``motion_validator``
+    defaults to :class:`DiscreteMotionValidator`.
     """
     if step_norm not in ("metric", "max"):
         raise ValueError(f"step_norm must be 'metric' or 'max', got {step_norm!r}")
     if not (resolution > 0 and math.isfinite(resolution)):
         raise ValueError(f"resolution must be > 0, got {resolution}")
+    if motion_validator is not None and not isinstance(motion_validator, MotionValidator):
+        raise TypeError(f"motion_validator must be a MotionValidator, got {type(motion_validator).__name__}")
     if valid_batch is None:
         if is_valid is None:
             def valid_batch(states):
@@ -484,4 +564,5 @@ def make_primitives(space: Space, is_valid: Optional[Callable[[np.ndarray], bool
 
             def valid_batch(states):
                 return np.fromiter((bool(point_check(q)) for q in states), bool, len(states))
-    return Primitives(space=space, valid_batch=valid_batch, resolution=float(resolution), step_norm=step_norm)
+    return Primitives(space=space, valid_batch=valid_batch, resolution=float(resolution), step_norm=step_norm,
+                      motion_validator=motion_validator or DiscreteMotionValidator())
