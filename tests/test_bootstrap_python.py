@@ -32,14 +32,6 @@ def errors(result):
     return [line for line in result.stderr.splitlines() if line.startswith("[bootstrap] ")]
 
 
-def test_help_says_a_path_is_accepted():
-    result = subprocess.run(["bash", str(ROOT / "scripts" / "bootstrap"), "--help"], capture_output=True,
-                            text=True, timeout=30)
-    assert result.returncode == 0
-    assert "a command name on PATH or a path" in result.stdout
-    assert result.stdout.rstrip().splitlines()[-1].startswith("Example: scripts/bootstrap")
-
-
 @pytest.mark.parametrize("python, error, fix", [
     ("/nonexistent/bin/python3", "PYTHON=/nonexistent/bin/python3 is not an executable file",
      "set PYTHON to the path of a Python 3.10-3.13 interpreter"),

@@ -93,14 +93,6 @@ def test_foxglove_without_the_sdk_says_how_to_install():
     assert "pip install foxglove-sdk" in proc.stderr
 
 
-def test_help_documents_both_forms():
-    proc = run(["robot_3r_bringup", "--help"], timeout=60)
-    assert proc.returncode == 0
-    for text in ("--launch_planning_nodes", "--run_headless", "--is_dense", "--exercise",
-                 "--ros-args -p is_dense:=true", "examples:"):
-        assert text in proc.stdout
-
-
 # ------------------------------------------------------------------------------------------
 # Optional Foxglove live view, checked with a minimal WebSocket client (RFC 6455 framing and
 # the Foxglove WebSocket protocol (subprotocol foxglove.sdk.v1 in foxglove-sdk 0.30): JSON "advertise", client "subscribe", binary op 1

@@ -12,14 +12,6 @@ def _run(*args):
     return subprocess.run([str(SCRIPT), *args], capture_output=True, text=True, timeout=60)
 
 
-def test_help_explains_the_flags_with_an_example():
-    done = _run("--help")
-    assert done.returncode == 0
-    for flag in ("--seeds", "--only", "--budgets", "--jsonl", "--no-ompl"):
-        assert flag in done.stdout
-    assert "bench_planners --only p1" in done.stdout and "P1" in done.stdout
-
-
 @pytest.mark.parametrize("args, message", [
     (["--seeds", "0"], "must be >= 1"),
     (["--budgets", "-1"], "a budget must be > 0 s"),

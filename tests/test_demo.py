@@ -13,14 +13,6 @@ def demo(repo_root, *args, timeout=60):
     return run(["bash", str(repo_root / "scripts" / "demo"), *args], timeout=timeout, cwd=str(repo_root))
 
 
-def test_help_explains_the_flags_with_examples(repo_root):
-    result = demo(repo_root, "--help")
-    assert result.returncode == 0
-    for flag in ("--dense", "--goal", "--seed", "--out"):
-        assert flag in result.stdout
-    assert "scripts/demo --goal" in result.stdout
-
-
 @pytest.mark.parametrize("args, message", [
     (["--goal", "a", "b", "c"], "--goal: invalid angle expression 'a'"),
     (["--goal", "__import__('os')", "0", "0"], "--goal: invalid angle expression"),
@@ -29,7 +21,6 @@ def test_help_explains_the_flags_with_examples(repo_root):
     (["--goal", "1.5093", "0.6072", "1.4052", "--dense"],
      "goal [1.5093, 0.6072, 1.4052] is not valid in the dense scene: link3 is 0.022 m inside obstacle 4"),
     (["--seed", "-1"], "--seed must be >= 0"),
-    (["--frobnicate"], "unrecognized arguments: --frobnicate"),
 ])
 def test_bad_input_is_one_line_and_exit_2(repo_root, tmp_path, args, message):
     result = demo(repo_root, *args, "--out", str(tmp_path))

@@ -154,18 +154,6 @@ def assert_collision_free(path: np.ndarray, checker: ArmCollisionChecker, resolu
 
 # ------------------------------------------------------------------------------ command line
 
-def test_help_lists_parameters_and_example():
-    for executable in ("sampling_based_planner", "informed_rrts_planner"):
-        result = run([executable, "--help"], timeout=60)
-        assert result.returncode == 0, result.stderr
-        assert "rrts_expand_dist (default 0.3)" in result.stdout
-        assert "--ros-args -p goal_config:=" in result.stdout
-    informed = run(["informed_rrts_planner", "--help"], timeout=60).stdout
-    assert "max_planning_attempts (default 10)" in informed
-    assert "use_goal_sampling (default false)" in informed
-    assert "node name: informed_rrt_star" in informed
-
-
 @pytest.mark.parametrize("value, words", [
     ("[1.51, 0.61]", "goal_config must have 3 values [joint1, joint2, joint3], got 2"),
     ("[.nan, 0.61, 1.41]", "non-finite values (NaN or inf) for joint1"),

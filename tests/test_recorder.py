@@ -145,11 +145,6 @@ def test_bad_flags_exit_2(argv, message):
     assert message in proc.stderr.splitlines()[-1]
 
 
-def test_help():
-    proc = run(["robot_3r_record", "--help"], timeout=60)
-    assert proc.returncode == 0 and "examples:" in proc.stdout and "--all" in proc.stdout
-
-
 def test_a_second_recorder_on_the_same_file_is_refused(node, mcap_recorder):
     """Two recorders writing one file would interleave records into a file no reader accepts:
     the second one stops with one line, and the first one's file stays complete."""

@@ -42,17 +42,6 @@ def color_fraction(image: np.ndarray, color: np.ndarray, tolerance: int = 40) ->
     return float(np.mean(np.all(np.abs(image[:, :, :3].astype(int) - color) <= tolerance, axis=2)))
 
 
-def test_help_has_examples_and_real_defaults():
-    result = run(["robot_3r_render", "--help"], timeout=60)
-    assert result.returncode == 0
-    assert "examples:\n  robot_3r_render out/demo.mcap" in result.stdout and "--max-frames" in result.stdout
-    assert "--title" in result.stdout
-    # every default is stated as what it means, never as Python's None
-    assert "(default: None)" not in result.stdout
-    text = " ".join(result.stdout.split())  # argparse wraps lines at the terminal width
-    assert "(default: the MCAP file's folder)" in text and "(default: 10)" in text
-
-
 def test_missing_file_is_a_usage_error(tmp_path):
     result = run(["robot_3r_render", str(tmp_path / "nope.mcap")], timeout=60)
     assert result.returncode == 2

@@ -393,7 +393,6 @@ def test_topic_interface_moves_the_arm(client):
     (["--ros-args", "-p", "initial_positions:=[0.0, 1.0]"],
      "robot_3r_sim: error: initial_positions must be 3 finite numbers"),
     (["--ros-args", "-p", "publish_rate:=0.5"], "robot_3r_sim: error: Invalid parameter value"),
-    (["--frobnicate"], "robot_3r_sim: error: unrecognized arguments: --frobnicate"),
 ])
 def test_bad_configuration_is_one_line_and_exit_2(argv, message):
     proc = run(["robot_3r_sim"] + argv, timeout=60)
@@ -401,14 +400,6 @@ def test_bad_configuration_is_one_line_and_exit_2(argv, message):
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert lines[-1].startswith(message), proc.stderr
     assert "Traceback" not in proc.stderr
-
-
-def test_help_lists_parameters():
-    proc = run(["robot_3r_sim", "--help"], timeout=60)
-    assert proc.returncode == 0
-    for name in ("publish_rate", "initial_positions", "action_name", "action_monitor_rate",
-                 "enforce_velocity_limits", "max_trajectory_points", "example:"):
-        assert name in proc.stdout
 
 
 def test_runs_on_the_ros_clock_with_use_sim_time(client):

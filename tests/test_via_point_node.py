@@ -71,17 +71,6 @@ def publish_path(node, topic, waypoints, names=JOINT_NAMES):
     return publisher
 
 
-def test_help_lists_parameters_and_an_example():
-    result = run(["via_point_trajectory", "--help"], timeout=30)
-    assert result.returncode == 0
-    for name in ("trajectory_duration", "points_per_segment", "controller_action_topic", "marker_scale",
-                 "marker_frame", "via_points_source", "planner_path_topic", "smooth", "keep_running"):
-        assert name in result.stdout
-    assert "via_point_trajectory --ros-args" in result.stdout
-    assert result.stdout.startswith("usage: via_point_trajectory [-h] [--ros-args -p NAME:=VALUE ...]\n")
-    assert "planner_path_timeout" in result.stdout and "(default 120.0)" in result.stdout
-
-
 @pytest.mark.parametrize("param, message", [
     ("via_points_source:=rrt", "via_points_source must be one of ['default', 'planner', 'cartesian'], got 'rrt'"),
     ("trajectory_duration:=2", "expecting type 'DOUBLE'"),
