@@ -41,7 +41,8 @@ def test_p1_straight_line_is_the_optimum_and_found_at_once(sparse):
 def test_p1_tree_path_is_free_at_ten_times_finer_resolution(sparse, seed):
     # without the direct check the tree has to find the way; the lab's goal-biased settings
     planner = RRTStar(sparse.problem, sparse.primitives, rng=seed, connect_start_to_goal=False,
-                      use_goal_biased_sampling=True, goal_sample_rate=0.3, goal_noise_sigma=0.05)
+                      use_goal_biased_sampling=True, goal_sample_rate=0.3, goal_noise_sigma=0.05,
+                      expand_dist=0.3, radius_rule="lab")
     result = planner.solve(iteration_limit(400))
     assert result.solved and len(result.path) > 2 and result.rewires > 0
     assert result.path[0] == pytest.approx([0, 0, 0]) and result.path[-1] == pytest.approx(ARM_READY)

@@ -270,7 +270,8 @@ def test_exact_goal_drawn_again_adds_no_duplicate_vertex(planner_class):
     primitives = make_primitives(space)
     problem = PlanningProblem(start=[0, 0], goal=[0.52, 0.78], lower=space.lower, upper=space.upper)
     planner = planner_class(problem, primitives, rng=42, use_goal_biased_sampling=True, goal_sample_rate=0.3,
-                            goal_noise_sigma=0.0, connect_start_to_goal=False, prune=False)
+                            goal_noise_sigma=0.0, connect_start_to_goal=False, prune=False,
+                            expand_dist=0.3, radius_rule="lab")  # the lab's η and rule: many steps to the goal
     result = planner.solve(iteration_limit(150))
     states = planner.tree.states[planner.tree.nn.alive]
     assert result.solved and result.iterations == 150

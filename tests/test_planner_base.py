@@ -8,7 +8,7 @@ import pytest
 from core_scenes import disc_world, walled_world
 from robot_3r_planners.core import (PRM, RRT, InformedRRTStar, Planner, PlanningAttempts, PlanningProblem, PRMStar,
                                     RRTConnect, RRTStar, Status, default_range, iteration_limit, make_primitives,
-                                    rrt_star_gamma, rrt_star_radius)
+                                    rrt_star_gamma, torus_space)
 
 PLANNERS = [RRT, RRTStar, InformedRRTStar, PRM, PRMStar, RRTConnect]
 
@@ -128,3 +128,85 @@ def test_attempts_record_says_whether_the_path_improved():
     assert attempts.record(result) is True and attempts.record(result) is False  # not cheaper
     with pytest.raises(ValueError, match="max_attempts"):
         PlanningAttempts(max_attempts=0)
+
+
+# -- defaults derived from the problem (issue 12 item 1) ---------------------------------------------
+
+ARM_EXTENT = math.sqrt(3) * 6.28  # the URDF limits ±3.14 rad on 3 joints
+ARM_RANGE = 0.2 * ARM_EXTENT  # 2.1755 rad
+
+
+@pytest.fixture(scope="module")
+def arm():
+    from robot_3r_planners.arm_problem import arm_primitives, arm_problem
+    return arm_problem([0.0, 0.0, 0.0], "arm_ready"), arm_primitives(None)
+
+
+def test_defaults_are_computed_from_the_arm_space(arm):
+    problem, primitives = arm
+    space = primitives.space
+    assert space.maximum_extent == pytest.approx(ARM_EXTENT, rel=1e-12)
+    assert default_range(space) == pytest.approx(ARM_RANGE, rel=1e-12) == pytest.approx(2.17546, abs=1e-5)
+    for planner_class in (RRT, RRTStar, InformedRRTStar, RRTConnect):
+        planner = planner_class(problem, primitives, rng=0)
+        assert planner.expand_dist == pytest.approx(ARM_RANGE, rel=1e-12), planner_class
+        assert planner.resolved_settings().expand_dist == planner.expand_dist
+        assert planner.settings.expand_dist is None  # derived, not written into the settings
+    rrt = RRT(problem, primitives, rng=0)
+    assert rrt.goal_connect_dist == rrt.expand_dist
+    assert (rrt.sampler.rate, rrt.sampler.sigma) == (0.05, 0.0)  # OMPL's goal_bias, the goal itself
+    star = RRTStar(problem, primitives, rng=0)
+    assert star.settings.radius_rule == "gamma" and star.sample_free and star.settings.sample_batch == 32
+    assert (star.goal_biased.rate, star.goal_biased.sigma) == (0.05, 0.05)  # ε as OMPL, σ the lab's eq. (2)
+    # γ = 1.1 (2 (1 + 1/3) μ(X) / ζ_3)^(1/3), μ(X) = 6.28³, ζ_3 = 4π/3
+    gamma = 1.1 * (2 * (4 / 3) * 6.28 ** 3 / (4 * math.pi / 3)) ** (1 / 3)
+    assert rrt_star_gamma(3, space.measure) == pytest.approx(gamma, rel=1e-12) == pytest.approx(5.9426, abs=1e-4)
+    assert star.near_radius() == pytest.approx(ARM_RANGE)  # n = 2: r is capped at η
+    for _ in range(998):  # n = |V| + 1 = 1000
+        star.tree.add(problem.start, 0, 0.0)
+    expected = gamma * (math.log(1000) / 1000) ** (1 / 3)
+    assert star.near_radius() == pytest.approx(expected, rel=1e-12) == pytest.approx(1.1318, abs=1e-4)
+
+
+def test_defaults_follow_the_space_not_the_problem_numbers():
+    problem, primitives, _ = disc_world()  # the square [-3, 3]²: extent 6√2
+    assert RRTStar(problem, primitives, rng=0).expand_dist == pytest.approx(0.2 * 6 * math.sqrt(2))
+    torus = make_primitives(torus_space(2))
+    wrapped = PlanningProblem(start=[0.0, 0.0], goal=[1.0, 1.0], lower=torus.space.lower, upper=torus.space.upper)
+    assert RRT(wrapped, torus, rng=0).expand_dist == pytest.approx(0.2 * math.pi * math.sqrt(2))  # half a turn
+
+
+def test_explicit_settings_override_the_derived_defaults(arm):
+    problem, primitives = arm
+    lab = RRTStar(problem, primitives, rng=0, expand_dist=0.3, radius_rule="lab", connect_circle_dist=20.0,
+                  use_goal_biased_sampling=False, goal_connect_dist=0.5)
+    assert lab.expand_dist == 0.3 and lab.goal_connect_dist == 0.5 and lab.goal_biased is None
+    assert not lab.sample_free  # the lab's rule: q_rand from the whole box, as the lab's planner
+    assert lab.near_radius() == 0.3
+    for _ in range(98):
+        lab.tree.add(problem.start, 0, 0.0)
+    assert lab.near_radius() == pytest.approx(min(20.0 * (math.log(100) / 100) ** (1 / 3), 0.3))
+    assert RRTStar(problem, primitives, rng=0, radius_rule="lab", sample_free=True).sample_free
+    assert not RRTStar(problem, primitives, rng=0, sample_free=False).sample_free
+    assert RRT(problem, primitives, rng=0, expand_dist=0.7).expand_dist == 0.7
+    assert RRTConnect(problem, primitives, rng=0, expand_dist=0.4).resolved_settings().expand_dist == 0.4
+
+
+def test_the_planner_nodes_pass_the_lab_settings_explicitly(arm):
+    from robot_3r_planners import params as pp
+    from robot_3r_planners.nodes.planner_node import make_sampling_planner, rrt_star_settings
+
+    problem, primitives = arm
+    for variant in (pp.SAMPLING, pp.INFORMED):
+        params = pp.default_params(variant)
+        settings = rrt_star_settings(params)
+        assert settings.expand_dist == params.rrts_expand_dist == 0.3
+        assert settings.radius_rule == "lab" and settings.connect_circle_dist == params.rrts_connect_circle_dist
+        assert settings.sample_free is False
+        assert settings.use_goal_biased_sampling == params.use_goal_biased_sampling
+        planner = make_sampling_planner(problem.start, problem.goal, problem.lower, problem.upper, primitives,
+                                        params, np.random.default_rng(0), informed=variant == pp.INFORMED)
+        assert planner.expand_dist == 0.3 and not planner.sample_free
+    rrt = make_sampling_planner(problem.start, problem.goal, problem.lower, problem.upper, primitives,
+                                pp.default_params(pp.SAMPLING, planning_algorithm="rrt"), np.random.default_rng(0))
+    assert isinstance(rrt, RRT) and rrt.expand_dist == 0.3 and rrt.goal_connect_dist == 0.3

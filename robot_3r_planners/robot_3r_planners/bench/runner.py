@@ -387,7 +387,7 @@ def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float, max_ite
     termination = time_limit(budget) if max_iterations is None else any_of(time_limit(budget),
                                                                             iteration_limit(max_iterations))
     result = instance.solve(termination)
-    used = getattr(instance, "settings", None)
+    used = instance.resolved_settings()  # with the values derived from the problem (e.g. expand_dist)
     status = {"exact solution": "Exact solution", "approximate solution": "Approximate solution",
               "timeout": "Timeout", "invalid start": "Invalid start", "invalid goal": "Invalid goal",
               "infeasible": "Infeasible", "abort": "Abort"}[result.status.value]

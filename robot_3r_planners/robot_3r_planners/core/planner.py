@@ -28,6 +28,7 @@ runs it in one call.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -92,6 +93,13 @@ class Planner:
         """Plan towards these members of the goal region (the valid ones, once checked)."""
         self.goal_members = np.asarray(members, int)  # indices into problem.goal_region
         self.goals = self.problem.goal_region.states[self.goal_members]  # (K, d)
+
+    def resolved_settings(self):
+        """The settings in use: every setting left at None replaced by the value :meth:`setup`
+        derived for it (an attribute of the same name), e.g. ``expand_dist`` = 0.2 × extent."""
+        derived = {f.name: getattr(self, f.name) for f in dataclasses.fields(self.settings)
+                   if getattr(self.settings, f.name) is None and hasattr(self, f.name)}
+        return dataclasses.replace(self.settings, **derived)
 
     # -- the planner's own steps (overridden) ------------------------------------------------------
     def start_search(self) -> None:

@@ -16,6 +16,10 @@ With a goal region (``problem.goal_region``: several goal states, e.g. IK branch
 tolerance ball) step 5 connects to the nearest member it can reach and the search ends at the
 first member reached; the result names it (``goal_index``, ``goal_name``).
 
+Defaults, when a setting is not given (derived from the space, never from a scene): η = 0.2 ×
+the space's maximum extent (OMPL's ``getMaximumExtent() * 0.2``; 2.175 rad for the arm), goal
+bias ε = 0.05 with the goal itself (OMPL's ``goal_bias``), goal connection within η.
+
 Distances and steering come from the primitives, so on a torus (a 2-link arm) or on R² × S¹ the tree
 grows the short way round the angles. RRT is not asymptotically optimal (Karaman & Frazzoli 2011):
 it returns the first path it finds.
@@ -42,7 +46,7 @@ class RRTSettings:
 
     #: η, the longest edge a steer produces (OMPL ``range``); None → 0.2 × the space's maximum
     #: extent (OMPL's ``getMaximumExtent() * 0.2``, :func:`~.planner.default_range`)
-    expand_dist: Optional[float] = 0.3
+    expand_dist: Optional[float] = None
     #: goal-biased sampling, manual eq. (2)
     use_goal_biased_sampling: bool = True
     #: ε of eq. (2) (OMPL's default goal_bias is 0.05)

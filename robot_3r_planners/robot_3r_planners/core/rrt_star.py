@@ -111,12 +111,33 @@ def rrt_star_k(n: int, d: int, rewire_factor: float = 1.1) -> int:
 
 @dataclass(frozen=True)
 class RRTStarSettings:
-    """RRT* options; defaults are the lab's (lab5_facts.md §4.1) where the lab has one."""
+    """RRT* options. Left unset, they are derived from the space and the problem, never from a scene.
 
-    #: η, the longest tree edge a steer produces (lab ``rrts_expand_dist``, OMPL ``range``), rad
-    expand_dist: float = 0.3
-    #: "lab" (γ = connect_circle_dist), "gamma" (γ from the measure) or "k_nearest"
-    radius_rule: str = "lab"
+    The defaults and where they come from (d = dimension, μ(X) = the space's measure):
+
+    * steer range η (``expand_dist`` None): 0.2 × the space's maximum extent, OMPL's
+      ``getMaximumExtent() * 0.2`` (``SelfConfig::configurePlannerRange``); 2.175 rad for the arm;
+    * neighbour radius (``radius_rule`` "gamma"): r(n) = min(γ (ln n / n)^(1/d), η) with
+      γ = rewire_factor · (2 (1 + 1/d) μ(X) / ζ_d)^(1/d), ζ_d the unit d-ball volume
+      (Karaman & Frazzoli 2011, Thm. 38, with μ(X) ≥ μ(X_free) as OMPL's
+      ``calculateRewiringLowerBounds``; rewire_factor 1.1 as OMPL); 5.94 for the arm, so
+      r = η up to n ≈ 100 and 1.13 rad at n = 1000. "k_nearest" uses :func:`rrt_star_k` instead;
+    * goal bias ε = 0.05, OMPL's ``goal_bias`` default, drawn as the manual's eq. (2) with the
+      lab's σ = 0.05 rad about the goal (σ = 0 is OMPL's exact goal; on the dense goals both solve
+      the same, 28 and 29 of 30 runs at 1 s);
+    * ``sample_free`` (None): q_rand from free-space batches of ``sample_batch`` states, one checker
+      call per batch, except with the lab's radius rule ("lab"), which reproduces the lab's planner
+      (q_rand from the whole box, so its iteration counts and figures stay the lab's).
+
+    The lab's values (lab5_facts.md §4.1: η 0.3 rad, γ = ``rrts_connect_circle_dist`` 20, goal
+    bias off) are what the planner nodes pass explicitly; any setting given overrides its default.
+    """
+
+    #: η, the longest tree edge a steer produces (lab ``rrts_expand_dist``, OMPL ``range``), rad;
+    #: None → 0.2 × the space's maximum extent (:func:`~.planner.default_range`)
+    expand_dist: Optional[float] = None
+    #: "gamma" (γ from the measure), "lab" (γ = connect_circle_dist) or "k_nearest"
+    radius_rule: str = "gamma"
     #: γ of the lab's radius rule (lab ``rrts_connect_circle_dist``)
     connect_circle_dist: float = 20.0
     #: safety factor of the γ / k rules (OMPL ``rewire_factor``)
@@ -124,10 +145,10 @@ class RRTStarSettings:
     #: use min(μ(X), λ(informed set)) as measure in the γ rule once a solution exists (OMPL)
     pruned_measure: bool = False
     #: goal-biased sampling, manual eq. (2) (lab ``use_goal_biased_sampling``)
-    use_goal_biased_sampling: bool = False
-    #: ε of eq. (2) (lab ``rrts_goal_sample_rate``)
-    goal_sample_rate: float = 0.3
-    #: σ of eq. (2) in rad (lab ``goal_noise_sigma``)
+    use_goal_biased_sampling: bool = True
+    #: ε of eq. (2) (lab ``rrts_goal_sample_rate``; OMPL's goal_bias 0.05)
+    goal_sample_rate: float = 0.05
+    #: σ of eq. (2) in rad (lab ``goal_noise_sigma``); 0 samples the goal itself (OMPL)
     goal_noise_sigma: float = 0.05
     #: keep improving after the first solution (lab ``rrts_search_until_max_iter``)
     search_until_max_iter: bool = True
@@ -146,8 +167,9 @@ class RRTStarSettings:
     delay_collision_checking: bool = True
     #: draw samples ``sample_batch`` at a time, check them in one call and use only the valid ones
     #: (q_rand from X_free, like OMPL's valid-state samplers): fewer wasted iterations when much
-    #: of the space is in collision and a checker call has a fixed overhead
-    sample_free: bool = False
+    #: of the space is in collision and a checker call has a fixed overhead. None → on, except
+    #: with radius_rule "lab" (the lab's planner samples the whole box)
+    sample_free: Optional[bool] = None
     sample_batch: int = 32
 
     def __post_init__(self):
@@ -195,6 +217,8 @@ class RRTStar(Planner):
         #: η in use: the setting, or 0.2 × maximum extent when none was given
         self.expand_dist = default_range(self.primitives.space) if s.expand_dist is None else float(s.expand_dist)
         self.goal_connect_dist = self.expand_dist if s.goal_connect_dist is None else s.goal_connect_dist
+        #: free-space sample batches in use (the setting, or on unless the lab's rule)
+        self.sample_free = s.radius_rule != "lab" if s.sample_free is None else bool(s.sample_free)
 
     def clear(self) -> None:
         space = self.primitives.space
@@ -265,7 +289,7 @@ class RRTStar(Planner):
         samples was in collision: the iteration then ends early, still counted.
         """
         sampler = self._sampler()
-        if not self.settings.sample_free:
+        if not self.sample_free:
             return sampler.sample(self.rng)  # informed: None after bounded failed attempts
         if len(self._free_samples) == 0:
             draws = sampler.sample_many(self.rng, self.settings.sample_batch)

@@ -189,7 +189,10 @@ def explain_no_path(params: PlannerParams, c_min: float, result: PlanResult) -> 
 
 
 def rrt_star_settings(params: PlannerParams) -> RRTStarSettings:
-    """The core's RRT* settings for a node's parameters (the lab's names → the core's)."""
+    """The core's RRT* settings for a node's parameters (the lab's names → the core's).
+
+    Every setting whose core default is derived from the problem is given explicitly, so the
+    nodes keep the lab's planner (η, γ rule, sampling of the whole box)."""
     return RRTStarSettings(
         expand_dist=params.rrts_expand_dist,
         radius_rule="lab",  # r = min(rrts_connect_circle_dist * (ln n / n)^(1/d), expand_dist)
@@ -201,6 +204,7 @@ def rrt_star_settings(params: PlannerParams) -> RRTStarSettings:
         # Off by default: the lab's planner grows the tree even when the straight start-goal line
         # is free, or the manual's experiments (epsilon, expand distance) would all give 2 waypoints.
         connect_start_to_goal=params.connect_start_to_goal,
+        sample_free=False,  # q_rand from the whole box, as the lab's planner draws it
     )
 
 
