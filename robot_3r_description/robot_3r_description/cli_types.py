@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from typing import Any, Callable, Optional
 
 from robot_3r_description.expr import angle_type
@@ -27,6 +28,11 @@ class OneLineArgumentParser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def print_help(self, file=None):
+        # argparse's own print_help swallows OSError: a --help longer than the stdout buffer into a
+        # closed pipe then ended with status 0 instead of the start-up guard's 141 (SIGPIPE).
+        (file or sys.stdout).write(self.format_help())
 
 
 def checked(convert: Callable[[str], Any], accept: Callable[[Any], bool], rejected: str,

@@ -177,7 +177,8 @@ def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentP
     ``user_errors``: exception types that mean bad input (a malformed scene file, a parameter the
     node refuses): one line, exit status 2, as are rclpy's rejected overrides.
     ``interrupted(node)``: the status of a run ended by a signal (``node`` None when it came while
-    the node was being built). ``before_destroy(node)``: e.g. cancel a worker thread.
+    the node was being built). ``before_destroy(node)``: runs before the executor is stopped, e.g.
+    to cancel a worker thread or end open goals whose callbacks wait for an outcome.
     ``make_executor``: default a SingleThreadedExecutor.
     """
     import rclpy
@@ -206,9 +207,10 @@ def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentP
         print(f"{prog}: error: {error_line(exc)}", file=sys.stderr)
         code = EXIT_USAGE
     finally:
+        if node is not None:
+            before_destroy(node)  # first: callbacks that wait for it (a worker, open goals) return
         stop_executor(executor, [node] if node is not None else [], timeout=1.0)
         if node is not None:
-            before_destroy(node)
             node.destroy_node()
         rclpy.try_shutdown()
     return interrupted(node) if code is None else code
