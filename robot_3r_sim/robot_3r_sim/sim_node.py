@@ -55,7 +55,6 @@ from rclpy.qos import QoSProfile, qos_profile_services_default
 from trajectory_msgs.msg import JointTrajectory
 
 from control_msgs.action import FollowJointTrajectory
-from robot_3r_description.model import load_robot
 
 from . import conversions as conv
 from . import execution as ex
@@ -160,7 +159,7 @@ class KinematicArmSim(Node):
 
     def __init__(self, **kwargs):
         super().__init__("robot_3r_sim", **kwargs)
-        # First of all, so that the child's start-up overlaps this node's.
+        # First of all, so that the child's start-up (~1 s) overlaps this node's.
         self._broadcaster = jsc.BroadcasterProcess()
         try:
             self._set_up()
@@ -169,6 +168,9 @@ class KinematicArmSim(Node):
             raise
 
     def _set_up(self) -> None:
+        # Imported only now, while the child starts: yourdfpy and trimesh take ~2 s to import.
+        from robot_3r_description.model import load_robot
+
         self._robot = load_robot()
         self._joints = tuple(self._robot.joint_names)
         self._limits = ex.Limits.from_robot(self._robot)
