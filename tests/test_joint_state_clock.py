@@ -214,7 +214,6 @@ def _get_parameters(node: Node, service: str, names: list[str]) -> list:
         node.destroy_client(client)
 
 
-@pytest.mark.slow
 def test_broadcaster_takes_the_simulators_names_and_ends_with_it(ros):
     """A renamed, namespaced, remapped simulator at 50 Hz: its broadcaster is
     /jsc/jsc_sim_joint_state_broadcaster, the only publisher of the remapped topic, with the
@@ -252,7 +251,6 @@ def test_broadcaster_takes_the_simulators_names_and_ends_with_it(ros):
     ros.destroy_subscription(sub)
 
 
-@pytest.mark.slow
 def test_simulator_stops_when_its_broadcaster_is_killed():
     """Without its broadcaster there are no /joint_states: the simulator says so in one line
     and stops by itself, status 0."""
@@ -266,3 +264,29 @@ def test_simulator_stops_when_its_broadcaster_is_killed():
                      r"stopped; stopping robot_3r_sim", timeout=30)
         assert sim.wait_exit(30) == 0
     assert "Traceback" not in sim.output
+
+
+@pytest.mark.parametrize("sig, delay", [(signal.SIGINT, 0.0), (signal.SIGINT, 0.3),
+                                        (signal.SIGTERM, 0.15)])
+def test_simulator_stops_at_once_while_its_broadcaster_starts(sig, delay):
+    """A signal to the simulator while its child starts (between the spawn and "ready"): the
+    constructor's wait for the child ends, both exit quietly with status 0, no process is left."""
+    with NodeProcess(["robot_3r_sim", "--ros-args", "-r", "__node:=early_sim",
+                      "-p", "action_name:=/early_test/follow_joint_trajectory",
+                      "-r", "/joint_states:=/early_states"]) as sim:
+        deadline = time.monotonic() + 60
+        while not _children(sim.proc.pid):
+            assert time.monotonic() < deadline and sim.proc.poll() is None, sim.output
+            time.sleep(0.002)
+        (child,) = _children(sim.proc.pid)
+        time.sleep(delay)
+        signalled = time.monotonic()
+        sim.proc.send_signal(sig)
+        assert sim.wait_exit(30) == 0, sim.output
+        took = time.monotonic() - signalled
+        deadline = time.monotonic() + 10
+        while _alive(child) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _alive(child), "the broadcaster outlived its simulator"
+    assert took < 8.0, took  # test_startup_signals' bound (target: under 2 s)
+    assert not any(word in sim.output for word in BAD_OUTPUT), sim.output

@@ -385,11 +385,12 @@ class BroadcasterProcess:
         if not self._expected_end.wait(2.0):
             on_lost(status)
 
-    def wait_ready(self, timeout: float) -> bool:
-        """Wait until the child publishes (True), ends or ``timeout`` s pass (False)."""
+    def wait_ready(self, timeout: float, stop: threading.Event | None = None) -> bool:
+        """Wait until the child publishes (True), ends, ``stop`` is set or ``timeout`` s pass
+        (False)."""
         deadline = time.monotonic() + timeout
         while not self._ready.wait(0.05):
-            if self._ended.is_set() or time.monotonic() > deadline:
+            if self._ended.is_set() or time.monotonic() > deadline or (stop and stop.is_set()):
                 return False
         return True
 

@@ -55,6 +55,7 @@ from rclpy.qos import QoSProfile, qos_profile_services_default
 from trajectory_msgs.msg import JointTrajectory
 
 from control_msgs.action import FollowJointTrajectory
+from robot_3r_description.model import load_robot
 
 from . import conversions as conv
 from . import execution as ex
@@ -157,20 +158,19 @@ class _Goal:
 class KinematicArmSim(Node):
     """The simulator node (see the module docstring)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, stop: threading.Event | None = None, **kwargs):
+        """``stop``: the program's stop request (a Ctrl+C), which ends the wait for the
+        broadcaster to publish; other keywords go to rclpy's Node."""
         super().__init__("robot_3r_sim", **kwargs)
         # First of all, so that the child's start-up (~1 s) overlaps this node's.
         self._broadcaster = jsc.BroadcasterProcess()
         try:
-            self._set_up()
+            self._set_up(stop)
         except BaseException:
             self._broadcaster.close()
             raise
 
-    def _set_up(self) -> None:
-        # Imported only now, while the child starts: yourdfpy and trimesh take ~2 s to import.
-        from robot_3r_description.model import load_robot
-
+    def _set_up(self, stop: threading.Event | None) -> None:
         self._robot = load_robot()
         self._joints = tuple(self._robot.joint_names)
         self._limits = ex.Limits.from_robot(self._robot)
@@ -233,7 +233,8 @@ class KinematicArmSim(Node):
         self._ready_text = (f"robot_3r_sim ready: /joint_states at {rate:g} Hz, action "
                             f"{action_name}, topic {topic}, start {initial.tolist()}")
         # Ready when constructed, as before the child existed (bringup prints "running" next).
-        if not self._broadcaster.wait_ready(BROADCASTER_START_S):
+        ready = self._broadcaster.wait_ready(BROADCASTER_START_S, stop)
+        if not ready and not (stop is not None and stop.is_set()):
             self.get_logger().warning(f"the {jsc.NODE_NAME} process is not publishing after "
                                       f"{BROADCASTER_START_S:g} s; going on without waiting")
         self._ready("node")
@@ -579,7 +580,7 @@ def main(args=None):
     executor = None
     code = 0
     try:
-        node = KinematicArmSim()
+        node = KinematicArmSim(stop=stop)
         executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)
         spin_until(executor, stop)
