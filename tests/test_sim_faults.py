@@ -25,10 +25,12 @@ for both tests now. The largest receive gap must stay ≤ 1 s. The figures (both
 number of gaps over 30 ms and over the bound, the load average, how late the child had the huge
 plan) go to ``artifacts/sim_faults.json`` and the test output.
 
-Measured (largest stamp gap under a 100 000-point goal, 1-minute load average of this 2-core
-machine): 42 ms at load 4.7 with /joint_states still published by the simulator's own timer
-(50-250 ms in issue 13's runs; before issue 13 the take-up alone stalled 4.7-7.3 s); 17 ms at
-load 7.1 from the child process, with no gap over 30 ms. The burst: 15-19 ms either way.
+Measured on this 2-core machine (largest stamp gap under a 100 000-point goal, 1-minute load
+average): with /joint_states still published by the simulator's own timer 27 and 46 ms at load
+1.2-1.3, 42 ms at 4.7, 128 ms at 8.6 (before issue 13 the take-up alone stalled 4.7-7.3 s); from
+the child process 11-13 ms at load 1.6-2.3 and 16-20 ms at 7-10, never a gap over 30 ms, the
+child holding the new plan 25-36 ms after its take-up. The burst: 14-19 ms, up to 62 ms at load
+10 (the machine's own noise: the control window's gaps grow alike).
 """
 from __future__ import annotations
 

@@ -13,8 +13,8 @@ Both processes evaluate the same plan, a deterministic function of the clock tim
 simulator sends the child, on its stdin, every change of plan as it takes it (an
 :class:`execution.SplineTrajectory` at take-up, or a held state at cancel or abort) with a
 sequence number, pickled with protocol 5 and the numpy arrays out of band (a 100 000-point plan
-is about 22 MB and crosses the pipe in tens of milliseconds, with no copy and no Python objects
-per point). They can disagree only while such a message is in flight: samples the child stamps
+is about 22 MB and reaches the child 25-36 ms after its take-up, with no copy and no Python
+objects per point). They can disagree only while such a message is in flight: samples the child stamps
 after the simulator's take-up time but before the message arrives (under 1 ms for a small plan,
 tens of ms for a huge one) still come from the previous plan. That is harmless: a new plan starts
 from the previous one's state at take-up (same position and velocity), so the two differ only to
