@@ -170,7 +170,7 @@ def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentP
              exit_status: Callable[[Any], Optional[int]] = lambda node: None,
              interrupted: Callable[[Any], int] = lambda node: EXIT_OK,
              before_destroy: Callable[[Any], None] = lambda node: None,
-             make_executor: Optional[Callable[[], Any]] = None) -> int:
+             make_executor: Optional[Callable[[], Any]] = None, pass_stop: bool = False) -> int:
     """Run ``make_node()`` until Ctrl+C, SIGTERM or ``exit_status(node)`` is not None; the exit status.
 
     ``args``: the command line after the program name (default ``sys.argv[1:]``).
@@ -179,7 +179,8 @@ def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentP
     ``interrupted(node)``: the status of a run ended by a signal (``node`` None when it came while
     the node was being built). ``before_destroy(node)``: runs before the executor is stopped, e.g.
     to cancel a worker thread or end open goals whose callbacks wait for an outcome.
-    ``make_executor``: default a SingleThreadedExecutor.
+    ``make_executor``: default a SingleThreadedExecutor. ``pass_stop``: call ``make_node(stop=Event)``
+    (a constructor that waits, e.g. for a child process, ends its wait on Ctrl+C).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -197,7 +198,7 @@ def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentP
     node = None
     code: Optional[int] = None
     try:
-        node = make_node()
+        node = make_node(stop=stop) if pass_stop else make_node()
         executor.add_node(node)
         spin_until(executor, stop, done=lambda: exit_status(node) is not None)
         code = exit_status(node)

@@ -45,11 +45,10 @@ import threading
 from dataclasses import dataclass, field
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_services_default
 from trajectory_msgs.msg import JointTrajectory
@@ -60,7 +59,7 @@ from robot_3r_description.model import load_robot
 from . import conversions as conv
 from . import execution as ex
 from . import joint_state_clock as jsc
-from ._cli import ParamDoc, init_ros, make_parser, spin_until, split_ros_args, stop_executor
+from ._cli import ParamDoc, make_parser, run_node
 
 DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
 
@@ -571,35 +570,12 @@ def build_parser():
         PARAMETERS, "robot_3r_sim --ros-args -p initial_positions:=\"[0.0, 0.5, 0.5]\"")
 
 
-def main(args=None):
-    argv = list(sys.argv[1:] if args is None else args)
-    ours, ros = split_ros_args(argv)
-    build_parser().parse_args(ours)
-    stop = init_ros("robot_3r_sim", ros)
-    node = None
-    executor = None
-    code = 0
-    try:
-        node = KinematicArmSim(stop=stop)
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        spin_until(executor, stop)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except SimConfigError as exc:
-        print(f"robot_3r_sim: error: {exc}", file=sys.stderr)
-        code = 2
-    except rclpy.exceptions.ParameterException as exc:
-        print(f"robot_3r_sim: error: {str(exc).splitlines()[0]}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.end_goals()  # execute callbacks waiting for an outcome return now
-            if executor is not None:
-                stop_executor(executor, [node])
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+def main(args=None) -> int:
+    """``args``: the command line after the program name (default ``sys.argv[1:]``)."""
+    return run_node("robot_3r_sim", KinematicArmSim, build_parser(), args=args, user_errors=(SimConfigError,),
+                    pass_stop=True,  # the constructor's wait for its broadcaster child ends on Ctrl+C
+                    make_executor=lambda: MultiThreadedExecutor(num_threads=4),
+                    before_destroy=lambda node: node.end_goals())  # waiting execute callbacks return
 
 
 if __name__ == "__main__":
