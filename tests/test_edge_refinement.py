@@ -14,7 +14,7 @@ from robot_3r_planners.core import InformedRRTStar, RRTStar, euclidean_space, it
 from robot_3r_planners.core.problem import DiscreteMotionValidator
 
 DENSE_GOALS = {"G1": [-1.5, 1.5, 0.0], "G2": [2.0, -0.75, -1.0], "G3": [-3.0, -1.25, -0.5]}
-# the benchmark's dense-scene settings (bench/planners.py DENSE_SETTINGS)
+# the settings the dense problems carried before issue 12 (docs/benchmarks.md, "How the dense goals were chosen")
 DENSE_SETTINGS = dict(expand_dist=1.5, radius_rule="gamma", use_goal_biased_sampling=True,
                       goal_sample_rate=0.1, goal_noise_sigma=0.05, sample_free=True, sample_batch=64)
 

@@ -104,8 +104,7 @@ def setup_from_payload(payload: ProblemPayload) -> runner.BenchSetup:
         map_name = Path(spec.map).name
         setup = runner.build_setup(dataclasses.replace(spec, map=str(Path(folder, "maps", map_name))),
                                    cs460_folder=Path(folder))
-    setup.spec = spec  # records name the map as the problem file does
-    return setup
+    return dataclasses.replace(setup, spec=spec)  # records name the map as the problem file does
 
 
 def run_payload_task(task: runner.Task, payload: ProblemPayload) -> dict:

@@ -11,7 +11,7 @@ A sampling planner's first path zig-zags. Three operations shorten it, named as 
   length, so they may lie inside edges) and join them straight when that is free and shorter.
 
 Every change is checked with the planner's own motion check, ``primitives.motions_valid`` (for
-the 3R arm the refined edges of ``arm_edges.RefinedEdgePrimitives``), on every new edge, so a
+the 3R arm the refined edges of ``arm_edges.RefinedMotionValidator``), on every new edge, so a
 simplified path is exactly as valid as a planned one. When ``shortcut_path`` splits an edge, the
 two part-edges are re-checked too: a part of a checked edge has other checked states than the
 whole edge. A change is kept only if the path gets no longer: removing vertices cannot lengthen
