@@ -52,7 +52,8 @@ __all__ = ["ProblemSpec", "ProblemError", "BenchSetup", "Task", "OURS", "OMPL_PL
 
 PROBLEMS_DIR = Path(__file__).resolve().parent / "problems"
 #: Our planners (robot_3r_planners.core); names follow OMPL's class names.
-OURS = ("ours.RRT", "ours.RRTConnect", "ours.RRTstar", "ours.InformedRRTstar", "ours.PRMstar")
+OURS = ("ours.RRT", "ours.RRTConnect", "ours.RRTstar", "ours.InformedRRTstar", "ours.AnytimeInformedRRTstar",
+        "ours.PRMstar")
 #: OMPL's planners compared (PyPI ``ompl``, geometric planners).
 OMPL_PLANNERS = ("RRTConnect", "RRTstar", "InformedRRTstar", "BITstar", "PRMstar")
 #: How OMPL gets our checker: "state" = per-state validity checker + OMPL's DiscreteMotionValidator;
@@ -356,7 +357,7 @@ def expand_planner_names(requested: Sequence[str], checkers: Sequence[str] = OMP
 
 def applicable(planner: str, setup: BenchSetup) -> Optional[str]:
     """None if the planner can run on the problem, else the reason it is skipped."""
-    if planner == "ours.InformedRRTstar" and not setup.euclidean:
+    if planner in ("ours.InformedRRTstar", "ours.AnytimeInformedRRTstar") and not setup.euclidean:
         return "informed sampling needs a Euclidean joint space (this one wraps around)"
     if planner.startswith("ompl.") and setup.spec.kind != "arm":
         return "OMPL runs are set up for the 3R arm's Euclidean joint space only"
@@ -364,7 +365,8 @@ def applicable(planner: str, setup: BenchSetup) -> Optional[str]:
 
 
 def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float, max_iterations: Optional[int] = None) -> dict:
-    from ..core import PRM, PRMStar, RRT, InformedRRTStar, RRTConnect, RRTStar, any_of, iteration_limit, time_limit
+    from ..core import (PRM, PRMStar, RRT, AnytimeInformedRRTStar, InformedRRTStar, RRTConnect, RRTStar, any_of,
+                        iteration_limit, time_limit)
 
     settings = setup.spec.settings
     if planner == "ours.RRT":
@@ -373,6 +375,9 @@ def _run_ours(planner: str, setup: BenchSetup, seed: int, budget: float, max_ite
     elif planner == "ours.RRTConnect":  # no settings group: its defaults come from the space
         options = {}
         instance = RRTConnect(setup.problem, setup.primitives, rng=seed)
+    elif planner == "ours.AnytimeInformedRRTstar":  # RRT-Connect, simplify, Informed RRT*: all defaults
+        options = {}
+        instance = AnytimeInformedRRTStar(setup.problem, setup.primitives, rng=seed)
     elif planner in ("ours.RRTstar", "ours.InformedRRTstar"):
         options = dict(settings.get("rrt_star", {}))
         cls = RRTStar if planner == "ours.RRTstar" else InformedRRTStar
