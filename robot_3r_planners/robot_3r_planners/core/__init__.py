@@ -2,6 +2,7 @@
 
 No ROS, no plotting: the nodes, benchmark and concept scripts import from here.
 """
+from .anytime import AnytimeInformedRRTStar, AnytimeRRTStar, AnytimeSettings
 from .informed import (InformedSampler, ellipsoid_centre, ellipsoid_transform, rotation_to_world_frame,
                        sample_unit_ball)
 from .nearest import LinearNeighbors, kd_tree
@@ -18,6 +19,7 @@ from .termination import (SearchProgress, Termination, all_of, any_of, cost_thre
                           iteration_limit, never, time_limit)
 
 __all__ = [
+    "AnytimeInformedRRTStar", "AnytimeRRTStar", "AnytimeSettings",
     "InformedSampler", "ellipsoid_centre", "ellipsoid_transform", "rotation_to_world_frame", "sample_unit_ball",
     "LinearNeighbors", "kd_tree",
     "Planner", "PlanningAttempts", "default_range",

@@ -1,0 +1,192 @@
+"""Anytime planning that starts fast: RRT-Connect's first path, simplified, then refined by (Informed) RRT*.
+
+The optimising planners of the core (:class:`~.rrt_star.RRTStar`, :class:`~.rrt_star.InformedRRTStar`)
+grow one tree from the start: their first path comes late when the way to the goal is narrow.
+:class:`AnytimeRRTStar` composes three existing parts of the core, each as its source describes it:
+
+1. **first phase**: :class:`~.rrt_connect.RRTConnect` (Kuffner & LaValle, ICRA 2000), two trees and
+   a greedy CONNECT, run unchanged on the planner's rng until the trees meet. Its iterations are
+   the composed planner's iterations, so the first path arrives at exactly the iteration (and with
+   the same checks) a stand-alone RRT-Connect of the same seed finds it.
+2. **simplification**: :class:`~.simplify.PathSimplifier` (OMPL's ``PathSimplifier``: reduce
+   vertices, collapse close vertices, shortcut), with the same motion check. The raw path is the
+   first solution (its time is RRT-Connect's); the simplified one is the first improvement.
+3. **refinement**: an :class:`~.rrt_star.RRTStar` (``informed`` → the Informed RRT* preset of
+   Gammell, Srinivasa & Barfoot, IROS 2014) whose tree is *seeded* with the simplified path: its
+   vertices are inserted as a chain from the start, the last one a goal vertex, so c_best is the
+   simplified cost before the first refinement sample and informed sampling draws from the
+   ellipse { x : ‖x − x_start‖ + ‖x_goal − x‖ ≤ c_best } at once. RRT*'s rewiring then shortens
+   that path; the cost never rises (the seeded path stays in the tree until a cheaper one
+   replaces it as best, pruning keeps the best path).
+
+The refinement runs until the termination condition (e.g. ``time_limit(1.0)``) or until the best
+cost equals the straight-line lower bound. All settings left unset are the core's problem-derived
+defaults (η = 0.2 × maximum extent for both phases, γ rule, goal bias 0.05, free-sample batches).
+
+OMPL composes planners the same way in spirit (its ``AnytimePathShortening`` runs planners and
+shortcuts their paths); this module is the core's own small version of that idea.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .planner import Planner, default_range
+from .problem import PlanningProblem, Primitives
+from .result import PlanResult, path_cost
+from .rrt_connect import RRTConnect, RRTConnectSettings
+from .rrt_star import InformedRRTStar, RRTStar, RRTStarSettings
+from .simplify import PathSimplifier
+from .termination import SearchProgress, Termination, as_termination
+
+__all__ = ["AnytimeSettings", "AnytimeRRTStar", "AnytimeInformedRRTStar"]
+
+#: phases of the search
+CONNECT, REFINE = "connect", "refine"
+
+
+@dataclass(frozen=True)
+class AnytimeSettings:
+    """Settings of :class:`AnytimeRRTStar`; unset values are derived from the problem."""
+
+    #: η of both phases (OMPL ``range``); None → 0.2 × the space's maximum extent
+    expand_dist: Optional[float] = None
+    #: refinement by Informed RRT* (True) or plain RRT* (False)
+    informed: bool = False
+    #: simplify the first path before the refinement (OMPL PathSimplifier)
+    simplify: bool = True
+    #: rounds of PathSimplifier.simplify (each: reduce, collapse, reduce, shortcut)
+    simplify_rounds: int = 5
+    #: the refinement's RRT* settings (its expand_dist is replaced by this planner's η)
+    refine: RRTStarSettings = field(default_factory=RRTStarSettings)
+
+    def __post_init__(self):
+        if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
+            raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
+        if self.simplify_rounds < 1:
+            raise ValueError("simplify_rounds must be >= 1")
+
+    def replace(self, **changes) -> "AnytimeSettings":
+        return dataclasses.replace(self, **changes)
+
+
+class AnytimeRRTStar(Planner):
+    """RRT-Connect first path → PathSimplifier → RRT* refinement seeded with it; see the module docstring."""
+
+    name = "AnytimeRRTstar"
+    settings_type = AnytimeSettings
+
+    def setup(self) -> None:
+        s = self.settings
+        self.expand_dist = default_range(self.primitives.space) if s.expand_dist is None else float(s.expand_dist)
+
+    def clear(self) -> None:
+        self.phase = CONNECT
+        self.connect = RRTConnect(self.problem, self.primitives,
+                                  RRTConnectSettings(expand_dist=self.expand_dist), rng=self.rng)
+        self.star: Optional[RRTStar] = None
+        self.raw_path: Optional[np.ndarray] = None  # RRT-Connect's path, before simplification
+        self.simplified_cost = math.inf
+        self._termination: Optional[Termination] = None
+        super().clear()
+
+    @property
+    def informed(self):
+        """The refinement's InformedSampler (None before the first path or without ``informed``)."""
+        return self.star.informed if self.star is not None else None
+
+    def solve(self, termination) -> PlanResult:
+        """The base template; the termination is kept so the simplification stops with it too."""
+        self._termination = as_termination(termination)
+        return super().solve(self._termination)
+
+    # -- the solve template's steps ----------------------------------------------------------------
+    def start_search(self) -> None:
+        """Phase 1 plans towards the valid goal members the base checked; the straight edge first."""
+        self.connect._use_goal_members(self.goal_members)
+        self.connect._inputs_checked = True
+        self.connect.start_search()
+
+    def iterate(self) -> None:
+        if self.phase == CONNECT:
+            self.connect.iterate()
+        else:
+            self.star.iterate()
+            self.rewires = self.star.rewires
+
+    def update_best(self) -> bool:
+        if self.phase == CONNECT:
+            if self.connect.found is None:
+                return False
+            self.best_cost = path_cost(self.connect.found[0], self.primitives.distance)
+            return True  # the raw path is the first solution; improved_solution() starts phase 2
+        self.star.update_best()
+        if self.star.best_cost < self.best_cost - 1e-12:
+            self.best_cost = self.star.best_cost
+            return True
+        return False
+
+    def improved_solution(self) -> None:
+        if self.phase == CONNECT:
+            self._start_refinement()
+        elif self.star.settings.prune:
+            self.star.prune()
+
+    def stop_reason(self, progress: SearchProgress) -> Optional[str]:
+        if self.phase == CONNECT:
+            return None
+        if self.star.best_cost < self.best_cost - 1e-12:
+            return None  # the simplified path is not adopted yet: one more pass records it
+        return self.star.stop_reason(progress)
+
+    def solution(self):
+        if self.star is not None and self.star.best_cost <= self.best_cost:
+            return self.star.solution()
+        path, member = self.connect.found
+        return path, self.best_cost, member
+
+    def graph_size(self) -> Tuple[int, int]:
+        states, motions = self.connect.graph_size()
+        if self.star is not None:
+            states, motions = states + len(self.star.tree), motions + self.star.tree.num_edges
+        return states, motions
+
+    # -- phase 2 -------------------------------------------------------------------------------------
+    def _start_refinement(self) -> None:
+        """Simplify the first path and seed an (Informed) RRT* tree with it."""
+        path, member = self.connect.found
+        self.raw_path = path
+        if self.settings.simplify and len(path) > 2:
+            stop = (lambda: self._termination()) if self._termination is not None else None
+            path = PathSimplifier(self.primitives, self.rng).simplify(path, self.settings.simplify_rounds, stop)
+        self.simplified_cost = path_cost(path, self.primitives.distance)
+        cls = InformedRRTStar if self.settings.informed else RRTStar
+        star = cls(self.problem, self.primitives, self.settings.refine, rng=self.rng, expand_dist=self.expand_dist)
+        star._use_goal_members(self.goal_members)
+        star._inputs_checked = True
+        tree = star.tree
+        i = 0
+        for q in path[1:]:
+            i = tree.add(q, i, tree.cost[i] + self.primitives.distance(tree.state(i), q))
+        k = int(np.flatnonzero(self.goal_members == member)[0])  # the member's index in star.goals
+        star.goal_links[i], star.goal_link_member[i] = 0.0, k
+        star.update_best()
+        if star.settings.prune:
+            star.prune()
+        self.star = star
+        self.phase = REFINE
+
+
+class AnytimeInformedRRTStar(AnytimeRRTStar):
+    """:class:`AnytimeRRTStar` with the Informed RRT* refinement (``informed=True``)."""
+
+    name = "AnytimeInformedRRTstar"
+
+    def __init__(self, problem: PlanningProblem, primitives: Primitives,
+                 settings: Optional[AnytimeSettings] = None, rng=None, **overrides):
+        preset = (settings or AnytimeSettings()).replace(informed=True)
+        super().__init__(problem, primitives, preset, rng, **overrides)
