@@ -3,12 +3,17 @@
 <package format="3">
   <name>robot_3r_description</name>
   <version>0.1.0</version>
-  <description>URDF, scene files, joint limits and RViz configs of the 3R arm; Python loader, batched forward kinematics and safe angle-expression parsing.</description>
+  <description>The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, scene/marker conversions and safe angle-expression parsing.</description>
   <maintainer email="maintainers@robot3r.dev">robot_3r maintainers</maintainer>
   <license>MIT</license>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- markers.py: the scene and the arm's link boxes as visualization_msgs/MarkerArray -->
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
 
   <!-- From PyPI (no rosdep keys): yourdfpy, python-fcl, mcap, mcap-ros2-support;
        `pip install yourdfpy python-fcl mcap mcap-ros2-support` (see README). -->

@@ -3,7 +3,7 @@
 <package format="3">
   <name>robot_3r_planners</name>
   <version>0.1.0</version>
-  <description>Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the 3R collision checker and the planner, obstacle and geometry nodes.</description>
+  <description>Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the arm planning problem on the 3R collision checker, the planner nodes and the benchmark.</description>
   <maintainer email="maintainers@robot3r.dev">robot_3r maintainers</maintainer>
   <license>MIT</license>
 

@@ -19,7 +19,7 @@ setup(
     zip_safe=True,
     maintainer='robot_3r maintainers',
     maintainer_email='maintainers@robot3r.dev',
-    description='Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the 3R collision checker and the planner, obstacle and geometry nodes.',
+    description='Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the arm planning problem on the 3R collision checker, the planner nodes and the benchmark.',
     license='MIT',
     extras_require={'test': ['pytest']},
     # Every executable starts behind the start-up guard (robot_3r_description/startup.py).

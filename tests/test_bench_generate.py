@@ -19,7 +19,7 @@ from robot_3r_planners.bench.generate import (FULL_MODE_COUNT, FULL_MODE_SEED, G
                                               generate, problem_name, write_problems)
 from robot_3r_planners.bench.plots import family_aggregates, family_table
 from robot_3r_planners.bench.records import default_family, read_jsonl
-from robot_3r_planners.collision import ArmCollisionChecker, edge_configurations
+from robot_3r_description.collision import ArmCollisionChecker, edge_configurations
 from rosutil import run
 
 SEED = 5

@@ -9,8 +9,8 @@ import pytest
 from robot_3r_description.ik import ToolIK
 from robot_3r_description.model import load_robot
 from robot_3r_description.scene import Box, Scene, load_scene
-from robot_3r_planners.collision import ArmCollisionChecker
-from robot_3r_planners.core.cartesian import arm_cartesian_path, cartesian_path, line_distances
+from robot_3r_description.collision import ArmCollisionChecker
+from robot_3r_description.cartesian import arm_cartesian_path, cartesian_path, line_distances
 
 ROBOT = load_robot()
 Q_START = np.array([0.0, 0.6, 0.9])          # shoulder_left/elbow_up, tool at (0.525, 0.1, 1.706)

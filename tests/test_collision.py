@@ -10,8 +10,8 @@ from scipy.spatial.transform import Rotation
 
 from robot_3r_description.model import load_robot
 from robot_3r_description.scene import Box, Scene, load_scene
-from robot_3r_planners import boxdist
-from robot_3r_planners.collision import (TOUCH_TOLERANCE, ArmCollisionChecker, FclLoopChecker,
+from robot_3r_description import boxdist
+from robot_3r_description.collision import (TOUCH_TOLERANCE, ArmCollisionChecker, FclLoopChecker,
                                          edge_configurations)
 
 ARM_READY = [1.5093, 0.6072, 1.4052]

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from robot_3r_planners.arm_problem import arm_primitives, make_arm_setup, resolve_configuration
-from robot_3r_planners.collision import ArmCollisionChecker
+from robot_3r_description.collision import ArmCollisionChecker
 from robot_3r_planners.core import InformedRRTStar, RRTStar, Status, iteration_limit, make_primitives
 
 ARM_READY = np.array([1.5093, 0.6072, 1.4052])

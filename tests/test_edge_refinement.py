@@ -9,7 +9,7 @@ import pytest
 
 from robot_3r_planners.arm_edges import RefinedMotionValidator
 from robot_3r_planners.arm_problem import arm_primitives, make_arm_setup
-from robot_3r_planners.collision import EDGE_DIP_PER_RAD, ArmCollisionChecker, edge_configurations
+from robot_3r_description.collision import EDGE_DIP_PER_RAD, ArmCollisionChecker, edge_configurations
 from robot_3r_planners.core import InformedRRTStar, RRTStar, euclidean_space, iteration_limit, make_primitives
 from robot_3r_planners.core.problem import DiscreteMotionValidator
 

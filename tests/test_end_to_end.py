@@ -17,8 +17,8 @@ import pytest
 from visualization_msgs.msg import Marker
 
 from robot_3r_description.model import load_robot
-from robot_3r_planners.collision import ArmCollisionChecker
-from robot_3r_planners.markers import scene_from_marker_array
+from robot_3r_description.collision import ArmCollisionChecker
+from robot_3r_description.markers import scene_from_marker_array
 from robot_3r_trajectory.via_points import lab_via_points
 from rosutil import NodeProcess
 

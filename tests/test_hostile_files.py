@@ -231,7 +231,7 @@ PROBLEM_CASES = ["p_deep.yaml", "p_laughs.yaml", "p_fullwidth.yaml", "p_too_larg
 def test_problem_loader_refuses_with_one_line(problem_corpus, name):
     from robot_3r_description.model import load_robot
     from robot_3r_planners.bench import runner
-    from robot_3r_planners.collision import ArmCollisionChecker  # noqa: F401  (imports out of the timing)
+    from robot_3r_description.collision import ArmCollisionChecker  # noqa: F401  (imports out of the timing)
 
     load_robot()
     case = problem_corpus[name]

@@ -25,9 +25,9 @@ from rosutil import NodeProcess  # noqa: E402
 
 from robot_3r_description.model import load_robot  # noqa: E402
 from robot_3r_description.scene import Box, Scene, load_scene  # noqa: E402
-from robot_3r_planners.collision import ArmCollisionChecker  # noqa: E402
-from robot_3r_planners.conversions import densify_path  # noqa: E402
-from robot_3r_planners.markers import box_marker, scene_from_marker_array  # noqa: E402
+from robot_3r_description.collision import ArmCollisionChecker  # noqa: E402
+from robot_3r_description.motion import densify_path  # noqa: E402
+from robot_3r_description.markers import box_marker, scene_from_marker_array  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

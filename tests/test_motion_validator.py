@@ -13,8 +13,8 @@ import pytest
 from robot_3r_planners.arm_edges import RefinedMotionValidator
 from robot_3r_planners.arm_problem import arm_primitives, make_arm_setup
 from robot_3r_planners.bench import runner
-from robot_3r_planners.collision import ArmCollisionChecker, edge_configurations
-from robot_3r_planners.conversions import densify_path
+from robot_3r_description.collision import ArmCollisionChecker, edge_configurations
+from robot_3r_description.motion import densify_path
 from robot_3r_planners.core import Primitives, euclidean_space, make_primitives, torus_space
 from robot_3r_planners.core.problem import DiscreteMotionValidator, MotionValidator
 

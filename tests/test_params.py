@@ -89,7 +89,7 @@ def test_connect_start_to_goal_reaches_the_planner(algorithm, informed):
     from robot_3r_description.model import load_robot
     from robot_3r_description.scene import load_scene
     from robot_3r_planners.arm_problem import arm_primitives
-    from robot_3r_planners.collision import ArmCollisionChecker
+    from robot_3r_description.collision import ArmCollisionChecker
     from robot_3r_planners.core.termination import iteration_limit
     from robot_3r_planners.nodes.planner_node import make_sampling_planner
 

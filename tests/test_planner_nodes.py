@@ -28,7 +28,7 @@ from rosutil import NodeProcess, run
 from robot_3r_description.model import load_robot
 from robot_3r_description.scene import load_scene
 from robot_3r_planners import conversions, path_markers
-from robot_3r_planners.collision import ArmCollisionChecker
+from robot_3r_description.collision import ArmCollisionChecker
 
 pytestmark = pytest.mark.ros
 

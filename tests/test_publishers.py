@@ -162,7 +162,7 @@ def test_robot_geometry_follows_joint_states(ros_context, mcap_recorder):
 
 def test_marker_round_trip_of_a_scene():
     from robot_3r_description.scene import load_scene
-    from robot_3r_planners.markers import scene_from_marker_array, scene_to_marker_array
+    from robot_3r_description.markers import scene_from_marker_array, scene_to_marker_array
 
     scene = load_scene("dense")
     back = scene_from_marker_array(scene_to_marker_array(scene))
@@ -173,7 +173,7 @@ def test_marker_round_trip_of_a_scene():
 
 def test_scene_from_markers_rejects_rotated_boxes():
     from robot_3r_description.scene import load_scene
-    from robot_3r_planners.markers import scene_from_marker_array, scene_to_marker_array
+    from robot_3r_description.markers import scene_from_marker_array, scene_to_marker_array
 
     msg = scene_to_marker_array(load_scene("sparse"))
     msg.markers[1].pose.orientation.z = 0.3826834
@@ -187,7 +187,7 @@ def test_marker_updates_add_move_delete_and_all_or_nothing():
     from visualization_msgs.msg import Marker
 
     from robot_3r_description.scene import DEFAULT_COLOR, Box, load_scene
-    from robot_3r_planners.markers import apply_marker_updates, box_marker, describe_scene_change
+    from robot_3r_description.markers import apply_marker_updates, box_marker, describe_scene_change
 
     sparse = load_scene("sparse")
     new = box_marker(Box(3, np.array([0.3, 0.3, 1.2]), np.array([0.1, 0.2, 0.3])))
@@ -222,7 +222,7 @@ def test_scene_with_clear_first_reads_back_the_same():
     from visualization_msgs.msg import Marker
 
     from robot_3r_description.scene import load_scene
-    from robot_3r_planners.markers import scene_from_marker_array, scene_to_marker_array
+    from robot_3r_description.markers import scene_from_marker_array, scene_to_marker_array
 
     scene = load_scene("dense")
     msg = scene_to_marker_array(scene, clear_first=True)

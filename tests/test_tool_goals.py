@@ -25,7 +25,7 @@ from test_live_scene import client_factory  # noqa: E402,F401  (fixture)
 from robot_3r_description.ik import tool_ik  # noqa: E402
 from robot_3r_description.model import load_robot  # noqa: E402
 from robot_3r_description.scene import load_scene  # noqa: E402
-from robot_3r_planners.collision import ArmCollisionChecker  # noqa: E402
+from robot_3r_description.collision import ArmCollisionChecker  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

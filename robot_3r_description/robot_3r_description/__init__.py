@@ -1,1 +1,1 @@
-"""URDF, scene files, joint limits and RViz configs of the 3R arm; Python loader, batched forward kinematics and safe angle-expression parsing."""
+"""The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, scene/marker conversions and safe angle-expression parsing."""

@@ -1,1 +1,1 @@
-"""Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the 3R collision checker and the planner, obstacle and geometry nodes."""
+"""Planning core (RRT, RRT*, Informed RRT*, PRM, A*), the arm planning problem on the 3R collision checker, the planner nodes and the benchmark."""

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .collision import ArmCollisionChecker
+from robot_3r_description.collision import ArmCollisionChecker
+
 from .core.problem import MotionValidator, Primitives
 
 __all__ = ["RefinedMotionValidator"]

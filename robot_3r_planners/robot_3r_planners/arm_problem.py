@@ -22,10 +22,10 @@ from typing import Optional, Union
 
 import numpy as np
 
+from robot_3r_description.collision import ArmCollisionChecker
 from robot_3r_description.model import RobotModel, load_robot
 
 from .arm_edges import RefinedMotionValidator
-from .collision import ArmCollisionChecker
 from .core.problem import PlanningProblem, Primitives, Space, euclidean_space, make_primitives
 
 __all__ = ["ArmSetup", "arm_space", "arm_primitives", "arm_problem", "make_arm_setup", "resolve_configuration"]

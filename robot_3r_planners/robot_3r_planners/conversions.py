@@ -10,8 +10,6 @@ conversions can be tested on their own:
   waypoint, timed so that no joint exceeds a fraction of its velocity limit.
 * :func:`joint_trajectory_to_path`: the inverse (joint order taken from the message's names).
 * :func:`ee_path_msg`: tool poses (4×4 transforms) → nav_msgs/Path.
-* :func:`densify_path`: extra configurations along each straight joint-space edge (for drawing the
-  end-effector curve the arm really traces between waypoints).
 """
 
 from __future__ import annotations
@@ -26,8 +24,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from robot_3r_planners.core.problem import euclidean_space
-from robot_3r_planners.markers import quaternion_from_matrix
+from robot_3r_description.markers import quaternion_from_matrix
 
 __all__ = [
     "MissingJointsError",
@@ -37,7 +34,6 @@ __all__ = [
     "duration_to_seconds",
     "path_to_joint_trajectory",
     "joint_trajectory_to_path",
-    "densify_path",
     "ee_path_msg",
 ]
 
@@ -121,21 +117,6 @@ def joint_trajectory_to_path(msg: JointTrajectory, joint_names: Sequence[str]) -
         raise MissingJointsError(f"trajectory has no {', '.join(missing)}")
     columns = [index[name] for name in joint_names]
     return np.array([[point.positions[c] for c in columns] for point in msg.points], dtype=float)
-
-
-def densify_path(path: np.ndarray, step: float) -> np.ndarray:
-    """The path with configurations every ≤ ``step`` rad (Euclidean) along each straight edge.
-
-    The first waypoint, then the core's ``Space.edges_states`` of every edge (an edge of length L
-    gets ceil(L / step) sub-segments, ending on its waypoint).
-    """
-    path = np.asarray(path, dtype=float)
-    if path.shape[0] < 2:
-        return path.copy()
-    # joint space around the path (Euclidean: its bounds play no part in the interpolation)
-    space = euclidean_space(path.min(axis=0) - 1.0, path.max(axis=0) + 1.0)
-    states, _ = space.edges_states(path[:-1], path[1:], step)
-    return np.vstack([path[:1], states])
 
 
 def ee_path_msg(transforms: np.ndarray, frame_id: str = "base_link",

@@ -29,7 +29,7 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from robot_3r_planners.markers import robot_link_markers
+from robot_3r_description.markers import robot_link_markers
 
 __all__ = [
     "START_COLOR",
@@ -92,7 +92,7 @@ def planned_jsp_path_markers(robot, path: np.ndarray, frame_id: str = "base_link
                              stamp=None) -> MarkerArray:
     """Link-box CUBE markers for every waypoint of ``path`` ((N, 3) joint configurations).
 
-    The boxes of one waypoint are the arm's link markers (:func:`robot_3r_planners.markers.
+    The boxes of one waypoint are the arm's link markers (:func:`robot_3r_description.markers.
     robot_link_markers`, posed by forward kinematics) in namespace ``path_wp_<k>``, recoloured.
     """
     path = np.atleast_2d(np.asarray(path, dtype=float))

@@ -165,7 +165,7 @@ def stop_all(children: list[Child]) -> None:
 
 def _check_goal(goal: np.ndarray, dense: bool) -> None:
     """The goal must be within the joint limits and collision-free with the planners' 0.1 m clearance."""
-    from robot_3r_planners.collision import ArmCollisionChecker
+    from robot_3r_description.collision import ArmCollisionChecker
 
     checker = ArmCollisionChecker("dense" if dense else "sparse", clearance=0.1)
     if not checker.is_valid(goal):

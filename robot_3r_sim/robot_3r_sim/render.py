@@ -162,7 +162,7 @@ def load_recording(path, joint_names=None) -> Recording:
     from visualization_msgs.msg import MarkerArray
 
     from robot_3r_description.model import JOINT_NAMES
-    from robot_3r_planners.markers import scene_from_marker_array
+    from robot_3r_description.markers import scene_from_marker_array
 
     names = list(joint_names or JOINT_NAMES)
     recording = Recording(path)
@@ -262,7 +262,7 @@ def _clipped_aabb_faces(center, size, bounds) -> list[np.ndarray]:
 
 
 def _link_rgb(link: str) -> tuple:
-    from robot_3r_planners.markers import LINK_COLORS
+    from robot_3r_description.markers import LINK_COLORS
     return tuple(LINK_COLORS.get(link, (0.5, 0.5, 0.5, 1.0))[:3])
 
 
@@ -298,7 +298,7 @@ def _static_faces(recording: Recording, robot, bounds) -> tuple[list[np.ndarray]
 
 def _planned_ee_path(robot, waypoints: np.ndarray, step: float = 0.02) -> np.ndarray:
     """End-effector positions along the straight joint-space edges between planned waypoints."""
-    from robot_3r_planners.conversions import densify_path
+    from robot_3r_description.motion import densify_path
     return robot.tool_positions(densify_path(waypoints, step))
 
 

@@ -10,7 +10,7 @@ Node ``via_point_trajectory_node`` (executable ``via_point_trajectory``), the la
    120, 0 = forever) for that path, says every 10 s what it waits for, and exits 1 with the reason
    when the time is up. ``cartesian`` = a straight tool line from where the tool is to
    ``cartesian_target`` (frame world, m), sampled every ``cartesian_step`` m and followed on the
-   IK branch of the arm's current configuration (:mod:`robot_3r_planners.core.cartesian`,
+   IK branch of the arm's current configuration (:mod:`robot_3r_description.cartesian`,
    MoveIt's computeCartesianPath): an unreachable target, a target inside an obstacle, or a line
    achieved only in part (fraction < 1: a collision, a joint limit, the reach, or a joint jump
    above ``cartesian_jump_threshold``) is one error line and exit 1; no partial line is sent.
@@ -67,9 +67,9 @@ from robot_3r_description.node_main import NodeArgumentParser, run_node
 from robot_3r_description.parameters import ParamSpec, declare_parameters
 from robot_3r_description.ik import ToolIK
 from robot_3r_description.scene import Scene
-from robot_3r_planners.collision import ArmCollisionChecker
-from robot_3r_planners.core.cartesian import DEFAULT_JUMP_THRESHOLD, DEFAULT_STEP, arm_cartesian_path, line_distances
-from robot_3r_planners.markers import describe_scene_change, scene_from_marker_array
+from robot_3r_description.collision import ArmCollisionChecker
+from robot_3r_description.cartesian import DEFAULT_JUMP_THRESHOLD, DEFAULT_STEP, arm_cartesian_path, line_distances
+from robot_3r_description.markers import describe_scene_change, scene_from_marker_array
 from robot_3r_trajectory.conversions import (
     joint_trajectory_to_via_points, samples_to_joint_trajectory, via_point_marker_array)
 from robot_3r_trajectory.time_optimal import ToppraUnavailable, toppra_trajectory

@@ -88,7 +88,7 @@ def configurations_per_second(run, count: int, seconds: float, warm_up: bool = T
 
 def bench_scene(scene, args, rng, out=sys.stdout) -> dict:
     """Measure one scene and print its rows; returns the figures."""
-    from robot_3r_planners.collision import ArmCollisionChecker, FclLoopChecker
+    from robot_3r_description.collision import ArmCollisionChecker, FclLoopChecker
 
     self_collision = not args.no_self_collision
     checker = ArmCollisionChecker(scene, clearance=args.clearance, self_collision=self_collision)
@@ -133,7 +133,7 @@ def bench_scene(scene, args, rng, out=sys.stdout) -> dict:
 def bench_edges(checker, args, rng, out=sys.stdout, resolution: float = 0.1) -> dict | None:
     """Edges/s of the plain and the refined edge check, one edge per call as RRT* mostly does, and
     how many accepted edges fail a re-check at resolution/10 (states only, at the same clearance)."""
-    from robot_3r_planners.collision import edge_configurations
+    from robot_3r_description.collision import edge_configurations
 
     robot = checker.robot
     q = rng.uniform(robot.lower, robot.upper, size=(60 * args.edges, 3))

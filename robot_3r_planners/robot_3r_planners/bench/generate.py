@@ -12,7 +12,7 @@ The shipped problems are few, and settings tuned on them say little about a scen
    scene leaves 80 %: self-collision with the platform and pedestal takes the rest).
 2. **Which configurations connect.** The joint space (the URDF limits) is cut into 63³ cells of
    h ≈ 0.0997 rad and every cell centre is checked with the project's checker
-   (:class:`~robot_3r_planners.collision.ArmCollisionChecker`) at the clearance c + τ(h), τ(h) =
+   (:class:`~robot_3r_description.collision.ArmCollisionChecker`) at the clearance c + τ(h), τ(h) =
    ``EDGE_DIP_PER_RAD`` · h (0.01 m): the checker's own bound on how far the clearance dips
    between two configurations h apart (see ``ArmCollisionChecker.motions_valid``). Neighbouring
    free centres (one joint differs by h) are then joined by a valid edge at clearance c, so the
@@ -172,7 +172,7 @@ def generate(n: int, seed: int, *, clearance: float = 0.1, resolution: float = 0
 
     from robot_3r_description.model import load_robot
 
-    from ..collision import EDGE_DIP_PER_RAD, ArmCollisionChecker, edge_configurations
+    from robot_3r_description.collision import EDGE_DIP_PER_RAD, ArmCollisionChecker, edge_configurations
 
     n = _check_count(n, "the number of problems", 1)
     if n > MAX_PROBLEMS:

@@ -254,7 +254,7 @@ def build_setup(spec: ProblemSpec, scene=None, cs460_folder: Optional[Path] = No
     from robot_3r_description.scene import SceneError
 
     from ..arm_problem import arm_primitives, resolve_configuration
-    from ..collision import ArmCollisionChecker
+    from robot_3r_description.collision import ArmCollisionChecker
     from ..core import PlanningProblem
 
     robot = load_robot()

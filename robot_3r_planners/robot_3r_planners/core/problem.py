@@ -33,6 +33,8 @@ from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
+from robot_3r_description import motion
+
 __all__ = [
     "GoalRegion",
     "PlanningProblem",
@@ -328,15 +330,10 @@ class Space:
 
         ``step_norm`` "metric": L measured with :meth:`distance` (OMPL's ``validSegmentCount``);
         "max": L is the largest single-coordinate change (the lab's "radians per cell side length",
-        the 3R arm's ``rrts_path_resolution``).
+        the 3R arm's ``rrts_path_resolution``). :func:`robot_3r_description.motion.edge_steps` on
+        this space's differences and weights.
         """
-        delta = self.difference(starts, ends)
-        if step_norm == "max":
-            span = np.max(np.abs(delta), axis=-1)
-        else:
-            span = np.sqrt(np.sum((delta * self.weights) ** 2, axis=-1))
-        # the relative slack keeps 0.3 / 0.1 = 3.0000000000000004 from adding a needless step
-        return np.maximum(1, np.ceil(span / resolution * (1.0 - 1e-12))).astype(int)
+        return motion.edge_steps(self.difference(starts, ends), resolution, step_norm, self.weights)
 
     def edge_states(self, a, b, resolution: float, step_norm: str = "metric") -> np.ndarray:
         """:meth:`edges_states` of the one edge a → b: its states (n, d), ``a`` excluded, ``b`` included."""
@@ -346,29 +343,17 @@ class Space:
                      step_norm: str = "metric"):
         """Discretise many straight local paths at once: (states (Σn, d), n per edge (E,)), edge after edge.
 
-        ``starts`` and ``ends`` are (E, d), or one of them (d,) against the other's E rows.
-
-        Edge i gets n_i equal steps (:meth:`edge_steps`), so its states are at t = 1/n_i, 2/n_i, …, 1
-        of the way (``starts[i]`` excluded: a motion validator assumes it valid, as OMPL's does).
-        This is the project's one discretiser: the motion validators, the re-checks of returned
-        paths and the drawing of a path all take their states from here.
-
-        Why the resolution matters: only these states are checked, so an obstacle thinner than
-        one step can sit between two of them and the edge is accepted through it. A finer
-        resolution misses less and costs proportionally more checks (LaValle, *Planning
-        Algorithms*, 2006, sec. 5.3.4); an edge test that proves the continuous motion free
-        needs more than states: a bound on what happens between them (the arm's refinement near
-        the clearance margin, the CS460 world's grown footprint).
+        The project's one discretiser, :func:`robot_3r_description.motion.edges_states` (the world
+        checker below the planners uses it too), in this space: differences the short way round,
+        states wrapped, steps measured with the space's weights. ``starts`` and ``ends`` are (E, d),
+        or one of them (d,) against the other's E rows; edge i gets n_i = :meth:`edge_steps` equal
+        steps, its states at t = 1/n_i, 2/n_i, …, 1 (``starts[i]`` excluded: a motion validator
+        assumes it valid, as OMPL's does). The motion validators, the re-checks of returned paths
+        and the drawing of a path all take their states from there; why the resolution matters is
+        in its docstring (LaValle 2006, sec. 5.3.4).
         """
-        starts, ends = np.broadcast_arrays(np.atleast_2d(np.asarray(starts, float)),
-                                           np.atleast_2d(np.asarray(ends, float)))  # one start, many ends
-        steps = self.edge_steps(starts, ends, resolution, step_norm)
-        edge = np.repeat(np.arange(len(steps)), steps)
-        first = np.cumsum(steps) - steps
-        t = (np.arange(edge.size) - first[edge] + 1) / steps[edge]
-        delta = self.difference(starts, ends)
-        states = self.wrap(starts[edge] + t[:, None] * delta[edge])
-        return states, steps
+        return motion.edges_states(starts, ends, resolution, step_norm, difference=self.difference,
+                                   wrap=self.wrap, weights=self.weights)
 
 
 def euclidean_space(lower, upper) -> Space:

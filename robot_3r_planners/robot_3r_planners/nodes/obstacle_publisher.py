@@ -32,7 +32,7 @@ from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.scene import SceneError, load_scene
 from robot_3r_planners.nodes._entry import run_single_node
-from robot_3r_planners.markers import apply_marker_updates, scene_to_marker_array
+from robot_3r_description.markers import apply_marker_updates, scene_to_marker_array
 
 TOPIC = "/obstacle_markers"
 #: Edits of the scene (relative name: /obstacle_updates in the root namespace).

@@ -71,11 +71,13 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from robot_3r_description import markers
+from robot_3r_description.collision import ArmCollisionChecker
 from robot_3r_description.ik import tool_ik
 from robot_3r_description.model import load_robot
+from robot_3r_description.motion import densify_path
 from robot_3r_description.node_main import NodeArgumentParser, run_node
-from robot_3r_planners import conversions, markers, params as planner_params, path_markers
-from robot_3r_planners.collision import ArmCollisionChecker
+from robot_3r_planners import conversions, params as planner_params, path_markers
 from robot_3r_planners.arm_problem import arm_primitives
 from robot_3r_planners.core.planner import PlanningAttempts
 from robot_3r_planners.core.problem import GoalRegion, PlanningProblem
@@ -896,7 +898,7 @@ class PlannerNode(Node):
         self.path_pub.publish(conversions.path_to_joint_trajectory(
             path, self.robot.joint_names, self.robot.velocity_limit, params.velocity_scaling,
             stamp=stamp))
-        dense = conversions.densify_path(path, EE_PATH_STEP)
+        dense = densify_path(path, EE_PATH_STEP)
         tool = self.robot.fk(dense)[self.robot.tool_link]
         self.ee_path_pub.publish(conversions.ee_path_msg(tool, "base_link", stamp))
 

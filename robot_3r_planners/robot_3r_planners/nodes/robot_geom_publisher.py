@@ -25,7 +25,7 @@ from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.model import RobotModelError, load_robot
 from robot_3r_planners.nodes._entry import run_single_node
-from robot_3r_planners.markers import robot_link_markers
+from robot_3r_description.markers import robot_link_markers
 
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,

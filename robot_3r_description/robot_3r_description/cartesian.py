@@ -29,8 +29,9 @@ tool position, not its orientation), with a closed-form IK instead of a seeded n
    The result keeps the samples up to the last good one and says why it stopped.
 
 Everything robot-specific is injected (``fk``, ``ik``, ``valid``, ``why_invalid``, the limits);
-:func:`arm_cartesian_path`'s defaults come from ``robot_3r_description`` (the URDF FK, the
-closed-form IK). No rclpy.
+:func:`arm_cartesian_path`'s defaults are this package's (the URDF FK, the closed-form IK,
+``collision.ArmCollisionChecker``). It lives with the world model, below the planners, because
+the via-point node follows such lines without planning (``via_points_source:=cartesian``). No rclpy.
 """
 from __future__ import annotations
 
@@ -39,6 +40,8 @@ from dataclasses import dataclass
 from typing import Callable, Optional
 
 import numpy as np
+
+from .motion import edges_states
 
 __all__ = ["DEFAULT_STEP", "DEFAULT_JUMP_THRESHOLD", "STOP_REASONS", "CartesianPath", "cartesian_path",
            "line_distances", "arm_cartesian_path"]
@@ -202,16 +205,15 @@ def cartesian_path(start, target, *, fk: Callable, ik: Callable, step: float = D
     # 2. Validity of every sample and of the joint-space segments between them, in one batch.
     if valid is not None and path.shape[0] > 1:
         starts, ends = path[:-1], path[1:]
-        counts = np.maximum(1, np.ceil(np.max(np.abs(ends - starts), axis=1) / resolution).astype(int))
+        # the planners' edge states (max-norm steps of at most `resolution` rad), sample k excluded
+        states, counts = edges_states(starts, ends, resolution, "max")
         owner = np.repeat(np.arange(1, path.shape[0]), counts)  # the sample each state leads to
-        offsets = np.concatenate([np.arange(1, c + 1) / c for c in counts])
-        states = starts[owner - 1] + offsets[:, None] * (ends - starts)[owner - 1]
         ok = np.asarray(valid(states), bool).reshape(-1)
         if not ok.all():
             bad = int(np.argmin(ok))
             k = int(owner[bad])
             why = why_invalid(states[bad]) if why_invalid is not None else "invalid"
-            on = "at" if offsets[bad] == 1.0 else "on the way to"
+            on = "at" if bad == int(np.cumsum(counts)[k - 1]) - 1 else "on the way to"
             stop = "collision"
             reason = (f"collision {on} sample {k} of {steps} at {_fmt(requested[k])}, q = {_fmt(states[bad])}: {why}")
             path = path[:k]
@@ -221,8 +223,8 @@ def cartesian_path(start, target, *, fk: Callable, ik: Callable, step: float = D
 def arm_cartesian_path(start, target, checker=None, robot=None, **options) -> CartesianPath:
     """:func:`cartesian_path` for robot_3r: URDF FK, the closed-form IK, the joint limits and, when
     given, an ``ArmCollisionChecker``'s ``valid``/``why_invalid``."""
-    from robot_3r_description.ik import ToolIK  # the description is the layer below
-    from robot_3r_description.model import load_robot
+    from .ik import ToolIK  # imported on use: the model loads yourdfpy (~2 s)
+    from .model import load_robot
 
     robot = robot if robot is not None else (checker.robot if checker is not None else load_robot())
     solver = ToolIK(robot)

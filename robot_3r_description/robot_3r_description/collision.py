@@ -30,13 +30,13 @@ run only on the box pairs the previous stage could not decide:
    edge-edge pairs (``boxdist.separated_distance``).
 
 Edges: ``motions_valid(starts, ends, resolution)`` (and ``is_motion_valid`` for one edge) checks
-the edge's configurations at ``resolution`` (the core's ``Space.edges_states``, max-norm steps) and
+the edge's configurations at ``resolution`` (``motion.edges_states``, max-norm steps) and
 refines the steps next to configurations within tau = 0.1 m/rad · resolution of the margin, so that
 an accepted edge keeps the margin between its checked configurations too (the planners' paths then
 pass a re-check at a 10x finer resolution; the scheme and the measured dip figures are in its
 docstring). The planners reach it through their motion validator,
-``arm_edges.RefinedMotionValidator``. ``valid_two`` answers at two margins in one pass for it, and
-``valid(qs, clearance=...)`` overrides the margin for one call.
+``robot_3r_planners.arm_edges.RefinedMotionValidator``. ``valid_two`` answers at two margins in one
+pass for it, and ``valid(qs, clearance=...)`` overrides the margin for one call.
 
 Distances are exact (``boxdist`` module): python-fcl's box-box distance overestimates some
 separations by up to ~0.1 m (fcl issue #508), which near a 0.1 m margin would accept
@@ -44,7 +44,7 @@ configurations that are too close.
 
 :class:`FclLoopChecker` is the straightforward per-configuration python-fcl loop: the reference the
 tests compare against (``fcl.collide`` for overlap) and the baseline of the speed benchmark
-(``bench/collision_speed.py``).
+(``robot_3r_planners/bench/collision_speed.py``).
 """
 from __future__ import annotations
 
@@ -54,11 +54,10 @@ import numbers
 import fcl
 import numpy as np
 
-from robot_3r_description.model import RobotModel, load_robot
-from robot_3r_description.scene import Scene, load_scene
-
 from . import boxdist
-from .core.problem import euclidean_space
+from .model import RobotModel, load_robot
+from .motion import edges_states
+from .scene import Scene, load_scene
 
 __all__ = ["ArmCollisionChecker", "FclLoopChecker", "OBSTACLE_LINKS", "TOUCH_TOLERANCE",
            "EDGE_DIP_PER_RAD", "EDGE_REFINE_LEVELS", "EDGE_REFINE_FACTOR", "edge_configurations"]
@@ -80,7 +79,7 @@ EDGE_REFINE_FACTOR = 10
 def edge_configurations(q1, q2, resolution: float) -> np.ndarray:
     """Configurations along the straight joint-space segment q1 → q2, both ends included.
 
-    q1 followed by the core's ``Space.edges_states`` with max-norm steps: K = ceil(‖q2 - q1‖∞ /
+    q1 followed by ``motion.edges_states`` with max-norm steps: K = ceil(‖q2 - q1‖∞ /
     resolution) steps (at least 1), q_k = q1 + (k/K)(q2 - q1) for k = 0..K, so consecutive
     configurations are at most ``resolution`` apart in every joint, as the lab's path_resolution
     intends. Returns an array (K+1, 3).
@@ -93,9 +92,7 @@ def edge_configurations(q1, q2, resolution: float) -> np.ndarray:
         raise ValueError(f"resolution must be a positive number, got {resolution}")
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
         raise ValueError("edge ends must be finite")
-    # joint space of the segment (Euclidean: its bounds play no part in the interpolation)
-    space = euclidean_space(np.minimum(a, b) - 1.0, np.maximum(a, b) + 1.0)
-    states, _ = space.edges_states(a, b, resolution, "max")
+    states, _ = edges_states(a, b, resolution, "max")
     return np.vstack([a[None, :], states])
 
 
@@ -139,8 +136,6 @@ class ArmCollisionChecker:
         self.chunk_size = int(chunk_size)
         self.fast_path = bool(fast_path)
         self.checks = 0
-        # the joint-limit box, whose Space.edges_states gives the edge checks their configurations
-        self._joint_space = euclidean_space(self.robot.lower, self.robot.upper)
         self._build_bodies()
 
     # ------------------------------------------------------------------ set-up
@@ -474,10 +469,10 @@ class ArmCollisionChecker:
         if n_edges == 0:
             return ok
         delta = b - a
-        # Level 0: one interval per edge, [0, 1] in the steps of Space.edges_states (max-norm).
+        # Level 0: one interval per edge, [0, 1] in the steps of motion.edges_states (max-norm).
         edge = np.arange(n_edges)
         t0, t1 = np.zeros(n_edges), np.ones(n_edges)
-        level0, parts = self._joint_space.edges_states(a, b, resolution, "max")
+        level0, parts = edges_states(a, b, resolution, "max")
         step = resolution
         for level in range(levels + 1):
             counts = parts + 1
