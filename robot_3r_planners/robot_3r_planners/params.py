@@ -36,6 +36,11 @@ from robot_3r_description.expr import AngleExpressionError, parse_angle
 
 __all__ = [
     "ARM_READY",
+    "LAB",
+    "AUTO",
+    "PRESETS",
+    "AUTO_PRESET",
+    "preset_values",
     "SAMPLING",
     "INFORMED",
     "ParamSpec",
@@ -68,6 +73,36 @@ SAMPLING = "sampling"
 INFORMED = "informed"
 
 _JOINTS = ("joint1", "joint2", "joint3")
+
+#: Values of ``planning_preset``: the lab manual's planner (default) or problem-derived defaults.
+LAB, AUTO = "lab", "auto"
+PRESETS = (LAB, AUTO)
+#: The parameter values of the auto preset (those a user did not give); rrts_expand_dist is derived
+#: from the joint limits (:func:`preset_values`).
+AUTO_PRESET = {
+    "planning_time": 1.0,
+    "rrts_max_iter": 10_000_000,
+    "use_goal_biased_sampling": True,
+    "rrts_goal_sample_rate": 0.05,
+    "connect_start_to_goal": True,
+    "rrts_search_until_max_iter": True,
+    "max_planning_attempts": 1,
+    "stop_if_plan_found": True,
+}
+
+
+def preset_values(preset: str, lower: Sequence[float], upper: Sequence[float]) -> dict[str, Any]:
+    """The parameter values a preset sets (lab: none, the table's defaults are the lab's).
+
+    auto's ``rrts_expand_dist`` is OMPL's range default, 0.2 x the maximum extent of the joint
+    space (the length of its diagonal, ||upper - lower||): 2.175 rad for the arm's +-3.14 rad joints.
+    """
+    if preset == LAB:
+        return {}
+    if preset != AUTO:
+        raise ParameterError(f"planning_preset must be one of {', '.join(PRESETS)}, got {preset!r}")
+    extent = float(np.linalg.norm(np.asarray(upper, float) - np.asarray(lower, float)))
+    return dict(AUTO_PRESET, rrts_expand_dist=round(0.2 * extent, 4))
 
 
 class ParameterError(ValueError):
@@ -109,10 +144,26 @@ class ParamSpec(parameters.ParamSpec):
 _SPECS: tuple[ParamSpec, ...] = (
     ParamSpec(
         "planning_algorithm", "rrt_star",
-        "Planner run by the node: rrt_star (RRT* with rewiring, the lab's planner) or rrt (plain "
-        "RRT: first path, no rewiring). The Informed RRT* node always runs RRT* with informed "
-        "sampling and accepts rrt_star or informed_rrt_star (same meaning) here.",
-        choices=("rrt_star", "rrt"), informed_choices=("rrt_star", "informed_rrt_star")),
+        "Planner run by the node: rrt_star (RRT* with rewiring, the lab's planner), rrt (plain "
+        "RRT: first path, no rewiring) or rrt_connect (RRT-Connect, Kuffner & LaValle 2000: a tree "
+        "from the start and one from the goal joined by a greedy connect; first path, no "
+        "rewiring; its step is rrts_expand_dist). The Informed RRT* node always runs RRT* with "
+        "informed sampling and accepts rrt_star or informed_rrt_star (same meaning) here.",
+        choices=("rrt_star", "rrt", "rrt_connect"), informed_choices=("rrt_star", "informed_rrt_star")),
+    ParamSpec(
+        "planning_preset", "lab",
+        "Chosen at start-up. lab (default): the lab manual's parameters and planner, every manual "
+        "command and figure as documented. auto: settings derived from the problem, not from a "
+        "scene: the first path comes from RRT-Connect, is simplified (OMPL's PathSimplifier) and "
+        "then refined by RRT* (Informed RRT* on the informed node) until planning_time; the "
+        "parameters a user did not give take the auto values planning_time 1.0 s, rrts_max_iter "
+        "10000000, rrts_expand_dist 0.2 x the joint space's maximum extent (2.175 rad, OMPL's "
+        "range), use_goal_biased_sampling true, rrts_goal_sample_rate 0.05, "
+        "connect_start_to_goal true, rrts_search_until_max_iter true, max_planning_attempts 1, "
+        "stop_if_plan_found true, "
+        "and RRT*'s neighbour radius follows the gamma rule of the space's measure unless "
+        "rrts_connect_circle_dist is given. Parameters given explicitly override the preset.",
+        choices=PRESETS, read_only=True),
     ParamSpec(
         "stop_if_plan_found", True,
         "Stop planning as soon as one attempt finds a valid path (the node keeps running and its "
@@ -325,6 +376,7 @@ class PlannerParams:
     """Snapshot of a planner node's parameters, as plain Python values."""
 
     planning_algorithm: str
+    planning_preset: str
     stop_if_plan_found: bool
     verbose: bool
     moveit_config_name: str
@@ -355,6 +407,9 @@ class PlannerParams:
     input_timeout: float
     goal_config: tuple[float, float, float]
     goal_position: tuple[float, ...] = ()
+    #: names the user gave (command line, params file or a set at run time), e.g. to tell the auto
+    #: preset's gamma rule from a given rrts_connect_circle_dist
+    explicit: frozenset = frozenset()
 
     @property
     def goal(self) -> np.ndarray:
@@ -569,8 +624,9 @@ def declare_planner_parameters(node, variant: str, lower: Sequence[float],
             "give either goal_config (joints, rad) or goal_position (tool [x, y, z], m, frame world), "
             "not both")
     named_states = dict(named_states or {})
+    preset = preset_values(given.get("planning_preset", LAB), lower, upper)
     for spec in specs:
-        value = given.get(spec.name, spec.default)
+        value = given.get(spec.name, preset.get(spec.name, spec.default))
         if spec.name == "goal_config" and "goal_config" not in given:
             state = given.get("def_group_state", spec_by_name(variant)["def_group_state"].default)
             if state in named_states:
@@ -599,6 +655,7 @@ def read_planner_params(node, variant: str = SAMPLING) -> PlannerParams:
         values["use_goal_biased_sampling"] = bool(values["use_goal_biased_sampling"]) or alias
     values["goal_config"] = tuple(float(v) for v in values["goal_config"])
     values["goal_position"] = tuple(float(v) for v in (values["goal_position"] or ()))
+    values["explicit"] = frozenset(overridden_names(node) | set(getattr(node, "explicit_parameters", ())))
     return PlannerParams(**values)
 
 
@@ -610,6 +667,7 @@ def default_params(variant: str = SAMPLING, **changes: Any) -> PlannerParams:
     """
     specs = spec_by_name(variant)
     values = {name: spec.default for name, spec in specs.items()}
+    values.update(preset_values(changes.get("planning_preset", LAB), [-math.pi] * 3, [math.pi] * 3))
     for name, value in changes.items():
         if name not in specs:
             raise ParameterError(f"unknown parameter {name!r}")
@@ -619,6 +677,7 @@ def default_params(variant: str = SAMPLING, **changes: Any) -> PlannerParams:
         values["use_goal_biased_sampling"] = bool(values["use_goal_biased_sampling"]) or alias
     values["goal_config"] = tuple(float(v) for v in values["goal_config"])
     values["goal_position"] = tuple(float(v) for v in (values["goal_position"] or ()))
+    values["explicit"] = frozenset(changes)
     return PlannerParams(**values)
 
 

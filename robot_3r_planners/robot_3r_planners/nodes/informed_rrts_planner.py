@@ -36,6 +36,7 @@ import sys
 from robot_3r_planners.core.result import PlanResult
 from robot_3r_planners.nodes.planner_node import (INFORMED_VARIANT, PlannerNode, PlanSession,
                                                   make_sampling_planner, run_planner_node)
+from robot_3r_planners import params as planner_params
 from robot_3r_planners.params import format_vector
 
 DESCRIPTION = ("Informed RRT* joint-space path planner for the 3R arm (lab 5, Exercise 1): finds a "
@@ -81,11 +82,13 @@ class InformedRRTStarPlanner(PlannerNode):
         log = self.get_logger()
         first_path, first_cost = session.first_path, session.first.cost
         final = session.best
+        # auto preset: the first path is RRT-Connect's (core.anytime); lab: the first RRT* tree's
+        first = "RRT-Connect" if session.params.planning_preset == planner_params.AUTO else "RRT*"
         log.info(RULE)
         log.info("PLANNING COMPLETE - SOLUTION COMPARISON")
         log.info(RULE)
-        log.info(f"First RRT* solution cost: {first_cost:.3f}")
-        log.info(f"First RRT* waypoint count: ({len(first_path)}):")
+        log.info(f"First {first} solution cost: {first_cost:.3f}")
+        log.info(f"First {first} waypoint count: ({len(first_path)}):")
         log.info(THIN_RULE)
         log.info(f"Final Informed RRT* solution cost: {final.cost:.3f} "
                  f"(improvement: {first_cost - final.cost:.3f})")

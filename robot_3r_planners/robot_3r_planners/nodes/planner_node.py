@@ -82,7 +82,9 @@ from robot_3r_planners.arm_problem import arm_primitives
 from robot_3r_planners.core.planner import PlanningAttempts
 from robot_3r_planners.core.problem import GoalRegion, PlanningProblem
 from robot_3r_planners.core.result import PlanResult
+from robot_3r_planners.core.anytime import AnytimeInformedRRTStar, AnytimeRRTStar, AnytimeSettings
 from robot_3r_planners.core.rrt import RRT, RRTSettings
+from robot_3r_planners.core.rrt_connect import RRTConnect, RRTConnectSettings
 from robot_3r_planners.core.rrt_star import InformedRRTStar, RRTStar, RRTStarSettings
 from robot_3r_planners.core.termination import (CancelFlag, Termination, any_of, cancel_flag,
                                                  iteration_limit, time_limit)
@@ -165,7 +167,16 @@ def _show_value(value, name: str) -> str:
 
 
 def explain_no_path(params: PlannerParams, c_min: float, result: PlanResult) -> str:
-    """Why an attempt ended without a path, in terms of the parameters (one line)."""
+    """Why an attempt ended without a path, in terms of the parameters (one line); a lab run's line
+    ends with the remedy that needs no tuning, ``planning_preset:=auto``."""
+    reason = _no_path_reason(params, c_min, result)
+    if params.planning_preset == planner_params.LAB:
+        reason += (" Or use planning_preset:=auto (RRT-Connect first path, settings derived from the "
+                   "problem, refinement until planning_time).")
+    return reason
+
+
+def _no_path_reason(params: PlannerParams, c_min: float, result: PlanResult) -> str:
     eta = params.rrts_expand_dist
     resolution = params.rrts_path_resolution
     if params.planning_time > 0 and result.iterations < params.rrts_max_iter:
@@ -210,16 +221,44 @@ def rrt_star_settings(params: PlannerParams) -> RRTStarSettings:
     )
 
 
+def auto_refine_settings(params: PlannerParams) -> RRTStarSettings:
+    """The RRT* refinement settings of ``planning_preset:=auto``: the core's problem-derived rules
+    (gamma radius from the space's measure, free-space sample batches) with the node's values of
+    the parameters the preset sets; a given ``rrts_connect_circle_dist`` selects the lab's radius."""
+    lab_radius = "rrts_connect_circle_dist" in params.explicit
+    return RRTStarSettings(
+        expand_dist=params.rrts_expand_dist,
+        radius_rule="lab" if lab_radius else "gamma",
+        connect_circle_dist=float(params.rrts_connect_circle_dist),
+        use_goal_biased_sampling=params.use_goal_biased_sampling,
+        goal_sample_rate=params.rrts_goal_sample_rate,
+        goal_noise_sigma=params.goal_noise_sigma,
+        search_until_max_iter=params.rrts_search_until_max_iter,
+        connect_start_to_goal=params.connect_start_to_goal,
+    )
+
+
 def make_sampling_planner(start, goal, lower, upper, primitives, params: PlannerParams,
                           rng: np.random.Generator, informed: bool = False,
                           goal_region: Optional[GoalRegion] = None):
     """The planner for one start/goal query: RRT* (``planning_algorithm`` rrt_star), plain RRT
-    (rrt), or with ``informed`` the core's Informed RRT* preset (RRT* + direct ellipsoid sampling
-    + pruning). With ``goal_region`` (e.g. the IK branches of a tool goal) the goal is that set."""
+    (rrt), RRT-Connect (rrt_connect), or with ``informed`` the core's Informed RRT* preset (RRT* +
+    direct ellipsoid sampling + pruning). With ``planning_preset`` auto, rrt_star and the informed
+    node run the core's anytime planner instead: RRT-Connect's first path, simplified, then
+    refined by (Informed) RRT* seeded with it (:mod:`robot_3r_planners.core.anytime`). With
+    ``goal_region`` (e.g. the IK branches of a tool goal) the goal is that set."""
     if goal_region is not None:
         problem = PlanningProblem.with_goal_region(start, goal_region, lower, upper)
     else:
         problem = PlanningProblem(start=start, goal=goal, lower=lower, upper=upper)
+    auto = params.planning_preset == planner_params.AUTO
+    if auto and (informed or params.planning_algorithm == "rrt_star"):
+        cls = AnytimeInformedRRTStar if informed else AnytimeRRTStar
+        return cls(problem, primitives, AnytimeSettings(expand_dist=params.rrts_expand_dist,
+                                                        refine=auto_refine_settings(params)), rng=rng)
+    if params.planning_algorithm == "rrt_connect" and not informed:
+        return RRTConnect(problem, primitives, RRTConnectSettings(
+            expand_dist=params.rrts_expand_dist, connect_start_to_goal=params.connect_start_to_goal), rng=rng)
     if informed:
         return InformedRRTStar(problem, primitives, rrt_star_settings(params), rng=rng,
                                search_until_max_iter=params.rrts_search_until_max_iter)
@@ -356,6 +395,8 @@ class PlannerNode(Node):
         self.variant = variant
         self.get_logger().info(f"Initializing {variant.node_name} node...")
         self.robot = load_robot()
+        #: parameters set at run time (with the command line's: PlannerParams.explicit)
+        self.explicit_parameters: set = set()
         self.params = planner_params.declare_planner_parameters(
             self, variant.params_variant, self.robot.lower, self.robot.upper,
             self.robot.named_states)
@@ -521,6 +562,7 @@ class PlannerNode(Node):
 
     def _after_set_parameters(self, parameters: list[Parameter]) -> None:
         names = {p.name for p in parameters}
+        self.explicit_parameters |= names - planner_params.STATUS_PARAMETERS
         self.params = planner_params.read_planner_params(self, self.variant.params_variant)
         if "goal_config" in names:
             self._goal_given = True
@@ -623,6 +665,8 @@ class PlannerNode(Node):
             log.info(f"Start configuration (from {self.joint_state_sub.topic_name}): "
                      f"{format_vector(start, 3)}; {len(self._scene)} obstacles.")
         self._warn_about_settings(params)
+        if params.planning_preset == planner_params.AUTO:
+            log.info(self._auto_preset_line(params))
         checker = self.build_checker(params)
         primitives = self.build_primitives(params, checker)
         region = None
@@ -716,6 +760,18 @@ class PlannerNode(Node):
             log.warning(f"rrts_expand_dist {params.rrts_expand_dist:.4g} rad is below "
                         f"rrts_path_resolution {params.rrts_path_resolution:.4g} rad: the tree "
                         "grows in tiny steps and a path is unlikely to be found.")
+
+    def _auto_preset_line(self, params: PlannerParams) -> str:
+        """What planning_preset:=auto runs, with the values in use."""
+        limit = (f"until planning_time {params.planning_time:g} s" if params.planning_time > 0
+                 else f"for rrts_max_iter {params.rrts_max_iter} iterations")
+        if self.variant.params_variant == planner_params.SAMPLING and params.planning_algorithm != "rrt_star":
+            what = f"{params.planning_algorithm} {limit}"
+        else:
+            refine = "Informed RRT*" if self.variant.params_variant == planner_params.INFORMED else "RRT*"
+            what = f"RRT-Connect first path, simplified, then {refine} refinement {limit}"
+        return (f"planning_preset auto: {what} (rrts_expand_dist {params.rrts_expand_dist:.4g} rad, "
+                f"goal bias {params.rrts_goal_sample_rate:g}, random_seed {params.random_seed}).")
 
     def make_planner(self, session: PlanSession):
         """The planner of the next attempt (here: a fresh tree for every attempt)."""
