@@ -14,6 +14,8 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <!-- ros_conversions/: Duration/Time, JointState (sensor_msgs) and JointTrajectory ⇄ arrays -->
+  <exec_depend>trajectory_msgs</exec_depend>
 
   <!-- From PyPI (no rosdep keys): yourdfpy, python-fcl, mcap, mcap-ros2-support;
        `pip install yourdfpy python-fcl mcap mcap-ros2-support` (see README). -->
