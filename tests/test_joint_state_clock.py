@@ -104,7 +104,8 @@ def _finish(proc: subprocess.Popen, timeout: float = 20.0) -> tuple[int, str]:
 
 def test_child_publishes_exactly_the_plan_it_is_sent(ros):
     """A child configured as a test node's broadcaster: ready, then every /joint_states is the
-    held state or the plan's sample at its stamp (exact floats); Ctrl+C ends it quietly."""
+    held state before the plan's take-up and the plan's sample at its stamp from then on (exact
+    floats: the same function of time as in the simulator); Ctrl+C ends it quietly."""
     states = []
     got = threading.Condition()
 
@@ -121,9 +122,10 @@ def test_child_publishes_exactly_the_plan_it_is_sent(ros):
         assert config["node"] == "joint_state_clock_test_joint_state_broadcaster"
         jsc.write_frame(proc.stdin.fileno(), config)
         assert proc.stdout.readline() == b"ready\n"
-        takeup = ros.get_clock().now().nanoseconds
+        # As the simulator does: a change decided now, in effect a little ahead.
+        takeup = ros.get_clock().now().nanoseconds + jsc.lead_ns(300)
         plan = plan_of(300, takeup)
-        jsc.write_frame(proc.stdin.fileno(), (1, plan, ex.hold([0.0, 0.0, 0.0])))
+        jsc.write_frame(proc.stdin.fileno(), (1, (takeup, plan, ex.hold([0.0, 0.0, 0.0]))))
         stamp, seq = 0, 0
         deadline = time.monotonic() + 30
         while seq < 1 or stamp < takeup + conv.NS // 2:  # the child's reports: stamp, plan number
@@ -143,12 +145,12 @@ def test_child_publishes_exactly_the_plan_it_is_sent(ros):
     on_plan = 0
     for msg in states:
         t = conv.time_to_ns(msg.header.stamp)
-        if t >= takeup + 200_000_000:  # well after the plan arrived (it takes < 1 ms)
+        if t >= takeup:  # the plan arrived before its take-up: exact from the first stamp on
             expected = plan.sample_at(t)
             assert list(msg.position) == expected.positions.tolist()
             assert list(msg.velocity) == expected.velocities.tolist()
             on_plan += 1
-        elif t < takeup:
+        else:
             assert list(msg.position) == [0.0, 0.0, 0.0]
     assert on_plan >= 10
     assert list(states[0].name) == JOINTS

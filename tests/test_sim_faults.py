@@ -66,7 +66,7 @@ CONTROL_S = 3.0
 MAX_RECEIVE_GAP_MS = 1000.0
 STALL_MS = 250.0  # 5 x the worst gap seen under load 16; before issue 13: 1 s gaps in a burst,
                   # 4.7-7.3 s at a huge goal's take-up, then 50-250 ms from its deserialisation
-PLAN_LATE_MS = 2000.0  # the huge plan reaches the child within tens of ms (generous bound)
+PLAN_LATE_MS = 2000.0  # a stall: the huge plan reaches the child ~85 ms before its take-up
 RARE = 0.01            # at most 1 % of the intervals above the noise bound
 BURST = 100
 FIGURES: dict = {}
@@ -256,7 +256,7 @@ def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim
     assert f["max_update_gap_ms"] <= STALL_MS, f
     assert f["gaps_over_bound"] <= RARE * f["samples"], f
     assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
-    assert 0.0 <= f["plan_late_ms"] <= PLAN_LATE_MS, f  # the child's samples follow the new plan
+    assert f["plan_late_ms"] <= PLAN_LATE_MS, f  # (< 0: before its take-up, samples exact)
     assert accept_s < 40.0  # seconds here; 45-55 s (minutes under load) before issue 13
 
 

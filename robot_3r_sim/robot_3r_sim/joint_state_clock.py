@@ -8,19 +8,19 @@ server, the goal checks and the monitoring, and this child process, a node named
 ros2_control's ``joint_state_broadcaster`` (the lab's node in the same role), owns the
 ``/joint_states`` publisher and its update timer.
 
-Both processes evaluate the same plan, a deterministic function of the clock time:
-``plan.sample_at(t)`` while a trajectory runs, the held state otherwise (:func:`state_at`). The
-simulator sends the child, on its stdin, every change of plan as it takes it (an
-:class:`execution.SplineTrajectory` at take-up, or a held state at cancel or abort) with a
-sequence number, pickled with protocol 5 and the numpy arrays out of band (a 100 000-point plan
-is about 22 MB and reaches the child 25-36 ms after its take-up, with no copy and no Python
-objects per point). They can disagree only while such a message is in flight: samples the child stamps
-after the simulator's take-up time but before the message arrives (under 1 ms for a small plan,
-tens of ms for a huge one) still come from the previous plan. That is harmless: a new plan starts
-from the previous one's state at take-up (same position and velocity), so the two differ only to
-second order in the delay; a hold (at the plan's position at the cancel) comes after samples at
-most that delay's travel beyond it (1.25 mrad per ms at the URDF's 1.25 rad/s). No result is
-handed over before the child has applied the change (see below).
+Both processes evaluate the same :class:`Timeline`, a deterministic function of the clock time:
+``plan.sample_at(t)`` of the plan in effect while a trajectory runs, the held state otherwise.
+The simulator decides each change (an :class:`execution.SplineTrajectory` at take-up, a held
+state at cancel or abort) to take effect a little ahead (:data:`TAKEUP_LEAD_NS`, longer for long
+plans) and sends it at once to the child, on its stdin, with a sequence number, pickled with
+protocol 5 and the numpy arrays out of band (a 100 000-point plan is about 22 MB and crosses in
+25-36 ms, with no copy and no Python objects per point). They can disagree only if a message
+arrives after its effective time (a machine stalled for longer than the lead): the child's samples
+stamped in between still come from the previous plan. That is harmless: a new plan starts from
+the previous one's state at take-up (same position and velocity), so the two differ only to
+second order in the delay, and a hold comes after samples at most that delay's travel beyond it.
+The child logs at debug level how long before (negative) or after its effective time each plan
+arrived, and no result is handed over before the child has applied the change (see below).
 
 The child reports back on its stdout, one line per publish: the stamp and the last sequence
 number applied. The simulator hands a goal's result over only once the child has published the
@@ -91,9 +91,53 @@ _HEADER = struct.Struct("<QI")
 _CLOSE = object()
 
 
-def state_at(plan: ex.SplineTrajectory | None, held: ex.Sample, t_ns: int) -> ex.Sample:
-    """Where the kinematic arm is at clock time ``t_ns``: on the plan, or held (both processes)."""
-    return plan.sample_at(t_ns) if plan is not None else held
+#: a change of plan decided at clock time t takes effect at t + TAKEUP_LEAD_NS + points x
+#: LEAD_NS_PER_POINT: long enough for the message to reach the child first (a small plan takes
+#: under 5 ms on a loaded machine, a 100 000-point one 25-36 ms), so both processes sample the
+#: same state at every stamp
+TAKEUP_LEAD_NS = 20_000_000
+LEAD_NS_PER_POINT = 1_000
+
+
+def lead_ns(points: int) -> int:
+    """How far ahead of its decision a change to a plan of ``points`` points (0: a hold) takes
+    effect (see TAKEUP_LEAD_NS)."""
+    return TAKEUP_LEAD_NS + points * LEAD_NS_PER_POINT
+
+
+class Timeline:
+    """The arm's state as a function of clock time, the same in both processes.
+
+    A list of changes (effective time, plan or None, held state) in the order they were decided:
+    from its effective time on, a change replaces every earlier one (a cancel decided after a
+    huge goal's take-up, whose lead is longer, wins); the arm follows its plan, or stands at the
+    held state. The simulator adds each change ahead of its effective time and sends it to the
+    child, which adds it alike.
+    """
+
+    def __init__(self, held: ex.Sample):
+        self._changes: list[tuple[int, ex.SplineTrajectory | None, ex.Sample]] = [(0, None, held)]
+
+    def add(self, change: tuple[int, ex.SplineTrajectory | None, ex.Sample]) -> None:
+        """A change, decided after every one added before."""
+        self._changes.append(change)
+
+    def at(self, t_ns: int) -> tuple[ex.SplineTrajectory | None, ex.Sample]:
+        """(plan, held state) in effect at ``t_ns``: of the latest-decided change in effect."""
+        for effective, plan, held in reversed(self._changes):
+            if effective <= t_ns:
+                return plan, held
+        return self._changes[0][1], self._changes[0][2]
+
+    def state_at(self, t_ns: int) -> ex.Sample:
+        """Where the kinematic arm is at ``t_ns``: on the plan in effect, or held."""
+        plan, held = self.at(t_ns)
+        return plan.sample_at(t_ns) if plan is not None else held
+
+    def forget_before(self, t_ns: int) -> None:
+        """Drop changes that a later-decided one in effect at ``t_ns`` has replaced for good."""
+        while len(self._changes) > 1 and self._changes[1][0] <= t_ns:
+            del self._changes[0]
 
 
 # ------------------------------------------------------------------------------ the pipe
@@ -146,8 +190,8 @@ class JointStateBroadcaster(Node):
                 name=name, description=text, read_only=True))
         self._joints = tuple(config["joints"])
         self._report_fd = report_fd
-        self._lock = threading.Lock()  # the plan: swapped by the receiver, read by the update
-        self._seq, self._plan, self._held = 0, None, config["state"]
+        self._lock = threading.Lock()  # the timeline: extended by the receiver, read by the update
+        self._seq, self._timeline = 0, Timeline(config["state"])
         self._reported_ready = False
         self.get_logger().set_level(config["log_level"])
         # Reliable QoS keeps `depth` samples for a subscriber that falls behind (a recorder on a
@@ -160,14 +204,16 @@ class JointStateBroadcaster(Node):
             self._ready()
 
     def apply(self, message) -> None:
-        """A change of plan from the simulator: (sequence number, plan or None, held state)."""
+        """A change of plan from the simulator: (sequence number, (effective time, plan or None,
+        held state))."""
+        seq, change = message
         with self._lock:
-            self._seq, self._plan, self._held = message
-        plan = message[1]
-        if plan is not None:  # how long the samples came from the previous plan (docstring)
-            late = self.get_clock().now().nanoseconds - plan.takeup_ns
-            self.get_logger().debug(f"plan {message[0]} applied {late * 1e-6:.1f} ms after its "
-                                    f"take-up ({len(plan.trajectory.times)} points)")
+            self._seq = seq
+            self._timeline.add(change)
+            late = self.get_clock().now().nanoseconds - change[0]
+        if change[1] is not None:  # > 0: stamps after its take-up came from the previous plan
+            self.get_logger().debug(f"plan {seq} applied {late * 1e-6:.1f} ms after its "
+                                    f"take-up ({len(change[1].trajectory.times)} points)")
 
     def _report(self, text: str) -> None:
         try:
@@ -184,35 +230,36 @@ class JointStateBroadcaster(Node):
     def _update(self) -> None:
         now = self.get_clock().now().nanoseconds
         with self._lock:
-            seq, plan, held = self._seq, self._plan, self._held
-        # Samples of ticks a stall made this timer miss go out first, in stamp order.
-        missed = self._missed_samples(plan, now)
+            seq = self._seq
+            # Samples of ticks a stall made this timer miss go out first, in stamp order.
+            missed = self._missed_samples(now)
+            state = self._timeline.state_at(now)
+            self._timeline.forget_before(now)
         for sample in missed:
             self._pub.publish(sample)
         if missed:  # the stall itself, which these samples hide in the stamps
             self.get_logger().debug(
                 f"update {(now - self._last_stamp_ns) * 1e-6:.1f} ms after the previous one: "
                 f"{len(missed)} missed samples published")
-        self._pub.publish(conv.joint_state_msg(self._joints, state_at(plan, held, now), now))
+        self._pub.publish(conv.joint_state_msg(self._joints, state, now))
         self._last_stamp_ns = now
         if not self._reported_ready:
             self._ready()
         self._report(f"{now} {seq}")
 
-    def _missed_samples(self, plan, now: int) -> list:
-        """JointStates for the update ticks a busy machine made this timer miss.
+    def _missed_samples(self, now: int) -> list:
+        """JointStates for the update ticks a busy machine made this timer miss (lock held).
 
         The arm moved along the spline during the gap all the same, so the samples of the missed
         ticks are published late but with their own stamps: a recording still has one sample per
         period while the arm moves (capped at one second of samples).
         """
-        if plan is None or self._last_stamp_ns is None:
+        if self._last_stamp_ns is None or self._timeline.at(now)[0] is None:
             return []
         samples = []
         t = self._last_stamp_ns + self._period_ns
         while t < now - self._period_ns // 2 and len(samples) < MAX_CATCH_UP_SAMPLES:
-            if t >= plan.takeup_ns:
-                samples.append(conv.joint_state_msg(self._joints, plan.sample_at(t), t))
+            samples.append(conv.joint_state_msg(self._joints, self._timeline.state_at(t), t))
             t += self._period_ns
         return samples
 
@@ -347,20 +394,14 @@ class BroadcasterProcess:
             thread.start()
             self._threads.append(thread)
 
-    def send(self, seq: int, plan: ex.SplineTrajectory | None, held: ex.Sample) -> None:
-        """Queue a change of plan for the child (O(1); the update path calls it)."""
-        self._queue.put((seq, plan, held))
+    def send(self, seq: int, change: tuple) -> None:
+        """Queue a change of plan (:class:`Timeline`) for the child (O(1); the update calls it)."""
+        self._queue.put((seq, change))
 
     def _send_loop(self) -> None:
         fd = self.proc.stdin.fileno()
         while True:
             message = self._queue.get()
-            try:  # only the newest counts: each message replaces the child's whole plan
-                while True:
-                    newer = self._queue.get_nowait()
-                    message = newer if message is not _CLOSE else message
-            except queue.Empty:
-                pass
             if message is _CLOSE:
                 return
             try:

@@ -187,9 +187,9 @@ class KinematicArmSim(Node):
         # Serialises goal state changes (accept/preempt/conclude); the update timer never takes
         # it, so the rclpy calls made under it (status publishing) never delay an update.
         self._transitions = threading.Lock()
-        self._state = ex.hold(initial)
+        self._state = ex.hold(initial)  # the arm at the last update
         self._pending: ex.Trajectory | None = None  # waiting for take-up by the next update
-        self._plan: ex.SplineTrajectory | None = None
+        self._timeline = jsc.Timeline(self._state)  # what the arm does when, as the child knows it
         self._active: _Goal | None = None
         self._goals: dict[bytes, _Goal] = {}
         self._prepared: dict[int, tuple] = {}
@@ -434,10 +434,24 @@ class KinematicArmSim(Node):
                 waiting.append((goal, at, needed))
         self._releases = waiting
 
-    def _tell_broadcaster(self) -> None:
-        """Queue the current plan (or held state) for the broadcaster (lock held; never blocks)."""
+    def _change_plan(self, now: int, trajectory: ex.Trajectory | None) -> int:
+        """Take ``trajectory`` up, or hold (None), from a moment just ahead (lock held): add the
+        change to the timeline, queue it for the broadcaster (never blocks); its effective time.
+
+        Ahead by :func:`joint_state_clock.lead_ns`, so that the broadcaster has the change before
+        it takes effect and publishes exactly this timeline's state at every stamp. The plan
+        starts from the state the timeline gives at that moment (JTC: the state at take-up).
+        """
+        plan = None
+        effective = now + jsc.lead_ns(len(trajectory.times) if trajectory is not None else 0)
+        if trajectory is not None:
+            plan = ex.SplineTrajectory(trajectory, trajectory.stamp_ns or effective, effective,
+                                       self._timeline.state_at(effective))
+        held = ex.hold(self._timeline.state_at(effective).positions)
+        self._timeline.add((effective, plan, held))
         self._seq += 1
-        self._broadcaster.send(self._seq, self._plan, self._state)
+        self._broadcaster.send(self._seq, (effective, plan, held))
+        return effective
 
     def _conclude(self, goal: _Goal) -> None:
         """Hand a decided outcome to rclpy once: succeed/abort/canceled (``_transitions`` held)."""
@@ -484,46 +498,36 @@ class KinematicArmSim(Node):
     def _update(self) -> None:
         """One simulation cycle: take up, sample, monitor the goal, tell the broadcaster.
 
-        The arm's state now is the plan's sample now (kinematic), so a cancel holds, and a new
-        trajectory starts from, exactly where the broadcaster's samples of the old plan lead.
+        The arm's state is the timeline's (kinematic): the plan in effect sampled now. A cancel
+        holds, and a new trajectory starts from, where the timeline leads at the change's time.
         """
         with self._lock:
             now = self.get_clock().now().nanoseconds
             self._release_results()
             goal = self._active
-            current = jsc.state_at(self._plan, self._state, now)
             if goal is not None and goal.executing and goal.handle.is_cancel_requested:
-                self._plan = self._pending = None
-                self._state = ex.hold(current.positions)
-                self._tell_broadcaster()
-                self._finish(goal, ex.CANCELED, now)
+                self._pending = None
+                self._finish(goal, ex.CANCELED, self._change_plan(now, None))
                 goal = None
-            finished = None
             if self._pending is not None:
                 trajectory, self._pending = self._pending, None
-                self._plan = ex.SplineTrajectory(trajectory, trajectory.stamp_ns or now, now,
-                                                 current)
-                self._tell_broadcaster()
-            if self._plan is not None:
-                desired = self._plan.sample_at(now)
-                actual = desired  # kinematic: the arm is where it is told to be
-                if goal is not None and goal.executing:
-                    t = self._plan.relative_time(now)
-                    error = desired - actual
-                    outcome = ex.monitor(t, self._plan.end_time, error, goal.tolerances,
-                                         self._joints)
-                    goal.feedback = (now, now - self._plan.start_ns, desired, actual, error)
-                    if outcome is not None and outcome.status == "aborted":
-                        self._plan = None  # JTC does not write this cycle's command and holds
-                        actual = ex.hold(self._state.positions)
-                    if outcome is not None:
-                        finished = outcome
-                self._state = actual
-                if self._plan is None:
-                    self._tell_broadcaster()
-            if finished is not None:
-                # Its result goes out once the broadcaster has published this cycle's state.
-                self._finish(goal, finished, now)
+                self._change_plan(now, trajectory)
+            plan, _ = self._timeline.at(now)
+            self._state = self._timeline.state_at(now)  # kinematic: actual = desired
+            self._timeline.forget_before(now)
+            if (plan is not None and goal is not None and goal.executing
+                    and plan.trajectory is goal.trajectory):  # the goal's plan is in effect
+                desired = actual = self._state
+                t = plan.relative_time(now)
+                error = desired - actual
+                outcome = ex.monitor(t, plan.end_time, error, goal.tolerances, self._joints)
+                goal.feedback = (now, now - plan.start_ns, desired, actual, error)
+                if outcome is not None and outcome.status == "aborted":
+                    # JTC does not write this cycle's command and holds (just ahead, as always).
+                    self._finish(goal, outcome, self._change_plan(now, None))
+                elif outcome is not None:
+                    # Its result goes out once the broadcaster has published this state.
+                    self._finish(goal, outcome, now)
 
     def _publish_feedback(self) -> None:
         with self._lock:
