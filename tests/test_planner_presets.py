@@ -131,7 +131,7 @@ def test_rrt_connect_node_plans_a_sparse_goal_and_logs_like_the_others(world):
         node.wait_for(r"Path cost: \d+\.\d{3}|Planning failed", timeout=120)
         node.wait_for(r"Planning metrics: \d+ iterations, \d+ tree nodes, 0 rewires", timeout=30)
         out = node.output
-        assert "Planning to goal configuration: [ 2.   -0.5   1.  ] using rrt_connect algorithm." in out, out
+        assert "Planning to goal configuration: [ 2.  -0.5  1. ] using rrt_connect algorithm." in out, out
         assert "Found a path on attempt 1!" in out
         waypoints = re.findall(r"Waypoint: \[([^\]]*)\]", out)
         assert np.allclose([float(v) for v in waypoints[0].split()], [0, 0, 0])
