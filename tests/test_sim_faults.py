@@ -28,9 +28,10 @@ plan) go to ``artifacts/sim_faults.json`` and the test output.
 Measured on this 2-core machine (largest stamp gap under a 100 000-point goal, 1-minute load
 average): with /joint_states still published by the simulator's own timer 27 and 46 ms at load
 1.2-1.3, 42 ms at 4.7, 128 ms at 8.6 (before issue 13 the take-up alone stalled 4.7-7.3 s); from
-the child process 11-13 ms at load 1.6-2.3 and 16-20 ms at 7-10, never a gap over 30 ms, the
-child holding the new plan 25-36 ms after its take-up. The burst: 14-19 ms, up to 62 ms at load
-10 (the machine's own noise: the control window's gaps grow alike).
+the child process 11-13 ms at load 1.6-2.3 and 16-25 ms at 7-10 (timer gaps its catch-up hid:
+up to 43 ms at load 8.8), 104 ms at load 13.6, where the idle control window already had 40 ms.
+The child had the huge plan 37 ms before its take-up at load 8.8, 4 ms before at 13.6. The
+burst: 14-19 ms, up to 62 ms at load 10 (the machine's own noise: the control gaps grow alike).
 """
 from __future__ import annotations
 
@@ -309,7 +310,7 @@ def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim
     assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
 
 
-def test_point_limit_rejects_with_a_reason():
+def test_point_limit_rejects_with_a_reason(client):  # client: rclpy is initialised
     """``max_trajectory_points``: one point more than the limit is refused, and the log says so
     (a second simulator, renamed, with a small limit)."""
     argv = ["robot_3r_sim", "--ros-args", "-p", "max_trajectory_points:=50",
