@@ -28,7 +28,8 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
 from robot_3r_sim._cli import spin_until, stop_executor  # noqa: E402
-from robot_3r_sim.conversions import duration_to_ns, ns_to_time, time_to_ns, trajectory_to_msg  # noqa: E402
+from robot_3r_description.ros_conversions.time import duration_to_ns, ns_to_time, time_to_ns  # noqa: E402
+from robot_3r_description.ros_conversions.trajectory import trajectory_to_msg  # noqa: E402
 from rosutil import NodeProcess, run  # noqa: E402
 
 pytestmark = pytest.mark.ros

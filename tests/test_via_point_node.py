@@ -270,14 +270,14 @@ def test_smooth_trajectory_moves_through_the_via_points(mcap_recorder):
 
 
 def test_conversions_round_trip_and_reorder():
-    from robot_3r_trajectory.conversions import (
-        duration_msg, duration_seconds, joint_trajectory_to_via_points, samples_to_joint_trajectory)
+    from robot_3r_description.ros_conversions.time import duration_msg, duration_to_seconds
+    from robot_3r_trajectory.conversions import joint_trajectory_to_via_points, samples_to_joint_trajectory
     from robot_3r_trajectory.via_points import via_point_trajectory
 
     plan = via_point_trajectory(lab_via_points()[:4], duration=0.7, points_per_segment=5)
     msg = samples_to_joint_trajectory(plan.samples, JOINT_NAMES)
     assert len(msg.points) == 5 + 2 * 4
-    assert [duration_seconds(p.time_from_start) for p in msg.points] == pytest.approx(plan.samples.times, abs=1e-9)
+    assert [duration_to_seconds(p.time_from_start) for p in msg.points] == pytest.approx(plan.samples.times, abs=1e-9)
     assert list(msg.points[-1].velocities) == [0.0, 0.0, 0.0]  # exactly zero: a controller checks it
     assert duration_msg(1.9999999999).sec == 2 and duration_msg(1.9999999999).nanosec == 0
     # A planner may list the joints in another order: positions are matched by name.

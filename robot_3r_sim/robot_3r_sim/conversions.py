@@ -8,33 +8,24 @@ from __future__ import annotations
 import array
 from typing import Sequence
 
-import numpy as np
-from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+# The message-family conversions every package shares (named in __all__ so the simulator's modules
+# keep one ``conv`` namespace).
+from robot_3r_description.ros_conversions.joint_state import q_to_joint_state
+from robot_3r_description.ros_conversions.time import (
+    NS, duration_to_ns, ns_to_duration, ns_to_time, time_to_ns)
+from robot_3r_description.ros_conversions.trajectory import trajectory_point, trajectory_to_msg
+
 from .execution import RawPoint, RawTrajectory, Sample, ToleranceEntry
 
-NS = 1_000_000_000
-
-
-def duration_to_ns(duration: Duration) -> int:
-    return int(duration.sec) * NS + int(duration.nanosec)
-
-
-def ns_to_duration(ns: int) -> Duration:
-    """A builtin_interfaces/Duration (nanosec always in [0, 1e9), sec may be negative)."""
-    sec, nanosec = divmod(int(ns), NS)
-    return Duration(sec=int(sec), nanosec=int(nanosec))
-
-
-def time_to_ns(stamp: Time) -> int:
-    return int(stamp.sec) * NS + int(stamp.nanosec)
-
-
-def ns_to_time(ns: int) -> Time:
-    sec, nanosec = divmod(int(ns), NS)
-    return Time(sec=int(sec), nanosec=int(nanosec))
+__all__ = [
+    # shared, from robot_3r_description.ros_conversions
+    "NS", "duration_to_ns", "ns_to_duration", "time_to_ns", "ns_to_time", "trajectory_to_msg",
+    # the simulator's own
+    "trajectory_from_msg", "tolerance_entries", "point_msg", "joint_state_msg",
+]
 
 
 def trajectory_from_msg(msg: JointTrajectory) -> RawTrajectory:
@@ -61,24 +52,6 @@ def _floats(values) -> tuple[float, ...]:
     return tuple(float(x) for x in values)
 
 
-def trajectory_to_msg(joint_names: Sequence[str], times: Sequence[float], positions,
-                      velocities=None, accelerations=None, stamp_ns: int = 0) -> JointTrajectory:
-    """Build a JointTrajectory from arrays (times in s; velocities/accelerations optional)."""
-    msg = JointTrajectory()
-    msg.header.stamp = ns_to_time(stamp_ns)
-    msg.joint_names = list(joint_names)
-    for i, t in enumerate(times):
-        p = JointTrajectoryPoint()
-        p.positions = [float(x) for x in positions[i]]
-        if velocities is not None:
-            p.velocities = [float(x) for x in velocities[i]]
-        if accelerations is not None:
-            p.accelerations = [float(x) for x in accelerations[i]]
-        p.time_from_start = ns_to_duration(int(round(float(t) * NS)))
-        msg.points.append(p)
-    return msg
-
-
 def tolerance_entries(tolerances) -> list[ToleranceEntry]:
     """control_msgs/JointTolerance[] → ToleranceEntry list."""
     return [ToleranceEntry(t.name, float(t.position), float(t.velocity), float(t.acceleration))
@@ -87,27 +60,10 @@ def tolerance_entries(tolerances) -> list[ToleranceEntry]:
 
 def point_msg(sample: Sample, time_from_start_ns: int) -> JointTrajectoryPoint:
     """A Sample as trajectory_msgs/JointTrajectoryPoint (positions, velocities, accelerations)."""
-    p = JointTrajectoryPoint()
-    p.positions = [float(x) for x in sample.positions]
-    p.velocities = [float(x) for x in sample.velocities]
-    p.accelerations = [float(x) for x in sample.accelerations]
-    p.time_from_start = ns_to_duration(time_from_start_ns)
-    return p
+    return trajectory_point(sample.positions, sample.velocities, sample.accelerations,
+                            time_from_start_ns)
 
 
 def joint_state_msg(joint_names: Sequence[str], sample: Sample, stamp_ns: int) -> JointState:
     """sensor_msgs/JointState with position and velocity (effort left empty: no dynamics)."""
-    msg = JointState()
-    msg.header.stamp = ns_to_time(stamp_ns)
-    msg.name = list(joint_names)
-    msg.position = [float(x) for x in sample.positions]
-    msg.velocity = [float(x) for x in sample.velocities]
-    return msg
-
-
-def joint_positions_from_msg(msg: JointState, joint_names: Sequence[str]) -> np.ndarray | None:
-    """Positions of ``joint_names`` from a JointState, matched by name; None if any is missing."""
-    index = {name: i for i, name in enumerate(msg.name)}
-    if any(name not in index or index[name] >= len(msg.position) for name in joint_names):
-        return None
-    return np.array([msg.position[index[name]] for name in joint_names], float)
+    return q_to_joint_state(joint_names, sample.positions, sample.velocities, stamp_ns)

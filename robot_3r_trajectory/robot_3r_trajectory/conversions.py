@@ -7,6 +7,9 @@
   (K+1, 3) array of via points in our joint order, with a clear ValueError for malformed input.
 * :func:`via_point_marker_array`: the end-effector path (white LINE_STRIP) and the via points'
   end-effector positions (magenta spheres) as visualization_msgs/MarkerArray.
+
+The message-family conversions they build on (Duration, JointState, JointTrajectory ⇄ arrays)
+are robot_3r_description.ros_conversions, shared with the planners and the simulator.
 """
 from __future__ import annotations
 
@@ -14,17 +17,16 @@ import math
 from typing import Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
+from robot_3r_description.ros_conversions.time import NS
+from robot_3r_description.ros_conversions.trajectory import joint_trajectory_positions, trajectory_to_msg
 from robot_3r_trajectory.polynomial import TrajectorySamples
 
 __all__ = [
-    "duration_msg",
-    "duration_seconds",
     "samples_to_joint_trajectory",
     "joint_trajectory_to_via_points",
     "via_point_marker_array",
@@ -38,18 +40,6 @@ WHITE = (1.0, 1.0, 1.0, 1.0)
 MAGENTA = (1.0, 0.0, 1.0, 1.0)
 
 
-def duration_msg(seconds: float) -> Duration:
-    """builtin_interfaces/Duration of a non-negative time in seconds (rounded to the nanosecond)."""
-    total = int(round(float(seconds) * 1e9))
-    if total < 0:
-        raise ValueError(f"a trajectory time cannot be negative, got {seconds}")
-    return Duration(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)
-
-
-def duration_seconds(duration: Duration) -> float:
-    return duration.sec + duration.nanosec * 1e-9
-
-
 def samples_to_joint_trajectory(samples: TrajectorySamples, joint_names: Sequence[str],
                                 frame_id: str = "") -> JointTrajectory:
     """A JointTrajectory with one point per sample; header stamp 0 means "start now" to the controller.
@@ -57,18 +47,14 @@ def samples_to_joint_trajectory(samples: TrajectorySamples, joint_names: Sequenc
     The last point's velocity is written as exact zeros (a controller rejects a goal whose last
     velocity is not zero; round-off of the cubic could leave ~1e-17 there).
     """
-    msg = JointTrajectory()
-    msg.header.frame_id = frame_id
-    msg.joint_names = list(joint_names)
-    last = len(samples) - 1
-    for i in range(len(samples)):
-        point = JointTrajectoryPoint()
-        point.positions = [float(x) for x in samples.positions[i]]
-        point.velocities = [0.0] * len(joint_names) if i == last else [float(x) for x in samples.velocities[i]]
-        point.accelerations = [float(x) for x in samples.accelerations[i]]
-        point.time_from_start = duration_msg(samples.times[i] - samples.times[0])
-        msg.points.append(point)
-    return msg
+    times = np.asarray(samples.times, dtype=float) - samples.times[0]
+    if times.size and round(float(times.min()) * NS) < 0:
+        raise ValueError(f"a trajectory time cannot be negative, got {float(times.min())}")
+    velocities = np.array(samples.velocities, dtype=float)
+    if len(velocities):
+        velocities[-1] = 0.0
+    return trajectory_to_msg(joint_names, times, samples.positions, velocities,
+                             samples.accelerations, frame_id=frame_id)
 
 
 def joint_trajectory_to_via_points(msg: JointTrajectory, joint_names: Sequence[str]) -> np.ndarray:
@@ -82,17 +68,7 @@ def joint_trajectory_to_via_points(msg: JointTrajectory, joint_names: Sequence[s
         raise ValueError("the planned path has no points")
     if sorted(names) != sorted(joint_names) or len(set(names)) != len(names):
         raise ValueError(f"the planned path's joint names {names} do not match {list(joint_names)}")
-    order = [names.index(name) for name in joint_names]
-    rows = []
-    for i, point in enumerate(msg.points):
-        if len(point.positions) != len(names):
-            raise ValueError(f"point {i} of the planned path has {len(point.positions)} positions, "
-                             f"expected {len(names)}")
-        rows.append([point.positions[j] for j in order])
-    via_points = np.array(rows, dtype=float)
-    if not np.all(np.isfinite(via_points)):
-        raise ValueError("the planned path contains non-finite positions")
-    return via_points
+    return joint_trajectory_positions(msg, joint_names, what="the planned path")
 
 
 def _color(rgba) -> ColorRGBA:

@@ -70,6 +70,7 @@ from robot_3r_description.scene import Scene
 from robot_3r_description.collision import ArmCollisionChecker
 from robot_3r_description.cartesian import DEFAULT_JUMP_THRESHOLD, DEFAULT_STEP, arm_cartesian_path, line_distances
 from robot_3r_description.markers import describe_scene_change, scene_from_marker_array
+from robot_3r_description.ros_conversions.joint_state import MissingJointsError, joint_state_to_q
 from robot_3r_trajectory.conversions import (
     joint_trajectory_to_via_points, samples_to_joint_trajectory, via_point_marker_array)
 from robot_3r_trajectory.time_optimal import ToppraUnavailable, toppra_trajectory
@@ -260,11 +261,12 @@ class ViaPointTrajectoryNode(Node):
 
     # ---------------------------------------------------------------- inputs
     def joint_state_callback(self, msg: JointState) -> None:
-        positions = dict(zip(msg.name, msg.position))
-        if not all(name in positions for name in self.joint_names):
-            return
+        try:
+            q = joint_state_to_q(msg, self.joint_names)
+        except MissingJointsError:
+            return  # another publisher's joints: wait for a state of ours
         first = self.q0 is None
-        self.q0 = np.array([positions[name] for name in self.joint_names], dtype=float)
+        self.q0 = q
         if first:
             self.get_logger().info(f"Updated q0 with joint states: {np.round(self.q0, 4).tolist()}")
 
