@@ -29,9 +29,12 @@ setup(
     description='The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, scene/marker conversions and safe angle-expression parsing.',
     license='MIT',
     extras_require={'test': ['pytest']},
+    # The publishers of what this package describes; they start behind the start-up guard
+    # (robot_3r_description/startup.py), as every executable.
     entry_points={
         'console_scripts': [
-
+            'simple_obstacle_publisher = robot_3r_description.startup:node.robot_3r_description.nodes.obstacle_publisher',
+            'robot_geom_publisher = robot_3r_description.startup:node.robot_3r_description.nodes.robot_geom_publisher',
         ],
     },
 )

@@ -27,8 +27,6 @@ setup(
         'console_scripts': [
             'sampling_based_planner = robot_3r_description.startup:node.robot_3r_planners.nodes.sampling_based_planner',
             'informed_rrts_planner = robot_3r_description.startup:node.robot_3r_planners.nodes.informed_rrts_planner',
-            'simple_obstacle_publisher = robot_3r_description.startup:node.robot_3r_planners.nodes.obstacle_publisher',
-            'robot_geom_publisher = robot_3r_description.startup:node.robot_3r_planners.nodes.robot_geom_publisher',
             'robot_3r_param = robot_3r_description.startup:tool.robot_3r_planners.tools.param',
             'robot_3r_bench = robot_3r_description.startup:tool.robot_3r_planners.bench.cli',
         ],

@@ -9,7 +9,12 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>robot_3r_description</exec_depend>
+  <!-- Only the layer that starts everything needs the planners: the demo (demo.py, scripts/demo)
+       runs the informed_rrts_planner executable. No module of this package imports
+       robot_3r_planners (tests/test_layering.py); the simulator and its tools import
+       robot_3r_description only. -->
   <exec_depend>robot_3r_planners</exec_depend>
+  <!-- execution.py interpolates with its polynomials; the demo runs via_point_trajectory -->
   <exec_depend>robot_3r_trajectory</exec_depend>
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

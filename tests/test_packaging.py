@@ -379,7 +379,7 @@ def test_colcon_symlink_install_builds_the_four_packages(tmp_path):
     assert (sim / "robot_3r_sim/launch/robot_3r_bringup.launch.py").is_file()
 
     # A real workspace user sources the install and runs the executable (ros2 run does the same).
-    exe = install / "robot_3r_planners/lib/robot_3r_planners/simple_obstacle_publisher"
+    exe = install / "robot_3r_description/lib/robot_3r_description/simple_obstacle_publisher"
     run = subprocess.run(
         ["sh", "-c", '. "$1/setup.sh" && "$2" --help', "sh", str(install), str(exe)],
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)

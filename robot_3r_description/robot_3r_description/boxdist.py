@@ -55,16 +55,16 @@ __all__ = [
 # Corner sign patterns u ∈ {-1, 1}³ (8, 3) and the 12 edges as (start corner, free axis).
 _SIGNS = np.array([[sx, sy, sz] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0) for sz in (-1.0, 1.0)])
 # Edge along axis k: start at a corner with u_k = -1; the other two signs run over 4 combinations.
-_EDGE_STARTS = []
-_EDGE_AXES = []
+_starts: list[int] = []
+_axes: list[int] = []
 for _k in range(3):
     for _i, _s in enumerate(_SIGNS):
         if _s[_k] < 0:
-            _EDGE_STARTS.append(_i)
-            _EDGE_AXES.append(_k)
-_EDGE_STARTS = np.array(_EDGE_STARTS)
-_EDGE_AXES = np.array(_EDGE_AXES)
-del _k, _i, _s
+            _starts.append(_i)
+            _axes.append(_k)
+_EDGE_STARTS = np.array(_starts)
+_EDGE_AXES = np.array(_axes)
+del _k, _i, _s, _starts, _axes
 
 
 def box_vertices(c, R, h) -> np.ndarray:

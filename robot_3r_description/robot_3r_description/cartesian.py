@@ -173,7 +173,7 @@ def cartesian_path(start, target, *, fk: Callable, ik: Callable, step: float = D
     branch = nearest.branch
 
     # 1. IK on the branch, sample by sample, until unreachable / beyond a limit / a jump.
-    path = [q_start]
+    walked = [q_start]
     stop, reason = "", ""
     for k in range(1, steps + 1):
         q_branch, why = _branch_solution(ik(requested[k]), branch)
@@ -182,7 +182,7 @@ def cartesian_path(start, target, *, fk: Callable, ik: Callable, step: float = D
             stop = "joint limit" if "limit" in why else "unreachable"
             reason = f"{where} has no {branch} solution: {why}"
             break
-        previous = path[-1]
+        previous = walked[-1]
         q = previous + _wrap(q_branch - previous)  # the 2π-equivalent nearest the previous sample
         if lower is not None and upper is not None:
             outside = np.flatnonzero((q < np.asarray(lower)) | (q > np.asarray(upper)))
@@ -199,8 +199,8 @@ def cartesian_path(start, target, *, fk: Callable, ik: Callable, step: float = D
             reason = (f"{where}: joint{j + 1} would jump {jump[j]:.4f} rad in one step, more than "
                       f"jump_threshold {jump_threshold:g} rad (a singularity is near)")
             break
-        path.append(q)
-    path = np.array(path)
+        walked.append(q)
+    path = np.array(walked)
 
     # 2. Validity of every sample and of the joint-space segments between them, in one batch.
     if valid is not None and path.shape[0] > 1:

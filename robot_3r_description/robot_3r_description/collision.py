@@ -474,6 +474,8 @@ class ArmCollisionChecker:
         t0, t1 = np.zeros(n_edges), np.ones(n_edges)
         level0, parts = edges_states(a, b, resolution, "max")
         step = resolution
+        # the previous round's step starts, near flags and points (read from level 1 on)
+        left, near, last_qs = np.empty(0, dtype=int), np.empty(0, dtype=bool), np.empty((0, a.shape[1]))
         for level in range(levels + 1):
             counts = parts + 1
             first = np.cumsum(counts) - counts

@@ -41,7 +41,7 @@ LINK_COLORS = {
 }
 
 
-def _color(rgba: Sequence[float]) -> ColorRGBA:
+def _color(rgba: Sequence[float] | np.ndarray) -> ColorRGBA:
     r, g, b, a = (float(x) for x in rgba)
     return ColorRGBA(r=r, g=g, b=b, a=a)
 

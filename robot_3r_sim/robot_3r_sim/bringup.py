@@ -169,8 +169,8 @@ def main(args=None) -> int:
         except SceneError as exc:
             print(f"robot_3r_bringup: error: {exc}", file=sys.stderr)
             return 2
-    from robot_3r_planners.nodes.obstacle_publisher import ObstaclePublisher
-    from robot_3r_planners.nodes.robot_geom_publisher import RobotGeomPublisher
+    from robot_3r_description.nodes.obstacle_publisher import ObstaclePublisher
+    from robot_3r_description.nodes.robot_geom_publisher import RobotGeomPublisher
     from .sim_node import KinematicArmSim, SimConfigError
 
     stop = init_ros("robot_3r_bringup", ros)

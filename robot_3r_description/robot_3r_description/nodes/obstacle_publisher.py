@@ -1,4 +1,4 @@
-"""simple_obstacle_publisher: the planners' scene as CUBE markers on /obstacle_markers.
+"""simple_obstacle_publisher: the scene as CUBE markers on /obstacle_markers.
 
 Same topic, namespace, ids, frame and colour as the lab's node (lab5_facts.md §2), so the lab's
 RViz configs and planners work unchanged. The message is latched (transient_local): a planner or
@@ -30,9 +30,9 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-from robot_3r_description.scene import SceneError, load_scene
-from robot_3r_planners.nodes._entry import run_single_node
 from robot_3r_description.markers import apply_marker_updates, scene_to_marker_array
+from robot_3r_description.node_main import run_node
+from robot_3r_description.scene import SceneError, load_scene
 
 TOPIC = "/obstacle_markers"
 #: Edits of the scene (relative name: /obstacle_updates in the root namespace).
@@ -114,7 +114,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(args=None) -> int:
-    return run_single_node("simple_obstacle_publisher", ObstaclePublisher, build_parser(), (SceneError,), args)
+    return run_node("simple_obstacle_publisher", ObstaclePublisher, build_parser(), args=args,
+                    user_errors=(SceneError,))
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -23,9 +23,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
-from robot_3r_description.model import RobotModelError, load_robot
-from robot_3r_planners.nodes._entry import run_single_node
 from robot_3r_description.markers import robot_link_markers
+from robot_3r_description.model import RobotModelError, load_robot
+from robot_3r_description.node_main import run_node
+from robot_3r_description.ros_conversions.joint_state import MissingJointsError, joint_state_to_q
 
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
@@ -61,16 +62,13 @@ class RobotGeomPublisher(Node):
             f"Publishing robot geometry for {self.robot.name} with {len(links)} links: {links}")
 
     def _on_joint_state(self, msg: JointState) -> None:
-        index = {name: i for i, name in enumerate(msg.name)}
-        missing = [j for j in self.robot.joint_names
-                   if j not in index or index[j] >= len(msg.position)]
-        if missing:
-            problem = f"Ignoring a joint state without {', '.join(missing)}"
+        try:
+            self._q = joint_state_to_q(msg, self.robot.joint_names)
+        except MissingJointsError as exc:
+            problem = f"Ignoring a joint state: {exc}"
             if problem != self._problem:
                 self._problem = problem
                 self.get_logger().warning(problem)
-            return
-        self._q = np.array([msg.position[index[j]] for j in self.robot.joint_names], float)
 
     def _publish_markers(self) -> None:
         if self._q is None or (self._drawn is not None and np.array_equal(self._q, self._drawn)):
@@ -95,7 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(args=None) -> int:
-    return run_single_node("robot_geom_publisher", RobotGeomPublisher, build_parser(), (RobotModelError,), args)
+    return run_node("robot_geom_publisher", RobotGeomPublisher, build_parser(), args=args,
+                    user_errors=(RobotModelError,))
 
 if __name__ == "__main__":
     sys.exit(main())
