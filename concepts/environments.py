@@ -7,7 +7,8 @@ report's generate_obstacle / getCorners / getProjection / checkCollision steps, 
 :func:`generate_obstacle`, :meth:`cs460.Obstacle.corners`, :func:`cs460.project` and
 :func:`check_collision`).
 
-The shipped maps ``maps/Env1.txt`` .. ``maps/Env5.txt`` (1, 3, 8, 12 and 20 obstacles) come from
+The shipped maps ``Env1.txt`` .. ``Env5.txt`` (1, 3, 8, 12 and 20 obstacles; package data of
+``robot_3r_planners.planar``, in its ``maps/`` folder) come from
 ``python environments.py --make_maps --out_dir maps`` with the fixed seeds in :data:`MAP_SEEDS`; the
 generator also keeps the start and goal poses of every command in the report free (with a margin), so
 that all of them are valid on our maps.
@@ -27,7 +28,7 @@ from pathlib import Path
 import cs460  # first: it checks the environment (project_env)
 import numpy as np
 
-from cs460 import Obstacle, polygons_overlap, scene_from_file, scene_to_file  # noqa: F401  (re-exported)
+from robot_3r_planners.planar import Obstacle, polygons_overlap, scene_from_file, scene_to_file  # the report names them here
 
 #: Obstacle sides are drawn uniformly from this range (metres).
 SIZE_RANGE = (0.5, 3.0)
@@ -153,7 +154,7 @@ def main(argv=None) -> int:
     mode = parser.add_mutually_exclusive_group()
     cs460.add_flag(mode, "num_obstacles", type=cs460.positive_int, default=None, metavar="N",
                    help="generate a map with N obstacles (written to --out, drawn to the same name .png)")
-    cs460.add_flag(mode, "show_map", metavar="FILE", default=None, help="draw an existing map (a path or a name in concepts/maps/)")
+    cs460.add_flag(mode, "show_map", metavar="FILE", default=None, help="draw an existing map (a path, or a shipped map such as Env3.txt)")
     cs460.add_flag(mode, "make_maps", action="store_true", help="regenerate Env1.txt..Env5.txt with the fixed seeds")
     cs460.add_flag(parser, "seed", type=cs460.nonnegative_int, default=0, help="seed for --num_obstacles (default 0)")
     cs460.add_flag(parser, "out", default="environment.txt", metavar="FILE", help="map file written by --num_obstacles")

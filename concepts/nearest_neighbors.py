@@ -141,9 +141,9 @@ def main(argv=None) -> int:
     if len(target) != robot.dim:
         parser.error(f"--target takes {robot.dim} values for {robot.name} ({' '.join(robot.labels)}), got {len(target)}")
     name = args.configs or DEFAULT_CONFIGS[args.robot]
-    path = next((p for p in (Path(name), cs460.MAPS_DIR / name) if p.exists()), None)
+    path = next((p for p in (Path(name), cs460.CONFIGS_DIR / name) if p.exists()), None)
     if path is None:
-        parser.error(f"configurations file {name!r} not found (looked in the working directory and {cs460.MAPS_DIR})")
+        parser.error(f"configurations file {name!r} not found (looked in the working directory and {cs460.CONFIGS_DIR})")
     try:
         configs = load_configurations(path, robot)
     except (ConfigFileError, UnicodeDecodeError) as error:

@@ -9,8 +9,8 @@ setup(
     name=PACKAGE,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'tests']),
-    # Benchmark problem files ship inside the Python package (robot_3r_bench finds them there).
-    package_data={'robot_3r_planners': ['bench/problems/*.yaml']},
+    # Benchmark problem files and the CS460 world's maps ship inside the Python package (found there).
+    package_data={'robot_3r_planners': ['bench/problems/*.yaml', 'planar/maps/*.txt']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),

@@ -18,7 +18,6 @@ import subprocess
 import sys
 import textwrap
 import time
-from pathlib import Path
 
 import pytest
 
@@ -209,18 +208,21 @@ def test_a_task_that_raises_on_the_worker_becomes_a_failed_record(ray_address, t
     """The Ray task itself raising (its problem cannot be built on the worker), or its worker dying,
     gives a "Crash" record with the error, not a crashed sweep."""
     script = textwrap.dedent(f"""\
-        import dataclasses, json
+        import dataclasses, json, os
         from robot_3r_planners.bench import cluster, runner
         spec = runner.load_problem("dense_g1")
         payload = cluster.make_payload(spec, runner.build_setup(spec))
         # the same problem with a start far outside the joint limits: build_setup raises on the worker
         broken = cluster.ProblemPayload(spec=dataclasses.replace(spec, name="broken", start=[10.0, 0.0, 0.0]),
                                         scene=payload.scene)
-        # CS460 scripts whose import ends the worker process outright (no exception to catch)
+        # a payload whose unpickling on the worker ends the process outright (no exception to catch)
+        class EndsTheWorker:
+            def __reduce__(self):
+                return os._exit, (3,)
         cs460 = runner.load_problem("cs460_env4_arm")
         shipped = cluster.make_payload(cs460, runner.build_setup(cs460))
-        dying = cluster.ProblemPayload(spec=dataclasses.replace(cs460, name="dying"),
-                                       files=dict(shipped.files, **{{"cs460.py": "import os\\nos._exit(3)\\n"}}))
+        dying = cluster.ProblemPayload(spec=dataclasses.replace(cs460, name="dying"), scene=EndsTheWorker(),
+                                       files=shipped.files)
         tasks = [runner.Task("dense_g1", "ours.RRT", 30.0, 0, max_iterations=300),
                  runner.Task("broken", "ours.RRT", 30.0, 0, max_iterations=300),
                  runner.Task("dying", "ours.RRT", 30.0, 0, max_iterations=300)]
@@ -349,14 +351,12 @@ def test_payload_needs_neither_the_problem_files_nor_the_source_tree(user_proble
         payloads = [cluster.make_payload(s, runner.build_setup(s)) for s in specs]
         # what a worker has: the installed package, the payloads, and nothing else of this machine
         shutil.rmtree({str(folder)!r})
-        runner.cs460_scripts_folder = lambda: Path("/nonexistent/concepts")
-        sys.modules.pop("robot_3r_bench_cs460")
         out = []
         for spec, payload in zip(specs, payloads):
             record = cluster.run_payload_task(runner.Task(spec.name, "ours.RRT", 30.0, 0, max_iterations=500), payload)
             out.append(dict(problem=record["problem"], scene=record["scene"], status=record["status"],
                             message=record["message"],
-                            module=sys.modules.get("robot_3r_bench_cs460") and sys.modules["robot_3r_bench_cs460"].__file__))
+                            concepts=sorted(m for m, v in sys.modules.items() if "/concepts/" in (getattr(v, "__file__", None) or ""))))
         print(json.dumps(out))
         """)
     completed = run([sys.executable, "-c", script], timeout=180, cwd=tmp_path)
@@ -367,4 +367,4 @@ def test_payload_needs_neither_the_problem_files_nor_the_source_tree(user_proble
     assert user["scene"] == str(folder / "my_ring_scene.yaml")  # the record names the user's file as before
     assert cs460["problem"] == "cs460_env4_arm" and cs460["status"] != "Crash", cs460
     assert cs460["scene"] == "Env4.txt"
-    assert "/concepts/" not in cs460["module"] and Path(cs460["module"]).name == "cs460.py"
+    assert cs460["concepts"] == []  # built by the installed robot_3r_planners.planar, nothing of concepts/

@@ -1,4 +1,5 @@
-"""CS460 concept scripts: SAT, maps and their generator, robots, metrics, conservative edge checks."""
+"""CS460 planar world (robot_3r_planners.planar) and the map generator script: SAT, maps, robots, metrics,
+conservative edge checks."""
 import math
 import pathlib
 import sys
@@ -10,8 +11,8 @@ CONCEPTS = pathlib.Path(__file__).resolve().parent.parent / "concepts"
 if str(CONCEPTS) not in sys.path:
     sys.path.insert(0, str(CONCEPTS))
 
-import cs460  # noqa: E402
 import environments  # noqa: E402
+from robot_3r_planners import planar  # noqa: E402
 
 
 def random_rectangle(rng):
@@ -23,10 +24,10 @@ def test_batched_sat_matches_pairwise_sat_and_corner_containment():
     overlaps = 0
     for _ in range(2000):
         (ca, ta, ha), (cb, tb, hb) = random_rectangle(rng), random_rectangle(rng)
-        corners_a = cs460.rectangle_corners(*ca, ta, *(2 * ha))
-        corners_b = cs460.rectangle_corners(*cb, tb, *(2 * hb))
-        pairwise = cs460.polygons_overlap(corners_a, corners_b)
-        batched = bool(cs460.boxes_overlap(ca, ta, ha, cb, tb, hb))
+        corners_a = planar.rectangle_corners(*ca, ta, *(2 * ha))
+        corners_b = planar.rectangle_corners(*cb, tb, *(2 * hb))
+        pairwise = planar.polygons_overlap(corners_a, corners_b)
+        batched = bool(planar.boxes_overlap(ca, ta, ha, cb, tb, hb))
         assert pairwise == batched
         overlaps += pairwise
         # independent witness: a corner of one inside the other implies overlap
@@ -39,24 +40,24 @@ def test_batched_sat_matches_pairwise_sat_and_corner_containment():
 
 def test_sat_known_cases():
     # two unit squares 1.2 apart: separated; rotated 45 degrees the corner reaches over: overlap
-    assert not cs460.boxes_overlap([0, 0], 0.0, [0.5, 0.5], [1.2, 0], 0.0, [0.5, 0.5])
-    assert cs460.boxes_overlap([0, 0], 0.0, [0.5, 0.5], [1.2, 0], math.pi / 4, [0.5, 0.5])
+    assert not planar.boxes_overlap([0, 0], 0.0, [0.5, 0.5], [1.2, 0], 0.0, [0.5, 0.5])
+    assert planar.boxes_overlap([0, 0], 0.0, [0.5, 0.5], [1.2, 0], math.pi / 4, [0.5, 0.5])
     # touching edges count as collision
-    assert cs460.boxes_overlap([0, 0], 0.0, [0.5, 0.5], [1.0, 0], 0.0, [0.5, 0.5])
+    assert planar.boxes_overlap([0, 0], 0.0, [0.5, 0.5], [1.0, 0], 0.0, [0.5, 0.5])
     # a thin diagonal rectangle whose bounding box overlaps a square but which misses it
-    assert not cs460.boxes_overlap([0, 0], math.pi / 4, [1.5, 0.05], [1.0, -1.0], 0.0, [0.3, 0.3])
+    assert not planar.boxes_overlap([0, 0], math.pi / 4, [1.5, 0.05], [1.0, -1.0], 0.0, [0.3, 0.3])
 
 
 def test_wrap_angle_range_and_values():
     angles = np.linspace(-20, 20, 1001)
-    wrapped = cs460.wrap_angle(angles)
+    wrapped = planar.wrap_angle(angles)
     assert np.all(wrapped >= -math.pi) and np.all(wrapped < math.pi)
     assert np.allclose(np.cos(wrapped), np.cos(angles)) and np.allclose(np.sin(wrapped), np.sin(angles))
-    assert cs460.wrap_angle(-7.0) == pytest.approx(-7.0 + 2 * math.pi)
+    assert planar.wrap_angle(-7.0) == pytest.approx(-7.0 + 2 * math.pi)
 
 
 def test_arm_metric_wraps_around_the_torus():
-    arm = cs460.Arm()
+    arm = planar.Arm()
     assert arm.distance(np.array([3.1, 0.0]), np.array([-3.1, 0.0])) == pytest.approx(2 * math.pi - 6.2)
     assert arm.distance(np.array([0.0, 0.0]), np.array([-7.0, 0.0])) == pytest.approx(abs(-7.0 + 2 * math.pi))
     # the interpolated motion goes through +-pi, not through 0
@@ -65,13 +66,13 @@ def test_arm_metric_wraps_around_the_torus():
 
 
 def test_free_body_metric_and_bounds():
-    body = cs460.FreeBody()
+    body = planar.FreeBody()
     assert body.distance(np.array([0, 0, 3.1]), np.array([3, 4, -3.1])) == pytest.approx(math.hypot(5, 0.5 * (2 * math.pi - 6.2)))
     assert body.in_bounds([[0, 0, 0], [20, 20, 1], [-0.01, 5, 0], [5, 20.01, 0]]).tolist() == [True, True, False, False]
 
 
 def test_arm_forward_kinematics():
-    arm = cs460.Arm()
+    arm = planar.Arm()
     joints = arm.joints([[0.0, 0.0], [math.pi / 2, -math.pi / 2]])
     assert np.allclose(joints[0], [[10, 10], [12, 10], [13.5, 10]])
     assert np.allclose(joints[1], [[10, 10], [10, 12], [11.5, 12]])
@@ -81,7 +82,7 @@ def test_arm_forward_kinematics():
 
 
 def test_checker_names_the_problem():
-    checker = cs460.CollisionChecker(cs460.FreeBody(), [cs460.Obstacle(5, 5, 0.3, 2, 1)])
+    checker = planar.CollisionChecker(planar.FreeBody(), [planar.Obstacle(5, 5, 0.3, 2, 1)])
     assert checker.why_invalid([5, 5, 0]).startswith("it collides with obstacle #1")
     assert "outside" in checker.why_invalid([21, 5, 0])
     assert checker.why_invalid([1, 1, 0]) == ""
@@ -91,8 +92,8 @@ def test_conservative_edges_stay_valid_at_finer_resolution():
     """An edge accepted with the grown robot is free when re-checked exactly 20x finer."""
     rng = np.random.default_rng(3)
     obstacles = environments.generate_environment(12, rng)
-    for robot in (cs460.FreeBody(), cs460.Arm()):
-        checker = cs460.CollisionChecker(robot, obstacles)
+    for robot in (planar.FreeBody(), planar.Arm()):
+        checker = planar.CollisionChecker(robot, obstacles)
         resolution = robot.default_resolution
         starts = robot.sample(rng, 600)
         ends = starts + robot.difference(starts, robot.sample(rng, 600)) * 0.15
@@ -107,7 +108,7 @@ def test_conservative_edges_stay_valid_at_finer_resolution():
 
 def test_point_speed_bound_is_a_lipschitz_bound():
     rng = np.random.default_rng(4)
-    for robot in (cs460.FreeBody(), cs460.Arm()):
+    for robot in (planar.FreeBody(), planar.Arm()):
         a = robot.sample(rng, 500)
         b = robot.canonical(a + rng.normal(0, 0.01, a.shape))
         moved = np.array([np.max(np.linalg.norm(np.concatenate(robot.footprint_corners(p)) - np.concatenate(robot.footprint_corners(q)), axis=1))
@@ -116,7 +117,7 @@ def test_point_speed_bound_is_a_lipschitz_bound():
 
 
 def test_car_closed_form_matches_fine_euler_integration():
-    car = cs460.Car(max_steering=0.6, speed=1.0)
+    car = planar.Car(max_steering=0.6, speed=1.0)
     start = np.array([2.0, 3.0, 0.4, 0.0])
     exact = car.simulate(start, [1.0, 1.0, -1.0], [0.5, 0.0, -0.3], duration=2.0, dt=0.5)
     for controls, trajectory in zip([(1.0, 0.5), (1.0, 0.0), (-1.0, -0.3)], exact):
@@ -126,17 +127,17 @@ def test_car_closed_form_matches_fine_euler_integration():
         for _ in range(int(round(2.0 / dt))):
             x, y, theta = x + v * math.cos(theta) * dt, y + v * math.sin(theta) * dt, theta + v / car.wheelbase * math.tan(phi) * dt
         assert trajectory[-1, :2] == pytest.approx([x, y], abs=1e-3)
-        assert cs460.wrap_angle(trajectory[-1, 2] - theta) == pytest.approx(0.0, abs=1e-3)
+        assert planar.wrap_angle(trajectory[-1, 2] - theta) == pytest.approx(0.0, abs=1e-3)
         assert np.all(trajectory[:, 3] == phi)
 
 
 def test_map_round_trip_and_formats(tmp_path):
-    obstacles = [cs460.Obstacle(1.5, 2.25, -0.5, 1.0, 2.0), cs460.Obstacle(10, 10, 3.0, 0.5, 0.75)]
-    path = cs460.scene_to_file(obstacles, tmp_path / "m.txt", header="two obstacles")
-    assert cs460.scene_from_file(path) == obstacles
+    obstacles = [planar.Obstacle(1.5, 2.25, -0.5, 1.0, 2.0), planar.Obstacle(10, 10, 3.0, 0.5, 0.75)]
+    path = planar.scene_to_file(obstacles, tmp_path / "m.txt", header="two obstacles")
+    assert planar.scene_from_file(path) == obstacles
     # the report's tuple form and comments are read too
     (tmp_path / "t.txt").write_text("# comment\n(1.5, 2.25, -0.5, 1.0, 2.0)\n\n10, 10, 3.0, 0.5, 0.75  # trailing\n")
-    assert cs460.scene_from_file(tmp_path / "t.txt") == obstacles
+    assert planar.scene_from_file(tmp_path / "t.txt") == obstacles
 
 
 @pytest.mark.parametrize("line, fragment", [
@@ -147,8 +148,8 @@ def test_map_round_trip_and_formats(tmp_path):
 ])
 def test_malformed_map_line_names_the_line(tmp_path, line, fragment):
     (tmp_path / "bad.txt").write_text(f"5 5 0 1 1\n# ok\n{line}\n")
-    with pytest.raises(cs460.MapFormatError) as error:
-        cs460.scene_from_file(tmp_path / "bad.txt")
+    with pytest.raises(planar.MapFormatError) as error:
+        planar.scene_from_file(tmp_path / "bad.txt")
     assert "bad.txt line 3" in str(error.value) and fragment in str(error.value)
     assert "\n" not in str(error.value)
 
@@ -160,10 +161,10 @@ def test_generator_places_non_overlapping_rectangles_and_keeps_poses_free():
     assert len(env) == 20
     for i, a in enumerate(env):
         for b in env[i + 1:]:
-            assert not cs460.polygons_overlap(a.corners(), b.corners())
-        assert np.all((a.corners() >= 0) & (a.corners() <= cs460.WORLD_SIZE))
-    assert cs460.CollisionChecker(cs460.FreeBody(), env).is_valid([10, 10, 0])
-    assert cs460.CollisionChecker(cs460.Arm(), env).is_valid([0, 0])
+            assert not planar.polygons_overlap(a.corners(), b.corners())
+        assert np.all((a.corners() >= 0) & (a.corners() <= planar.WORLD_SIZE))
+    assert planar.CollisionChecker(planar.FreeBody(), env).is_valid([10, 10, 0])
+    assert planar.CollisionChecker(planar.Arm(), env).is_valid([0, 0])
     with pytest.raises(RuntimeError, match="placed only"):
         environments.generate_environment(100, np.random.default_rng(0), max_attempts=150)
 
@@ -172,12 +173,12 @@ def test_shipped_maps_are_the_generator_output(tmp_path):
     written = environments.make_maps(tmp_path)
     counts = {1: 1, 2: 3, 3: 8, 4: 12, 5: 20}
     for path in written:
-        shipped = CONCEPTS / "maps" / path.name
+        shipped = planar.MAPS_DIR / path.name
         assert path.read_text() == shipped.read_text()
-        assert len(cs460.scene_from_file(shipped)) == counts[int(path.stem[3:])]
+        assert len(planar.scene_from_file(shipped)) == counts[int(path.stem[3:])]
 
 
 def test_every_report_start_and_goal_is_valid_on_the_shipped_maps():
-    for command in cs460.REPORT_PLANNER_COMMANDS + cs460.COMPARISON_PROBLEMS:
-        setup = cs460.build_problem(cs460.parse_problem(command))  # raises on an invalid start/goal
+    for command in planar.REPORT_PLANNER_COMMANDS + planar.COMPARISON_PROBLEMS:
+        setup = planar.build_problem(planar.parse_problem(command))  # raises on an invalid start/goal
         assert setup.checker.is_valid(setup.problem.start) and setup.checker.is_valid(setup.problem.goal)

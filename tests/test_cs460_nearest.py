@@ -13,8 +13,8 @@ CONCEPTS = pathlib.Path(__file__).resolve().parent.parent / "concepts"
 if str(CONCEPTS) not in sys.path:
     sys.path.insert(0, str(CONCEPTS))
 
-import cs460  # noqa: E402
 import nearest_neighbors  # noqa: E402
+from robot_3r_planners import planar  # noqa: E402
 
 SCRIPT = str(CONCEPTS / "nearest_neighbors.py")
 
@@ -31,7 +31,7 @@ def brute_force_distance(robot_name, a, b):
 @pytest.mark.parametrize("robot_name", ["freeBody", "arm"])
 def test_linear_search_equals_brute_force_sort(robot_name):
     rng = np.random.default_rng(11)
-    robot = cs460.make_robot(robot_name)
+    robot = planar.make_robot(robot_name)
     for _ in range(20):
         configs = robot.sample(rng, 200)
         target = robot.sample(rng)
@@ -42,11 +42,11 @@ def test_linear_search_equals_brute_force_sort(robot_name):
 
 
 def test_angles_near_plus_and_minus_pi_are_close():
-    arm = cs460.Arm()
+    arm = planar.Arm()
     configs = np.array([[0.0, 0.5], [-3.1, 0.5], [2.0, 0.5]])
     indices, distances = nearest_neighbors.nearest_neighbors(arm, [3.1, 0.5], configs, 1)
     assert indices.tolist() == [1] and distances[0] == pytest.approx(2 * math.pi - 6.2)
-    body = cs460.FreeBody()
+    body = planar.FreeBody()
     configs = np.array([[5.0, 5.0, 0.0], [5.0, 5.0, -3.1]])
     indices, _ = nearest_neighbors.nearest_neighbors(body, [5.0, 5.0, 3.1], configs, 1)
     assert indices.tolist() == [1]

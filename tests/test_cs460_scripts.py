@@ -178,7 +178,7 @@ def test_environments_cli(tmp_path):
     result = script("environments.py", "--make_maps", "--out_dir", "maps", cwd=tmp_path)
     assert result.returncode == 0
     for i in range(1, 6):
-        assert (tmp_path / "maps" / f"Env{i}.txt").read_text() == (CONCEPTS / "maps" / f"Env{i}.txt").read_text()
+        assert (tmp_path / "maps" / f"Env{i}.txt").read_text() == (cs460.MAPS_DIR / f"Env{i}.txt").read_text()
     assert_one_line_usage_error(script("environments.py", "--show_map", "nothere.txt", cwd=tmp_path), "unknown map file")
 
 

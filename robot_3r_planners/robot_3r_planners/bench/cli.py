@@ -246,7 +246,6 @@ def main(argv=None) -> int:
 
     # problems: load and build every one up front (a bad file is one line + exit 2, before any run)
     specs, setups, skipped = {}, {}, {}
-    explicit = set(args.problems or []) | set(args.problem)
     for name in dict.fromkeys(p for g in groups for p in g["problems"]):
         try:
             spec = runner.load_problem(name)
@@ -254,13 +253,7 @@ def main(argv=None) -> int:
                 parser.error(f"two problems are named {spec.name!r}: {specs[spec.name].path} and {spec.path}")
             setup = runner.build_setup(spec)
         except runner.ProblemError as error:
-            if name in explicit or not name.startswith("cs460_"):
-                parser.error(str(error))
-            # a mode's CS460 problems need the source tree's concept scripts: skip them, say why
-            skipped[(name, "every planner")] = str(error)
-            for group in groups:
-                group["problems"] = [p for p in group["problems"] if p != name]
-            continue
+            parser.error(str(error))
         specs[spec.name], setups[spec.name] = spec, setup
         for group in groups:
             group["problems"] = [spec.name if p == name else p for p in group["problems"]]

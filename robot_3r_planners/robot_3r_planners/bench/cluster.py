@@ -8,8 +8,8 @@ Records come back as the tasks finish and go through the same callback as the lo
 The workers need only the installed package (and ``ompl`` for the OMPL planners), not the source
 tree nor the problem files: each problem travels to the cluster once (``ray.put``) as a
 :class:`ProblemPayload` holding the parsed problem, its loaded scene, and for the CS460 problems the
-two CS460 scripts (concepts/cs460.py, concepts/project_env.py) and the map file, which a worker
-unpacks into a temporary folder before building the problem.
+text of its map file, which a worker writes into a temporary folder before building the problem
+(the CS460 world itself, ``robot_3r_planners.planar``, is part of the installed package).
 
 Addresses: ``ray`` starts a private Ray instance on this machine and stops it at the end;
 ``ray://auto`` joins the cluster this machine is a node of (``ray start``); ``ray://HOST:PORT``
@@ -38,8 +38,6 @@ __all__ = ["LOCAL", "ClusterError", "ProblemPayload", "parse_cluster", "ray_miss
 LOCAL = "local"
 #: Object store of the private instance: the payloads and records are small (a few MB in all).
 LOCAL_OBJECT_STORE_BYTES = 200 * 1024 ** 2
-#: The CS460 scripts a CS460 problem needs (cs460.py imports project_env; nothing else of concepts/).
-CS460_SCRIPTS = ("cs460.py", "project_env.py")
 
 
 class ClusterError(RuntimeError):
@@ -76,7 +74,7 @@ class ProblemPayload:
 
     spec: runner.ProblemSpec
     scene: object = None  # robot_3r_description.scene.Scene for arm problems
-    #: relative path → text, unpacked into a temporary folder on the worker (CS460 scripts and map)
+    #: relative path → text, unpacked into a temporary folder on the worker (a CS460 problem's map)
     files: Dict[str, str] = field(default_factory=dict)
 
 
@@ -84,11 +82,10 @@ def make_payload(spec: runner.ProblemSpec, setup: runner.BenchSetup) -> ProblemP
     """The payload of a problem already built here (so every file it names has been read once)."""
     if spec.kind == "arm":
         return ProblemPayload(spec=spec, scene=setup.checker.scene)
-    folder = runner.cs460_scripts_folder()
-    files = {name: (folder / name).read_text(encoding="utf-8") for name in CS460_SCRIPTS}
-    map_path = Path(runner._cs460_module().resolve_map(spec.map))
-    files[f"maps/{map_path.name}"] = map_path.read_text(encoding="utf-8")
-    return ProblemPayload(spec=spec, files=files)
+    from ..planar import resolve_map
+
+    map_path = Path(resolve_map(spec.map))
+    return ProblemPayload(spec=spec, files={f"maps/{map_path.name}": map_path.read_text(encoding="utf-8")})
 
 
 def setup_from_payload(payload: ProblemPayload) -> runner.BenchSetup:
@@ -102,8 +99,7 @@ def setup_from_payload(payload: ProblemPayload) -> runner.BenchSetup:
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_text(text, encoding="utf-8")
         map_name = Path(spec.map).name
-        setup = runner.build_setup(dataclasses.replace(spec, map=str(Path(folder, "maps", map_name))),
-                                   cs460_folder=Path(folder))
+        setup = runner.build_setup(dataclasses.replace(spec, map=str(Path(folder, "maps", map_name))))
     return dataclasses.replace(setup, spec=spec)  # records name the map as the problem file does
 
 

@@ -6,7 +6,7 @@ Problems are YAML files (``problems/*.yaml`` ship with the package; ``--problem 
 
     name: dense_g1                 # used in file names and tables
     description: "..."
-    kind: arm                      # the 3R arm (default) or "cs460" (the CS460 2-link arm scripts)
+    kind: arm                      # the 3R arm (default) or "cs460" (robot_3r_planners.planar, the CS460 world)
     scene: dense                   # "sparse", "dense" or a scene YAML path (relative to this file)
     start: [0.0, 0.0, 0.0]         # numbers, angle expressions ("pi/2") or a named state ("arm_ready")
     goal: [-1.5, 1.5, 0.0]
@@ -212,44 +212,14 @@ class BenchSetup:
                             self.problem.goal_tolerance, self.primitives.distance)
 
 
-def _cs460_module(folder: Optional[Path] = None):
-    """The CS460 scripts' module: concepts/cs460.py of the source tree (they are not installed with the
-    package), or ``folder``/cs460.py (a cluster task unpacks the scripts it was shipped there)."""
-    folder = Path(folder) if folder is not None else cs460_scripts_folder()
-    path = folder / "cs460.py"
-    if not path.is_file():
-        raise ProblemError("CS460 problems need the CS460 scripts of the source tree (concepts/cs460.py), "
-                           "not found next to this installation")
-    module = sys.modules.get("robot_3r_bench_cs460")
-    if module is None or Path(module.__file__) != path:  # loaded once per process, from this folder
-        spec = importlib.util.spec_from_file_location("robot_3r_bench_cs460", path)
-        module = importlib.util.module_from_spec(spec)
-        # the CS460 scripts import their siblings (project_env): their folder is on the path while loading
-        sys.path.insert(0, str(path.parent))
-        sys.modules["robot_3r_bench_cs460"] = module  # dataclasses look their module up while it loads
-        try:
-            spec.loader.exec_module(module)
-        except (Exception, SystemExit) as error:
-            del sys.modules["robot_3r_bench_cs460"]
-            raise ProblemError(f"cannot load the CS460 scripts ({path}): {type(error).__name__}: {error}") from None
-        finally:
-            sys.path.remove(str(path.parent))
-    return module
-
-
-def cs460_scripts_folder() -> Path:
-    """Where the CS460 scripts are in the source tree (concepts/, next to the package folders)."""
-    return Path(__file__).resolve().parents[3] / "concepts"
-
-
-def build_setup(spec: ProblemSpec, scene=None, cs460_folder: Optional[Path] = None) -> BenchSetup:
+def build_setup(spec: ProblemSpec, scene=None) -> BenchSetup:
     """Checker, problem and primitives for one problem; invalid start/goal → ProblemError.
 
-    ``scene`` (a loaded Scene) replaces ``spec.scene`` for building, and ``cs460_folder`` the source
-    tree's concepts/: a cluster task builds from what it was shipped, not from files on the worker.
+    ``scene`` (a loaded Scene) replaces ``spec.scene`` for building: a cluster task builds from what
+    it was shipped, not from files on the worker.
     """
     if spec.kind == "cs460":
-        return _build_cs460(spec, cs460_folder)
+        return _build_cs460(spec)
     from robot_3r_description.model import load_robot
     from robot_3r_description.scene import SceneError
 
@@ -298,11 +268,13 @@ def build_setup(spec: ProblemSpec, scene=None, cs460_folder: Optional[Path] = No
                       contact_motions_valid=contact.motions_valid)
 
 
-def _build_cs460(spec: ProblemSpec, folder: Optional[Path] = None) -> BenchSetup:
-    cs460 = _cs460_module(folder)
+def _build_cs460(spec: ProblemSpec) -> BenchSetup:
+    """A CS460 planar-world problem (robot_3r_planners.planar, as the concept scripts build it)."""
+    from .. import planar
+
     try:
-        setup = cs460.build_problem(cs460.Problem(robot=spec.robot, start=tuple(spec.start), goal=tuple(spec.goal),
-                                                  map=spec.map, goal_rad=spec.goal_rad), resolution=spec.resolution)
+        setup = planar.build_problem(planar.Problem(robot=spec.robot, start=tuple(spec.start), goal=tuple(spec.goal),
+                                                    map=spec.map, goal_rad=spec.goal_rad), resolution=spec.resolution)
     except (ValueError, OSError) as error:
         raise ProblemError(f"{spec.path}: {error}") from None
     checker = setup.checker

@@ -1,6 +1,6 @@
 # CS460 assignment (report §6): the planar 2-link arm (links 2.0 m and 1.5 m at (10, 10), C-space the
 # torus S¹ × S¹) on map Env4, start (0, 0), goal (-1.7, -1.5), goal radius 0.1 rad. Built by the CS460
-# scripts (concepts/cs460.py, source tree only); only our planners run on it (see docs/benchmarks.md).
+# world robot_3r_planners.planar (as the CS460 scripts); only our planners run on it (docs/benchmarks.md).
 name: cs460_env4_arm
 description: "CS460 Env4, 2-link arm on the torus: (0, 0) -> (-1.7, -1.5), goal radius 0.1"
 kind: cs460
