@@ -27,6 +27,7 @@ from rosutil import NodeProcess, run
 
 from robot_3r_description.model import load_robot
 from robot_3r_description.scene import load_scene
+from robot_3r_description.ros_conversions.trajectory import joint_trajectory_positions
 from robot_3r_planners import conversions, path_markers
 from robot_3r_description.collision import ArmCollisionChecker
 
@@ -363,7 +364,7 @@ def test_trajectory_timing_respects_the_scaled_velocity_limit():
     times = [conversions.duration_to_seconds(p.time_from_start) for p in msg.points]
     # slowest joint at 0.625 rad/s: 0.5 rad -> 0.8 s, repeated point -> 0.01 s, 1 rad -> 1.6 s
     assert times == pytest.approx([0.0, 0.8, 0.81, 2.41])
-    np.testing.assert_array_equal(conversions.joint_trajectory_to_path(
+    np.testing.assert_array_equal(joint_trajectory_positions(
         msg, ("joint1", "joint2", "joint3")), path)
 
 

@@ -3,13 +3,15 @@
 All message building and reading of the planner nodes lives here, so callbacks stay short and the
 conversions can be tested on their own:
 
-* :func:`joint_state_to_q`: sensor_msgs/JointState → start configuration, matched **by joint name**
-  (the lab's node took ``msg.position`` in message order, which breaks as soon as a publisher lists
-  the joints in another order or adds a gripper joint).
 * :func:`path_to_joint_trajectory`: joint-space path → trajectory_msgs/JointTrajectory, one point per
-  waypoint, timed so that no joint exceeds a fraction of its velocity limit.
-* :func:`joint_trajectory_to_path`: the inverse (joint order taken from the message's names).
+  waypoint, timed so that no joint exceeds a fraction of its velocity limit (the inverse is
+  :func:`robot_3r_description.ros_conversions.trajectory.joint_trajectory_positions`).
 * :func:`ee_path_msg`: tool poses (4×4 transforms) → nav_msgs/Path.
+
+The start configuration comes from :func:`joint_state_to_q` (sensor_msgs/JointState matched **by
+joint name**: the lab's node took ``msg.position`` in message order, which breaks as soon as a
+publisher lists the joints in another order or adds a gripper joint); it and the Duration helpers
+are robot_3r_description.ros_conversions, named here for the planner node.
 """
 
 from __future__ import annotations
@@ -17,59 +19,29 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Duration, Time
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped
 from nav_msgs.msg import Path
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 
 from robot_3r_description.markers import quaternion_from_matrix
+from robot_3r_description.ros_conversions.joint_state import MissingJointsError, joint_state_to_q
+from robot_3r_description.ros_conversions.time import duration_to_seconds, time_to_ns
+from robot_3r_description.ros_conversions.trajectory import trajectory_to_msg
 
 __all__ = [
     "MissingJointsError",
     "joint_state_to_q",
     "segment_durations",
-    "duration_msg",
     "duration_to_seconds",
     "path_to_joint_trajectory",
-    "joint_trajectory_to_path",
     "ee_path_msg",
 ]
 
 #: Shortest duration given to a segment (s), so time_from_start strictly increases even when two
 #: consecutive waypoints coincide (a trajectory controller rejects equal times).
 MIN_SEGMENT_DURATION = 0.01
-
-
-class MissingJointsError(ValueError):
-    """A JointState lacks one of the arm's joints (or its position)."""
-
-
-def joint_state_to_q(msg: JointState, joint_names: Sequence[str]) -> np.ndarray:
-    """Positions of ``joint_names`` (in that order) from a JointState, matched by name."""
-    index = {name: i for i, name in enumerate(msg.name)}
-    missing = [name for name in joint_names if name not in index]
-    if missing:
-        raise MissingJointsError(
-            f"joint_states has no {', '.join(missing)} (it lists {list(msg.name)})")
-    if len(msg.position) < len(msg.name):
-        raise MissingJointsError(
-            f"joint_states lists {len(msg.name)} joints but only {len(msg.position)} positions")
-    q = np.array([msg.position[index[name]] for name in joint_names], dtype=float)
-    if not np.all(np.isfinite(q)):
-        raise MissingJointsError(f"joint_states has non-finite positions {q.tolist()}")
-    return q
-
-
-def duration_msg(seconds: float) -> Duration:
-    """builtin_interfaces/Duration from seconds (nanoseconds rounded, carried into sec)."""
-    total_ns = int(round(float(seconds) * 1e9))
-    return Duration(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
-
-
-def duration_to_seconds(duration: Duration) -> float:
-    return duration.sec + duration.nanosec * 1e-9
 
 
 def segment_durations(path: np.ndarray, velocity_limit: Sequence[float],
@@ -98,25 +70,8 @@ def path_to_joint_trajectory(path: np.ndarray, joint_names: Sequence[str],
     """
     path = np.asarray(path, dtype=float)
     times = np.concatenate([[0.0], np.cumsum(segment_durations(path, velocity_limit, scaling))])
-    msg = JointTrajectory()
-    msg.header = Header(frame_id=frame_id)
-    if stamp is not None:
-        msg.header.stamp = stamp
-    msg.joint_names = list(joint_names)
-    for q, t in zip(path, times):
-        msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in q],
-                                               time_from_start=duration_msg(t)))
-    return msg
-
-
-def joint_trajectory_to_path(msg: JointTrajectory, joint_names: Sequence[str]) -> np.ndarray:
-    """Waypoints (N, len(joint_names)) of a JointTrajectory, columns matched by joint name."""
-    index = {name: i for i, name in enumerate(msg.joint_names)}
-    missing = [name for name in joint_names if name not in index]
-    if missing:
-        raise MissingJointsError(f"trajectory has no {', '.join(missing)}")
-    columns = [index[name] for name in joint_names]
-    return np.array([[point.positions[c] for c in columns] for point in msg.points], dtype=float)
+    return trajectory_to_msg(joint_names, times, path,
+                             stamp_ns=0 if stamp is None else time_to_ns(stamp), frame_id=frame_id)
 
 
 def ee_path_msg(transforms: np.ndarray, frame_id: str = "base_link",
