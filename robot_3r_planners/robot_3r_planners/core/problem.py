@@ -15,7 +15,8 @@ The split follows OMPL's vocabulary:
   (OMPL ``DiscreteMotionValidator``): the states of :meth:`Space.edges_states` at ``resolution``,
   each checked for validity. A problem with a better edge test brings its own validator (the 3R
   arm's refinement near the clearance margin, ``robot_3r_planners.arm_edges``; the CS460 world's
-  grown-footprint test, ``concepts/cs460.py``); the planners never know which one they have.
+  grown-footprint test, ``robot_3r_planners.planar.SATMotionValidator``); the planners never know
+  which one they have.
 * :class:`PlanningProblem` is data only: start, goal, bounds and a goal tolerance.
 * :class:`GoalRegion` is the goal as a set of states with a tolerance ball around each (OMPL's
   ``GoalStates``; one state with tolerance 0 is OMPL's ``GoalState``). A query may have several
