@@ -43,7 +43,9 @@ DESCRIPTION = ("Informed RRT* joint-space path planner for the 3R arm (lab 5, Ex
                "path with RRT*, then refines it over max_planning_attempts rounds sampling only the "
                "informed ellipsoid, and publishes the final path. With connect_start_to_goal:=true "
                "a collision-free straight start-goal line is taken at once (it is optimal, so "
-               "the refinement rounds end immediately).")
+               "the refinement rounds end immediately). planning_preset:=auto: no tuning for any "
+               "goal (RRT-Connect first path, simplified, Informed RRT* refinement in the ellipse "
+               "of its cost until planning_time).")
 
 RULE = "=" * 80
 THIN_RULE = "-" * 80

@@ -3,7 +3,10 @@
 ``sampling_based_planner`` (RRT*, node ``sampling_based_planner``) and ``informed_rrts_planner``
 (Informed RRT*, node ``informed_rrt_star``) are both a :class:`PlannerNode` with a different
 :class:`PlannerVariant`; the informed one also overrides the hooks that print its refinement lines and
-the closing comparison block. The planning itself is the core's ``RRTStar`` (no rclpy there).
+the closing comparison block. The planning itself is the core's (no rclpy there): ``RRTStar`` /
+``InformedRRTStar`` with the lab's parameters (``planning_preset`` lab, the default), ``RRT`` or
+``RRTConnect`` (``planning_algorithm``), or with ``planning_preset:=auto`` the anytime planner of
+``core.anytime`` (RRT-Connect's first path, simplified, refined by (Informed) RRT* seeded with it).
 
 Data flow, one way::
 
@@ -999,6 +1002,8 @@ def build_parser(variant: PlannerVariant, description: str) -> NodeArgumentParse
         examples=[f"{executable} --ros-args -p goal_config:=\"[1.51, 0.61, 1.41]\" -p check_collision:=True",
                   f"{executable} --ros-args -p goal_position:=\"[0.3, 0.4, 1.5]\"   "
                   "(tool goal in m, frame world; instead of goal_config)",
+                  f"{executable} --ros-args -p planning_preset:=auto -p planning_time:=1.0   "
+                  "(no tuning: RRT-Connect first path, simplified, refined for 1 s)",
                   f"(ROS 2 install: ros2 run robot_3r_planners {executable} --ros-args ...)"],
         notes="after success the node keeps running and holds the latched path until Ctrl+C; with "
               "-p exit_after_plan:=true it exits 0 once the matched subscribers got the path.\n\n"

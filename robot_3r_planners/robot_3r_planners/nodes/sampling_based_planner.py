@@ -13,6 +13,10 @@ publishes the path on ``smpb_planner/jsp_path`` with markers on ``planned_jsp_pa
 ``connect_start_to_goal`` (default false, the lab's behaviour) first checks the straight
 joint-space line start → goal and, when it is free, returns it at once: the optimal path, found in
 milliseconds (e.g. start [0, 0, 0] → arm_ready in the sparse scene, cost 2.150).
+
+``planning_algorithm:=rrt_connect`` runs RRT-Connect (Kuffner & LaValle 2000) instead, and
+``planning_preset:=auto`` (``-p planning_time:=1.0``) needs no tuning for any goal: RRT-Connect's
+first path, simplified, then refined by RRT* until planning_time (:mod:`robot_3r_planners.core.anytime`).
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ DESCRIPTION = ("RRT* joint-space path planner for the 3R arm (lab 5, section 3):
                "current joint state to goal_config around the obstacles on /obstacle_markers. "
                "Like the lab's planner it always grows a tree; with connect_start_to_goal:=true a "
                "collision-free straight line from start to goal is returned at once (the shortest "
-               "path).")
+               "path). planning_preset:=auto: no tuning for any goal (RRT-Connect first path, "
+               "simplified, RRT* refinement until planning_time).")
 
 
 class SamplingBasedPlanner(PlannerNode):
