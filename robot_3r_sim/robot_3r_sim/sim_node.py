@@ -45,7 +45,6 @@ import threading
 from dataclasses import dataclass, field
 
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
@@ -55,6 +54,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from control_msgs.action import FollowJointTrajectory
 from robot_3r_description.model import load_robot
+from robot_3r_description.parameters import declare_parameters
 
 from . import conversions as conv
 from . import execution as ex
@@ -63,36 +63,62 @@ from ._cli import ParamDoc, make_parser, run_node
 
 DEFAULT_ACTION = "/threedofbot_joint_trajectory_controller/follow_joint_trajectory"
 
-PARAMETERS = (
-    ParamDoc("publish_rate", 100.0, "Hz of /joint_states and of the simulation update [1, 1000]"),
-    ParamDoc("initial_positions", [0.0, 0.0, 0.0],
-             "start configuration joint1..3 in rad (the manual's figures assume zeros)"),
-    ParamDoc("action_name", DEFAULT_ACTION, "FollowJointTrajectory action served"),
-    ParamDoc("action_monitor_rate", 20.0, "Hz of action feedback (read-only, >= 0.1)"),
-    ParamDoc("constraints.goal_time", 0.0,
-             "default goal_time_tolerance in s (0 = wait for the goal tolerance forever)"),
-    ParamDoc("constraints.stopped_velocity_tolerance", 0.01,
-             "default goal velocity tolerance in rad/s"),
-    ParamDoc("constraints.<joint>.trajectory", 0.0,
-             "default path position tolerance of joint1..3 in rad (0 = not checked)"),
-    ParamDoc("constraints.<joint>.goal", 0.0,
-             "default goal position tolerance of joint1..3 in rad (0 = not checked)"),
-    ParamDoc("allow_nonzero_velocity_at_trajectory_end", False,
-             "accept trajectories whose last point still moves"),
-    ParamDoc("enforce_velocity_limits", True,
-             "reject goals that need more than the URDF velocity limit (or jump at the start)"),
-    ParamDoc("enforce_acceleration_limits", False,
-             "also reject goals that need more than joint_limits.yaml's max_acceleration (for joints "
-             "with has_acceleration_limits); off by default, as in JTC, which has no such check, and "
-             "because the lab's rest-to-rest cubics exceed 0.8 rad/s^2 (time_parameterization:=toppra "
-             "respects it)"),
-    ParamDoc("joint_states_depth", 10,
-             "history depth of the reliable /joint_states publisher (read-only, 1..10000); raise it "
-             "(e.g. 200) when recording on a busy machine so no sample is overwritten"),
-    ParamDoc("max_trajectory_points", 100_000,
-             "goals and topic trajectories with more points are rejected (1..10000000); "
-             "100 000 points take a few seconds to accept, most of it rclpy's deserialisation"),
-)
+#: the per-joint rows of :func:`parameter_table` in ``--help``, where the joints are not loaded yet
+JOINT_PLACEHOLDER = "<joint>"
+
+
+def parameter_table(joints=(JOINT_PLACEHOLDER,)) -> tuple[ParamDoc, ...]:
+    """The simulator's parameters (declared from these rows, and ``--help`` written from them).
+
+    The per-joint tolerances ``constraints.<joint>.trajectory``/``.goal`` are generated for
+    ``joints`` (the URDF's when the node declares them; once, as ``<joint>``, in ``--help``).
+    """
+    tolerance = {"low": 0.0, "high": 1e6}
+    per_joint = []
+    for joint in joints:
+        label = "joint1..3" if joint == JOINT_PLACEHOLDER else joint
+        per_joint += [
+            ParamDoc(f"constraints.{joint}.trajectory", 0.0,
+                     f"default path position tolerance of {label} in rad (0 = not checked)", **tolerance),
+            ParamDoc(f"constraints.{joint}.goal", 0.0,
+                     f"default goal position tolerance of {label} in rad (0 = not checked)", **tolerance),
+        ]
+    return (
+        ParamDoc("publish_rate", 100.0, "Hz of /joint_states and of the simulation update",
+                 low=1.0, high=1000.0),
+        ParamDoc("initial_positions", [0.0, 0.0, 0.0],
+                 "start configuration joint1..3 in rad (the manual's figures assume zeros)"),
+        ParamDoc("action_name", DEFAULT_ACTION, "FollowJointTrajectory action served (read-only)",
+                 read_only=True),
+        ParamDoc("action_monitor_rate", 20.0, "Hz of action feedback (read-only)",
+                 low=0.1, high=1000.0, read_only=True),
+        ParamDoc("constraints.goal_time", 0.0,
+                 "default goal_time_tolerance in s (0 = wait for the goal tolerance forever)", **tolerance),
+        ParamDoc("constraints.stopped_velocity_tolerance", 0.01,
+                 "default goal velocity tolerance in rad/s", **tolerance),
+        *per_joint,
+        ParamDoc("allow_nonzero_velocity_at_trajectory_end", False,
+                 "accept trajectories whose last point still moves"),
+        ParamDoc("enforce_velocity_limits", True,
+                 "reject goals that need more than the URDF velocity limit (or jump at the start)"),
+        ParamDoc("enforce_acceleration_limits", False,
+                 "also reject goals that need more than joint_limits.yaml's max_acceleration (for joints "
+                 "with has_acceleration_limits); off by default, as in JTC, which has no such check, and "
+                 "because the lab's rest-to-rest cubics exceed 0.8 rad/s^2 (time_parameterization:=toppra "
+                 "respects it)"),
+        ParamDoc("joint_states_depth", 10,
+                 "history depth of the reliable /joint_states publisher (read-only); raise it "
+                 "(e.g. 200) when recording on a busy machine so no sample is overwritten",
+                 low=1, high=10000, read_only=True),
+        ParamDoc("max_trajectory_points", 100_000,
+                 "goals and topic trajectories with more points are rejected; "
+                 "100 000 points take a few seconds to accept, most of it rclpy's deserialisation",
+                 low=1, high=10_000_000),
+    )
+
+
+#: the table as ``--help`` shows it (per-joint rows once, as ``<joint>``)
+PARAMETERS = parameter_table()
 
 #: history depth of the action's goal, result and cancel services: holds a burst of 100 goals
 #: with their result and cancel requests (rclpy's default of 10 answered 12-16 of 50 goals)
@@ -258,36 +284,7 @@ class KinematicArmSim(Node):
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self) -> None:
-        docs = {p.name: p.description for p in PARAMETERS}
-
-        def declare(name, default, description=None, **extra):
-            self.declare_parameter(name, default, ParameterDescriptor(
-                name=name, description=description or docs[name], **extra))
-
-        declare("publish_rate", 100.0, floating_point_range=[
-            FloatingPointRange(from_value=1.0, to_value=1000.0)])
-        declare("initial_positions", [0.0, 0.0, 0.0])
-        declare("action_name", DEFAULT_ACTION, read_only=True)
-        declare("action_monitor_rate", 20.0, read_only=True, floating_point_range=[
-            FloatingPointRange(from_value=0.1, to_value=1000.0)])
-        declare("constraints.goal_time", 0.0, floating_point_range=[
-            FloatingPointRange(from_value=0.0, to_value=1e6)])
-        declare("constraints.stopped_velocity_tolerance", 0.01, floating_point_range=[
-            FloatingPointRange(from_value=0.0, to_value=1e6)])
-        for joint in self._joints:
-            declare(f"constraints.{joint}.trajectory", 0.0,
-                    f"default path position tolerance of {joint} in rad (0 = not checked)",
-                    floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])
-            declare(f"constraints.{joint}.goal", 0.0,
-                    f"default goal position tolerance of {joint} in rad (0 = not checked)",
-                    floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)])
-        declare("allow_nonzero_velocity_at_trajectory_end", False)
-        declare("enforce_velocity_limits", True)
-        declare("enforce_acceleration_limits", False)
-        declare("joint_states_depth", 10, read_only=True, integer_range=[
-            IntegerRange(from_value=1, to_value=10000, step=1)])
-        declare("max_trajectory_points", 100_000, integer_range=[
-            IntegerRange(from_value=1, to_value=10_000_000, step=1)])
+        declare_parameters(self, parameter_table(self._joints))
 
     def _default_tolerances(self) -> ex.Tolerances:
         p = self.get_parameter
