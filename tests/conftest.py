@@ -54,7 +54,7 @@ os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
 # Helpers shared by the test modules live next to this file (rosutil.py, recording.py).
 sys.path.insert(0, str(HERE))
 
-pytest_plugins = ["recording"]
+pytest_plugins = ["recording", "ros_fixtures"]
 
 
 @pytest.fixture(scope="session")
