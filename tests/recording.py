@@ -62,14 +62,14 @@ def check_recordings(paths) -> None:
     """
     import shutil
 
-    from robot_3r_sim.mcap_check import read_with_rosbags, read_with_typescript
+    from robot_3r_sim.tools.mcap_check import read_with_rosbags, read_with_typescript
 
     paths = [pathlib.Path(p) for p in paths]
     if not paths:
         return
     results = [read_with_rosbags(p) for p in paths]
     if shutil.which("node") is not None:
-        for path, ts in zip(paths, read_with_typescript(paths)):
+        for ts in read_with_typescript(paths):
             assert ts.available, f"TypeScript reader: {ts.fatal}"
             results.append(ts)
     for result in results:

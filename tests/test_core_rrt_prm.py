@@ -105,7 +105,7 @@ def test_graph_astar_and_dijkstra_are_optimal_on_random_graphs():
                     adjacency[v].append((int(w), c))
                     adjacency[int(w)].append((v, c))
         expected = _brute_force_shortest(adjacency, 0, 1)
-        path, cost, _ = astar_graph(adjacency, 0, 1, lambda v: float(np.linalg.norm(points[v] - points[1])))
+        path, cost, _ = astar_graph(adjacency, 0, 1, lambda v, p=points: float(np.linalg.norm(p[v] - p[1])))
         d_path, d_cost, _ = dijkstra_graph(adjacency, 0, 1)
         assert cost == pytest.approx(expected) and d_cost == pytest.approx(expected)
         if path is not None:

@@ -46,7 +46,7 @@ def test_share_file_uses_ament_prefix_path(tmp_path, monkeypatch):
 def test_urdf_structure(reference_urdf):
     robot = reference_urdf.robot
     assert robot.name == "robot_3r"
-    assert [l.name for l in robot.links] == ["world", "base_link", "link0", "link1", "link2",
+    assert [link.name for link in robot.links] == ["world", "base_link", "link0", "link1", "link2",
                                              "link3", "tool_link"]
     joints = {j.name: j for j in robot.joints}
     assert [j.name for j in robot.joints] == ["base_joint", "dummy_joint", "joint1", "joint2",
@@ -64,7 +64,7 @@ def test_urdf_structure(reference_urdf):
     np.testing.assert_allclose(joints["dummy_joint"].origin[:3, 3], (0, 0, 0.755))
     np.testing.assert_allclose(joints["joint2"].origin[:3, 3], (0, 0.05, 0.4))
     np.testing.assert_allclose(joints["tool_joint"].origin[:3, 3], (0, 0, 0.3))
-    masses = {l.name: l.inertial.mass for l in robot.links if l.inertial is not None}
+    masses = {link.name: link.inertial.mass for link in robot.links if link.inertial is not None}
     assert masses == {"base_link": 15, "link0": 7, "link1": 2, "link2": 2, "link3": 2, "tool_link": 0.0001}
 
 

@@ -3,6 +3,7 @@
 The pure functions are tested directly; declaration and run-time changes go through a real rclpy
 node (no spinning needed: declare/set call the callbacks synchronously).
 """
+import dataclasses
 import math
 
 import numpy as np
@@ -203,7 +204,7 @@ def test_declare_reads_defaults_into_frozen_snapshot(ros):
         params = pp.declare_planner_parameters(node, pp.SAMPLING, LOWER, UPPER)
         assert params.goal_config == (1.5093, 0.6072, 1.4052)
         assert params.rrts_max_iter == 300 and params.stop_if_plan_found is True
-        with pytest.raises(Exception):
+        with pytest.raises(dataclasses.FrozenInstanceError):
             params.rrts_max_iter = 5  # frozen
         descriptor = node.describe_parameter("rrts_expand_dist")
         assert descriptor.description == MANUAL_EXPAND_DIST_TEXT

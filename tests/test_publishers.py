@@ -125,7 +125,7 @@ def test_robot_geometry_follows_joint_states(ros_context, mcap_recorder):
             # Wait until the markers show this configuration (link2's box x is -0.05 at 90°).
             done = threading.Event()
 
-            def on_markers(msg, q=q):
+            def on_markers(msg, q=q, done=done):
                 if abs(msg.markers[3].pose.position.x - (-0.05 if q[0] else 0.0)) < 1e-9:
                     done.set()
 

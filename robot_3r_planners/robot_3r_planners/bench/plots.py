@@ -117,7 +117,7 @@ def target_table(records: Sequence[dict], problems: Sequence[str]) -> str:
                    if p == problem and b == budget}
         best_known = next(r for (p, b, _), runs in groups.items() if p == problem for r in runs).get("best_known_cost")
 
-        def pick(prefix):
+        def pick(prefix, entries=entries):
             candidates = [(s["best_c"][1], -s["solved"], name) for name, s in entries.items()
                           if name.startswith(prefix) and name != "ours.RRT"]
             return min(candidates) if candidates else None
@@ -266,7 +266,7 @@ def plot_cost_vs_time(records: Sequence[dict], problem: str, path, dpi: int = 80
     bases = list(OrderedDict.fromkeys(name.split("/")[0] for name in planners))
     best_known = runs[0].get("best_known_cost")
     highest = 0.0
-    for index, planner in enumerate(planners):
+    for planner in planners:
         mine = [r for r in runs if r["planner"] == planner]
         costs = np.array([[best_cost_at(r["progress"], t) if r.get("valid") else math.inf for t in times]
                           for r in mine])
