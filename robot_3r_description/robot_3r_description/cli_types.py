@@ -52,7 +52,7 @@ def checked(convert: Callable[[str], Any], accept: Callable[[Any], bool], reject
             raise argparse.ArgumentTypeError(rejected.format(text=text, value=value))
         return value
 
-    parse.__name__ = name or getattr(convert, "__name__", "value")
+    parse.__name__ = name or str(getattr(convert, "__name__", "value"))
     return parse
 
 

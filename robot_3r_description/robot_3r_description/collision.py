@@ -152,7 +152,7 @@ class ArmCollisionChecker:
         self._robot_links = tuple(b.link for b in boxes)
         self._moving = np.array([b.link not in robot.static_links for b in boxes])
         self._moving_index = np.cumsum(self._moving) - 1  # robot box -> index among moving boxes
-        self._moving_links = tuple(l for l, m in zip(self._robot_links, self._moving) if m)
+        self._moving_links = tuple(link for link, m in zip(self._robot_links, self._moving) if m)
         self._coll_rot = np.array([b.origin_transform[:3, :3] for b in boxes])  # (5, 3, 3)
         self._coll_pos = np.array([b.origin_transform[:3, 3] for b in boxes])  # (5, 3)
         self._coll_rot_is_eye = [bool(np.array_equal(r, np.eye(3))) for r in self._coll_rot]
@@ -235,7 +235,7 @@ class ArmCollisionChecker:
     # ------------------------------------------------------------------ geometry
     def _moving_frames(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Centres (N, nm, 3) and rotations (N, nm, 3, 3) of the moving robot boxes."""
-        rp = self.robot._chain_rotations_positions(qs)  # noqa: SLF001 (same owner, no broadcasts)
+        rp = self.robot._chain_rotations_positions(qs)  # same owner, no broadcasts
         n, nm = qs.shape[0], len(self._moving_links)
         centres, rots = np.empty((n, nm, 3)), np.empty((n, nm, 3, 3))
         for k, i in enumerate(np.nonzero(self._moving)[0]):

@@ -231,8 +231,11 @@ class ToolIK:
                 q3 = sign * elbow_sign * q3_abs  # elbow up: q3 > 0 on the left shoulder, < 0 on the right
                 q2 = math.atan2(r, h) - math.atan2(g.forearm * math.sin(q3), g.upper_arm + g.forearm * math.cos(q3))
                 candidates.append((f"{shoulder}/{elbow}", np.array([q1, q2, q3])))
-        rejected, singular = {}, []
-        kept, inside = [], []  # distinct branches (branch, raw q); those within the limits (branch, q)
+        why_rejected: dict[str, str] = {}  # branch -> why it is not a solution
+        singular: list[str] = []
+        # distinct branches (branch, raw q); those within the limits (branch, q)
+        kept: list[tuple[str, np.ndarray]] = []
+        inside: list[tuple[str, np.ndarray]] = []
         for branch, q_raw in candidates:
             twin = next((b for b, q in kept if np.max(np.abs(np.remainder(q - q_raw + math.pi, 2 * math.pi)
                                                                - math.pi)) < SAME_BRANCH), None)
@@ -240,14 +243,14 @@ class ToolIK:
                 kind = "shoulder" if twin.split("/")[0] != branch.split("/")[0] else "elbow"
                 why = ("the target is exactly the side offset from joint1's axis" if kind == "shoulder"
                        else "the arm is fully stretched" if cos_q3 > 0 else "the arm is fully folded")
-                rejected[branch] = f"coincides with {twin} ({kind} singularity: {why})"
+                why_rejected[branch] = f"coincides with {twin} ({kind} singularity: {why})"
                 if f"{kind} singularity: {why}" not in singular:
                     singular.append(f"{kind} singularity: {why}")
                 continue
             kept.append((branch, q_raw))
             q, why = self._into_limits(q_raw)
             if q is None:
-                rejected[branch] = why
+                why_rejected[branch] = why
             else:
                 inside.append((branch, q))
         solutions = []
@@ -259,9 +262,9 @@ class ToolIK:
                 if error <= self.tolerance:
                     solutions.append(IKSolution(branch, q, error))
                 else:
-                    rejected[branch] = (f"forward-kinematics check failed: {_format_q(q)} misses the target "
+                    why_rejected[branch] = (f"forward-kinematics check failed: {_format_q(q)} misses the target "
                                         f"by {error:.3g} m")
-        rejected = tuple((b, rejected[b]) for b in BRANCHES if b in rejected)
+        rejected = tuple((b, why_rejected[b]) for b in BRANCHES if b in why_rejected)
         reason = "" if solutions else "every branch is beyond a joint limit: " + "; ".join(
             f"{b}: {w}" for b, w in rejected)
         return IKResult(p, tuple(solutions), tuple(rejected), reason, "; ".join(singular))

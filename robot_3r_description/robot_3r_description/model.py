@@ -248,11 +248,21 @@ class RobotModel:
             except (OSError, ET.ParseError) as exc:
                 raise RobotModelError(f"{srdf_path}: cannot parse SRDF: {exc}") from None
             for state in root.iter("group_state"):
-                values = {j.get("name"): float(j.get("value")) for j in state.iter("joint")}
+                state_name = state.get("name")
+                if not state_name:
+                    raise RobotModelError(f"{srdf_path}: a group_state has no name")
+                values: dict[str, float] = {}
+                for j in state.iter("joint"):
+                    joint, text = j.get("name"), j.get("value")
+                    try:
+                        values[str(joint)] = float(str(text))
+                    except ValueError:
+                        raise RobotModelError(f"{srdf_path}: group_state {state_name}: joint {joint} has "
+                                              f"value {brief(text)}, not a number") from None
                 if set(values) != set(JOINT_NAMES):
-                    raise RobotModelError(f"{srdf_path}: group_state {state.get('name')} "
+                    raise RobotModelError(f"{srdf_path}: group_state {state_name} "
                                           f"must set {', '.join(JOINT_NAMES)}")
-                states[state.get("name")] = _readonly([values[n] for n in JOINT_NAMES])
+                states[state_name] = _readonly([values[n] for n in JOINT_NAMES])
             for pair in root.iter("disable_collisions"):
                 disabled.add(frozenset((pair.get("link1"), pair.get("link2"))))
         self.named_states = states

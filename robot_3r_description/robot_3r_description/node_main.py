@@ -165,7 +165,7 @@ def stop_executor(executor, nodes, timeout: float = 1.0) -> None:
     executor.shutdown(timeout_sec=0)
 
 
-def run_node(prog: str, make_node: Callable[[], Any], parser: argparse.ArgumentParser, *,
+def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.ArgumentParser, *,
              args: Optional[Sequence[str]] = None, user_errors: tuple = (),
              exit_status: Callable[[Any], Optional[int]] = lambda node: None,
              interrupted: Callable[[Any], int] = lambda node: EXIT_OK,

@@ -199,7 +199,8 @@ def parse_scene(data, source: str = "<scene>", default_name: str = "scene") -> S
         description = ""
     if not isinstance(description, str):
         raise SceneError(f"{source}: 'description' must be text, got {brief(description)}")
-    boxes, seen = [], {}
+    boxes: list[Box] = []
+    seen: dict[int, int] = {}  # box id -> the entry that defined it
     for k, entry in enumerate(entries, start=1):
         try:
             box = _parse_entry(entry)
