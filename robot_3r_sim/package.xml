@@ -9,7 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>robot_3r_description</exec_depend>
-  <!-- Only the layer that starts everything needs the planners: the demo (demo.py, scripts/demo)
+  <!-- Only the layer that starts everything needs the planners: the demo (bringup/demo.py, scripts/demo)
        runs the informed_rrts_planner executable. No module of this package imports
        robot_3r_planners (tests/test_layering.py); the simulator and its tools import
        robot_3r_description only. -->

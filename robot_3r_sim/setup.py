@@ -19,7 +19,7 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test', 'tests']),
     # The TypeScript MCAP checker that robot_3r_record --check runs with node.
-    package_data={PACKAGE: ['mcap_check.cjs']},
+    package_data={PACKAGE + '.tools': ['mcap_check.cjs']},
     data_files=[
         # Also register the lab's package name robot_3r_bringup, so that the manual's
         # `ros2 launch robot_3r_bringup robot_3r_bringup.launch.py ...` works unchanged.
@@ -39,9 +39,9 @@ setup(
     entry_points={
         'console_scripts': [
             'robot_3r_sim = robot_3r_description.startup:node.robot_3r_sim.sim_node',
-            'robot_3r_bringup = robot_3r_description.startup:node.robot_3r_sim.bringup',
-            'robot_3r_record = robot_3r_description.startup:node.robot_3r_sim.recorder',
-            'robot_3r_render = robot_3r_description.startup:tool.robot_3r_sim.render',
+            'robot_3r_bringup = robot_3r_description.startup:node.robot_3r_sim.bringup.stack',
+            'robot_3r_record = robot_3r_description.startup:node.robot_3r_sim.tools.recorder',
+            'robot_3r_render = robot_3r_description.startup:tool.robot_3r_sim.tools.render',
         ],
     },
 )

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from robot_3r_sim import render
+from robot_3r_sim.tools import render
 from rosutil import run
 
 

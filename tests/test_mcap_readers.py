@@ -34,8 +34,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 from recording import check_recordings  # noqa: E402
-from robot_3r_sim import mcap_check  # noqa: E402
-from robot_3r_sim.msgdefs import DELIMITER, interface_file, message_definition, msg_dependencies  # noqa: E402
+from robot_3r_sim.tools import mcap_check  # noqa: E402
+from robot_3r_sim.tools.msgdefs import DELIMITER, interface_file, message_definition, msg_dependencies  # noqa: E402
 from rosutil import NodeProcess, run  # noqa: E402
 
 pytestmark = pytest.mark.ros

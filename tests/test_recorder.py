@@ -21,8 +21,8 @@ from std_msgs.msg import String  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 from recording import mcap_channels, read_mcap  # noqa: E402
-from robot_3r_sim.msgdefs import msg_dependencies  # noqa: E402
-from robot_3r_sim.recorder import message_definition  # noqa: E402
+from robot_3r_sim.tools.msgdefs import msg_dependencies  # noqa: E402
+from robot_3r_sim.tools.recorder import message_definition  # noqa: E402
 from rosutil import run  # noqa: E402
 
 pytestmark = pytest.mark.ros

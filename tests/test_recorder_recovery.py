@@ -24,7 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from recording import check_recordings  # noqa: E402
-from robot_3r_sim.mcap_io import MAGIC, scan_mcap  # noqa: E402
+from robot_3r_sim.tools.mcap_io import MAGIC, scan_mcap  # noqa: E402
 from rosutil import NodeProcess, run  # noqa: E402
 
 pytestmark = pytest.mark.ros

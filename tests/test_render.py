@@ -8,7 +8,7 @@ from PIL import Image
 
 from recording import Recording
 from robot_3r_description.model import load_robot
-from robot_3r_sim import render
+from robot_3r_sim.tools import render
 from robot_3r_trajectory.via_points import lab_via_points
 from rosutil import NodeProcess, run
 

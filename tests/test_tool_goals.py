@@ -121,7 +121,7 @@ def test_goal_position_and_goal_point(stack, client_factory, mcap_recorder, tmp_
     assert [m.msg.markers[0].pose.position.x for m in messages["/tool_goal_marker"]][-1] == CLICKED[0]
 
     # robot_3r_render draws the tool target from the recording (the planner's accepted goal)
-    from robot_3r_sim.render import load_recording, render_png
+    from robot_3r_sim.tools.render import load_recording, render_png
     from PIL import Image
 
     recording = load_recording(rec.path)
@@ -132,7 +132,7 @@ def test_goal_position_and_goal_point(stack, client_factory, mcap_recorder, tmp_
 
 def test_render_draws_a_straight_ee_line_as_the_cartesian_line(tmp_path):
     """Recording.cartesian_line: the via-point node's EE line when it is straight, else None."""
-    from robot_3r_sim.render import Recording, describe_recording
+    from robot_3r_sim.tools.render import Recording, describe_recording
 
     line = np.linspace([0.3, 0.2, 1.5], [0.0, 0.4, 1.3], 61)
     recording = Recording(tmp_path / "x.mcap", joint_times=np.array([0.0, 1.0]),
@@ -184,7 +184,7 @@ def test_render_draws_the_recorded_cartesian_line(stack, mcap_recorder, tmp_path
     drawn: the renderer finds the straight tool line in /via_point_markers."""
     from PIL import Image
 
-    from robot_3r_sim.render import load_recording, render_png
+    from robot_3r_sim.tools.render import load_recording, render_png
 
     rec = mcap_recorder(["/joint_states", "/obstacle_markers", "/via_point_markers"])
     stack(dense=False)

@@ -41,7 +41,7 @@ Output into a closed pipe (``robot_3r_param list /node | head -1``) ends quietly
 
 The console scripts name the guard and the module, e.g. in pyproject.toml::
 
-    robot_3r_bringup = "robot_3r_description.startup:node.robot_3r_sim.bringup"
+    robot_3r_bringup = "robot_3r_description.startup:node.robot_3r_sim.bringup.stack"
     robot_3r_param = "robot_3r_description.startup:tool.robot_3r_planners.tools.param"
 
 ``node.<module>`` / ``tool.<module>`` is a callable that runs ``<module>.main()`` as above; the two
@@ -277,7 +277,7 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
 
 
 class _Launcher:
-    """``node.robot_3r_sim.bringup`` in an entry point: each attribute adds one module name."""
+    """``node.robot_3r_sim.bringup.stack`` in an entry point: each attribute adds one module name."""
 
     def __init__(self, interrupted: int, module: str = ""):
         self._interrupted = interrupted
@@ -290,7 +290,7 @@ class _Launcher:
 
     def __call__(self) -> int:
         if not self._module:
-            raise TypeError("name the module to run, e.g. startup.node.robot_3r_sim.bringup")
+            raise TypeError("name the module to run, e.g. startup.node.robot_3r_sim.bringup.stack")
         is_node = self._interrupted == EXIT_INTERRUPTED_NODE
         status = run(self._module, self._interrupted, node=is_node)
         if is_node:

@@ -139,7 +139,7 @@ class Recording:
 def load_recording(path, joint_names=None) -> Recording:
     """Read the topics listed in the module docstring from an MCAP file.
 
-    The file goes through :func:`robot_3r_sim.mcap_io.scan_mcap` (size cap, MCAP magic, record
+    The file goes through :func:`robot_3r_sim.tools.mcap_io.scan_mcap` (size cap, MCAP magic, record
     by record): a recording cut short by a crash is drawn from the messages that survive, and
     ``recording.recovered`` says how many that were.
     """

@@ -5,7 +5,7 @@ tools and Foxglove read"):
 
 - profile ``ros2``; one schema per message type named ``pkg/msg/Type`` with encoding
   ``ros2msg`` holding the *full* definition exactly as rosbag2 writes it
-  (:func:`robot_3r_sim.msgdefs.message_definition`: the type's ``.msg`` text, then each
+  (:func:`robot_3r_sim.tools.msgdefs.message_definition`: the type's ``.msg`` text, then each
   dependency after a line of 80 ``=`` and a line ``MSG: pkg/Type`` named as the field names it);
 - messages encoded ``cdr``: the bytes exactly as they came off DDS (a raw subscription), which
   is what rosbag2 records. (Not always what ``rclpy.serialization.serialize_message`` returns:
@@ -23,9 +23,9 @@ Crash safety: messages are written in small zstd chunks, each closed, flushed an
 it is ``--chunk-interval`` s old (default 1) or ``--chunk-size`` bytes big (default 64 KiB),
 whichever comes first. A ``kill -9``, an OOM kill or a power cut therefore loses at most the
 open chunk, about the last second; ``robot_3r_record --recover BROKEN.mcap -o FIXED.mcap``
-rebuilds a complete file from the chunks that reached the disk (:mod:`robot_3r_sim.mcap_io`),
+rebuilds a complete file from the chunks that reached the disk (:mod:`robot_3r_sim.tools.mcap_io`),
 and ``robot_3r_record --check FILE.mcap`` reads any file with three independent readers
-(:mod:`robot_3r_sim.mcap_check`).
+(:mod:`robot_3r_sim.tools.mcap_check`).
 """
 from __future__ import annotations
 
@@ -47,9 +47,9 @@ from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
 from robot_3r_description.cli_types import OneLineArgumentParser
+from robot_3r_description.node_main import split_ros_args
 from robot_3r_description.startup import stop_on_signals
 
-from ._cli import split_ros_args
 # Schema text, type hashes and message classes: one implementation for the recorder and the
 # Foxglove live view (msgdefs follows rosbag2's LocalMessageDefinitionSource).
 from .msgdefs import (interface_file, message_class, message_definition, split_type,  # noqa: F401

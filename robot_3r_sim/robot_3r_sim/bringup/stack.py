@@ -38,7 +38,7 @@ from robot_3r_description.cli_types import OneLineArgumentParser, boolean as par
 from robot_3r_description.processes import stop_processes
 from robot_3r_description.startup import exit_now
 
-from ._cli import init_ros, spin_until, split_ros_args, stop_executor
+from .._cli import init_ros, spin_until, split_ros_args, stop_executor
 
 ARGUMENTS = {  # name: (default, help) — the launch file's DeclareLaunchArgument set
     "launch_planning_nodes": (True, "start simple_obstacle_publisher and robot_geom_publisher"),
@@ -171,7 +171,7 @@ def main(args=None) -> int:
             return 2
     from robot_3r_description.nodes.obstacle_publisher import ObstaclePublisher
     from robot_3r_description.nodes.robot_geom_publisher import RobotGeomPublisher
-    from .sim_node import KinematicArmSim, SimConfigError
+    from ..sim_node import KinematicArmSim, SimConfigError
 
     stop = init_ros("robot_3r_bringup", ros)
     nodes = []
@@ -190,7 +190,7 @@ def main(args=None) -> int:
             nodes.append(ObstaclePublisher(parameter_overrides=overrides))
             nodes.append(RobotGeomPublisher())
         if opts.foxglove:
-            from .foxglove import FoxgloveBridge
+            from ..tools.foxglove import FoxgloveBridge
             bridge = FoxgloveBridge(port=opts.foxglove_port)
             nodes.append(bridge)
         if not values["run_headless"]:

@@ -10,8 +10,8 @@
 The bridge subscribes (raw) to the same topics the recorder records by default — every
 MarkerArray, JointTrajectory and nav_msgs/Path topic plus /joint_states, found while running —
 and forwards the CDR bytes with the full ros2msg schema, exactly as they would appear in an MCAP
-recording: the schema text comes from the same function (:func:`robot_3r_sim.msgdefs.message_definition`,
-rosbag2's format, which Foxglove's own parser reads). A WebSocket server keeps no history, so the last
+recording: the schema text comes from the same function
+(:func:`robot_3r_sim.tools.msgdefs.message_definition`, rosbag2's format, which Foxglove's own parser reads). A WebSocket server keeps no history, so the last
 message of every latched (transient_local) topic — the scene, the planned paths — is sent again
 every ``latched_period`` seconds for viewers that connect later.
 """

@@ -7,7 +7,7 @@
 //   @foxglove/rosmsg      parse(schema, {ros2: true}): the ros2msg schema text -> definitions
 //   @foxglove/rosmsg2-serialization  MessageReader: CDR bytes -> a JavaScript object
 //
-// Usage (robot_3r_sim.mcap_check runs it; NODE_PATH must name the node_modules folder that
+// Usage (robot_3r_sim.tools.mcap_check runs it; NODE_PATH must name the node_modules folder that
 // scripts/bootstrap fills):
 //   node mcap_check.cjs FILE.mcap ...        one result per file
 //   node mcap_check.cjs --channels IN.json   {"channels": [{topic, schemaName, schemaEncoding,

@@ -1,8 +1,8 @@
 """ROS 2 message definitions as rosbag2 writes them into MCAP schemas (encoding ``ros2msg``).
 
 One function, :func:`message_definition`, builds the schema text for the recorder
-(:mod:`robot_3r_sim.recorder`) and the Foxglove live view (:mod:`robot_3r_sim.foxglove`), so a
-recording and a live stream carry the same text. It follows rosbag2_cpp's
+(:mod:`robot_3r_sim.tools.recorder`) and the Foxglove live view
+(:mod:`robot_3r_sim.tools.foxglove`), so a recording and a live stream carry the same text. It follows rosbag2_cpp's
 ``LocalMessageDefinitionSource::get_full_text`` (Jazzy) for ``.msg`` files:
 
 - the root type's ``.msg`` file, verbatim, with no ``MSG:`` line of its own;

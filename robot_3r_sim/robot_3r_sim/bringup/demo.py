@@ -19,7 +19,7 @@ of the line for a Cartesian run.
 
 Then ``out/demo.png`` (obstacles, arm at start and goal, planned and executed end-effector paths)
 and ``out/demo.gif`` (plus ``out/demo.mp4`` with imageio-ffmpeg) are drawn from the recording by
-:mod:`robot_3r_sim.render`, and a summary is printed. Process logs go to ``out/logs/``.
+:mod:`robot_3r_sim.tools.render`, and a summary is printed. Process logs go to ``out/logs/``.
 """
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ class DemoError(RuntimeError):
 
 
 def _repo_root() -> pathlib.Path:
-    return pathlib.Path(__file__).resolve().parents[2]
+    return pathlib.Path(__file__).resolve().parents[3]  # <repo>/robot_3r_sim/robot_3r_sim/bringup/demo.py
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -307,7 +307,7 @@ def run_demo(args, goal: np.ndarray | None) -> int:
                      via_log)
     clearance = re.search(r"Minimum obstacle clearance along the trajectory: ([0-9.]+) m", via_log)
 
-    from robot_3r_sim import render
+    from robot_3r_sim.tools import render
     recording = render.load_recording(mcap_path)
     title = (f"robot_3r demo: Informed RRT* to {np.round(goal, 2).tolist()} ({scene} scene)" if target is None
              else f"robot_3r demo: Cartesian line to {np.round(target, 3).tolist()} m ({scene} scene)")

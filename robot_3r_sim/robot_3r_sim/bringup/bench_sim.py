@@ -55,7 +55,7 @@ def _percentiles(values_ms) -> str:
 def _time_bringup_stop() -> float:
     """Start robot_3r_bringup, wait until it runs, send SIGINT; ms until the process is gone."""
     exe = os.path.join(os.path.dirname(sys.executable), "robot_3r_bringup")
-    argv = [exe] if os.path.exists(exe) else [sys.executable, "-P", "-m", "robot_3r_sim.bringup"]
+    argv = [exe] if os.path.exists(exe) else [sys.executable, "-P", "-m", "robot_3r_sim.bringup.stack"]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     for line in proc.stdout:
         if line.startswith("robot_3r_bringup: running"):
@@ -78,12 +78,12 @@ def main(args=None) -> int:
 
     import rclpy
     from control_msgs.action import FollowJointTrajectory
-    from .action_client import SafeActionClient as ActionClient
+    from ..action_client import SafeActionClient as ActionClient
     from rclpy.executors import MultiThreadedExecutor
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from .conversions import duration_to_ns, time_to_ns, trajectory_to_msg
+    from ..conversions import duration_to_ns, time_to_ns, trajectory_to_msg
 
     exe = os.path.join(os.path.dirname(sys.executable), "robot_3r_sim")
     argv = [exe] if os.path.exists(exe) else [sys.executable, "-P", "-m", "robot_3r_sim.sim_node"]
