@@ -73,3 +73,18 @@ def test_demo_plans_executes_records_and_draws(repo_root, tmp_path):
         return float(np.mean(np.all(np.abs(pixels - np.array(rgb)) <= tolerance, axis=2)))
     assert share((255, 193, 7), 20) > 1e-4         # render.GOAL_COLOR
     assert share((0x4A, 0x14, 0x8C), 15) > 2e-4    # render.PLANNED_COLOR
+
+
+@pytest.mark.slow
+def test_dense_goal_nobody_tuned_for_runs_with_the_auto_preset(repo_root, tmp_path):
+    """--dense --goal: a goal the lab's parameters were not made for (G2 of the benchmark, straight
+    line blocked) is planned with planning_preset:=auto and reached (issue 12, item 6)."""
+    result = demo(repo_root, "--dense", "--goal", "2.0", "-0.75", "-1.0", "--seed", "3",
+                  "--out", str(tmp_path), "--no-animation", timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    out = result.stdout
+    assert "planner:          informed_rrts_planner (Informed RRT*, planning_preset auto, seed 3)" in out
+    assert "execution:        Goal successfully reached!" in out
+    recording = render.load_recording(tmp_path / "demo.mcap")
+    np.testing.assert_allclose(recording.end, [2.0, -0.75, -1.0], atol=1e-6)
+    assert len(recording.obstacles) == 10

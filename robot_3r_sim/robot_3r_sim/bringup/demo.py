@@ -163,6 +163,11 @@ def stop_all(children: list[Child]) -> None:
         child.stop()
 
 
+def _auto_preset(args) -> bool:
+    """The planner runs with planning_preset:=auto for --dense or --goal; the lab run keeps the lab's."""
+    return bool(args.dense or args.goal is not None)
+
+
 def _check_goal(goal: np.ndarray, dense: bool) -> None:
     """The goal must be within the joint limits and collision-free with the planners' 0.1 m clearance."""
     from robot_3r_description.collision import ArmCollisionChecker
@@ -267,7 +272,10 @@ def run_demo(args, goal: np.ndarray | None) -> int:
             # The manual's Exercise 1 command: goal-biased first tree, then
             # informed refinement (uniform sampling alone leaves a long
             # first path that 10 x 300 iterations cannot fully straighten).
-            "-p", "use_goal_biased_sampling:=true"])
+            "-p", "use_goal_biased_sampling:=true"]
+            # A scene or goal the lab's parameters were not made for: the problem-derived
+            # preset (RRT-Connect first path, simplification, informed refinement).
+            + (["-p", "planning_preset:=auto"] if _auto_preset(args) else []))
         source = (["via_points_source:=planner"] if target is None else
                   ["via_points_source:=cartesian", f"cartesian_target:={_float_list(target)}"])
         via_argv = ["via_point_trajectory", "--ros-args"]
@@ -324,7 +332,8 @@ def run_demo(args, goal: np.ndarray | None) -> int:
 
     print("[demo] summary")
     if planner is not None:
-        print(f"  planner:          informed_rrts_planner (Informed RRT*, seed {args.seed})")
+        preset = "planning_preset auto, " if _auto_preset(args) else ""
+        print(f"  planner:          informed_rrts_planner (Informed RRT*, {preset}seed {args.seed})")
     else:
         print(f"  Cartesian target: {np.round(target, 4).tolist()} m (frame world), no planner")
     if line:
