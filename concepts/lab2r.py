@@ -35,7 +35,7 @@ import project_env
 
 project_env.require()
 
-import numpy as np  # noqa: E402  (after the environment check)
+import numpy as np
 
 # argparse types (one set for every CLI); the lab scripts use them as lab2r.<name>
 from robot_3r_description.cli_types import boolean as str2bool

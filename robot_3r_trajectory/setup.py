@@ -1,5 +1,4 @@
 """colcon (ament_python) build script of robot_3r_trajectory; pip users install the root pyproject instead."""
-import os
 
 from setuptools import find_packages, setup
 

@@ -83,7 +83,7 @@ def pair():
 def make_client(cls, node):
     client = cls(node, FollowJointTrajectory, "race/follow_joint_trajectory")
     assert client.wait_for_server(timeout_sec=10), "action server not discovered"
-    client._client_handle = SlowSendHandle(client._client_handle)  # noqa: SLF001 (the test's point)
+    client._client_handle = SlowSendHandle(client._client_handle)
     return client
 
 

@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from rosutil import NodeProcess, run  # noqa: E402
+from rosutil import NodeProcess, run
 
 pytestmark = pytest.mark.ros
 

@@ -61,7 +61,7 @@ class SceneClient:
     def _spin(self):
         try:
             self.executor.spin()
-        except Exception:  # noqa: BLE001  (shut down from close())
+        except Exception:
             pass
 
     def _store(self, topic):

@@ -13,8 +13,8 @@ from rosutil import NodeProcess
 
 from robot_3r_planners import params as P
 from robot_3r_planners.arm_problem import make_arm_setup
-from robot_3r_planners.core import (AnytimeInformedRRTStar, AnytimeRRTStar, RRTConnect, RRTStar, any_of,
-                                    iteration_limit, make_primitives)
+from robot_3r_planners.core import (AnytimeInformedRRTStar, AnytimeRRTStar, RRTConnect, RRTStar, iteration_limit,
+                                    make_primitives)
 from robot_3r_planners.core.result import PlanResult, Status
 from robot_3r_planners.nodes.planner_node import explain_no_path, make_sampling_planner
 

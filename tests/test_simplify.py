@@ -7,7 +7,7 @@ import pytest
 
 from core_scenes import box_checker, cluttered_world
 from robot_3r_planners.arm_problem import make_arm_setup
-from robot_3r_planners.core import (RRT, PathSimplifier, PlanningProblem, RRTConnect, SimplifyReport, Status,
+from robot_3r_planners.core import (RRT, PathSimplifier, RRTConnect, SimplifyReport, Status,
                                     euclidean_space, iteration_limit, make_primitives, path_cost, simplify_path,
                                     simplify_result, time_limit)
 from robot_3r_planners.core.result import PlanResult

@@ -30,7 +30,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from rosutil import NodeProcess, executable  # noqa: E402
+from rosutil import NodeProcess, executable
 
 pytestmark = pytest.mark.ros
 
@@ -290,7 +290,7 @@ def test_every_executable_stops_cleanly_whenever_ctrl_c_comes(tmp_path):
     for name, args, statuses, running_line in _other_cases(tmp_path):
         allowed[name] = statuses
 
-        def argv():
+        def argv(name=name, args=args):
             return _exe(name) + [a.replace("{case}", str(len(cases))) for a in args]
 
         for delay in (0.05, round(rng.uniform(0.1, 1.0), 2), round(rng.uniform(1.0, 2.5), 2)):

@@ -348,7 +348,7 @@ class PlanJob:
     def _run(self) -> None:
         try:
             self.result = self.planner.solve(self.termination)
-        except Exception as exc:  # reported by the executor thread  # noqa: BLE001
+        except Exception as exc:  # reported by the executor thread
             self.error = exc
 
     def done(self) -> bool:

@@ -160,7 +160,7 @@ def main(args=None) -> int:
             done = threading.Event()
             sent = time.time_ns()
             future = client.send_goal_async(goal, feedback_callback=feedback.append)
-            future.add_done_callback(lambda _: done.set())
+            future.add_done_callback(lambda _, done=done: done.set())
             done.wait(10)
             accepted = time.time_ns()
             handle = future.result()
@@ -170,7 +170,7 @@ def main(args=None) -> int:
             accept_ms.append((accepted - sent) * 1e-6)
             got = threading.Event()
             rfuture = handle.get_result_async()
-            rfuture.add_done_callback(lambda _: got.set())
+            rfuture.add_done_callback(lambda _, got=got: got.set())
             got.wait(10)
             arrived = time.time_ns()
             if not feedback:

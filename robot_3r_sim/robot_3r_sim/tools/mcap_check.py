@@ -189,7 +189,7 @@ def _rosbags_decoder(connections):
             fmt = getattr(conn.msgdef.format, "name", str(conn.msgdef.format))
             parse = get_types_from_idl if fmt == "IDL" else get_types_from_msg
             store.register(parse(conn.msgdef.data, conn.msgtype))
-        except Exception as exc:  # noqa: BLE001 - report any parser failure as the schema error
+        except Exception as exc:
             failed[conn.msgtype] = f"schema: {type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
     return store.deserialize_cdr, failed
 
@@ -223,7 +223,7 @@ def read_with_rosbags(path) -> ReaderResult:
                         continue
                     try:
                         msg = deserialize(raw, conn.msgtype)
-                    except Exception as exc:  # noqa: BLE001 - any decode failure is the finding
+                    except Exception as exc:
                         if ch.error is None:
                             ch.error = f"message {ch.count}: {type(exc).__name__}: {exc}"[:300]
                         continue
@@ -231,7 +231,7 @@ def read_with_rosbags(path) -> ReaderResult:
                     if ch.first is None:
                         ch.first = to_plain(msg)
                 result.channels = list(by_id.values())
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             result.fatal = f"cannot read the file: {type(exc).__name__}: {exc}".splitlines()[0][:300]
     return result
 
@@ -266,7 +266,7 @@ def read_with_mcap_ros2(path) -> ReaderResult:
                     if channel.id not in decoders:
                         decoders[channel.id] = factory.decoder_for(channel.message_encoding, schema)
                     decoders[channel.id](message.data)
-                except Exception as exc:  # noqa: BLE001
+                except Exception as exc:
                     if ch.error is None:
                         ch.error = f"message {ch.count}: {type(exc).__name__}: {exc}"[:300]
                     continue
@@ -275,7 +275,7 @@ def read_with_mcap_ros2(path) -> ReaderResult:
             if stats is not None and stats.message_count != sum(c.count for c in by_topic.values()):
                 result.fatal = (f"the statistics say {stats.message_count} messages, the file holds "
                                 f"{sum(c.count for c in by_topic.values())}")
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         result.fatal = f"cannot read the file: {type(exc).__name__}: {exc}".splitlines()[0][:300]
     result.channels = list(by_topic.values())
     return result

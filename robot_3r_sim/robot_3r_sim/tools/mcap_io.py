@@ -176,7 +176,7 @@ def scan_mcap(path, max_bytes: int = MAX_FILE_BYTES) -> Scan:
                     records = [_record(opcode, content)]
             except MemoryError:
                 raise
-            except Exception as exc:  # noqa: BLE001 - hostile bytes break the parsers in many ways
+            except Exception as exc:
                 _damaged(scan, f"record at byte {offset}: {type(exc).__name__}")
                 records = []
             for record in records:

@@ -52,7 +52,7 @@ from robot_3r_description.startup import stop_on_signals
 
 # Schema text, type hashes and message classes: one implementation for the recorder and the
 # Foxglove live view (msgdefs follows rosbag2's LocalMessageDefinitionSource).
-from .msgdefs import (interface_file, message_class, message_definition, split_type,  # noqa: F401
+from .msgdefs import (interface_file, message_class, message_definition, split_type,
                       type_hash)
 
 #: A chunk is closed and written when its oldest message is this many seconds old ...
