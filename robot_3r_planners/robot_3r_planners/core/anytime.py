@@ -111,12 +111,23 @@ class AnytimeRRTStar(Planner):
         self.connect._inputs_checked = True
         self.connect.start_search()
 
+    def _refinement(self) -> RRTStar:
+        """Phase 2's RRT*; ``_start_refinement`` makes it when it leaves the CONNECT phase."""
+        assert self.star is not None, "the refinement phase starts with _start_refinement()"
+        return self.star
+
+    def _first_path(self) -> Tuple[np.ndarray, int]:
+        """RRT-Connect's (path, goal member); phase 2 and a solution exist only once it is found."""
+        assert self.connect.found is not None, "RRT-Connect has not found a path yet"
+        return self.connect.found
+
     def iterate(self) -> None:
         if self.phase == CONNECT:
             self.connect.iterate()
         else:
-            self.star.iterate()
-            self.rewires = self.star.rewires
+            star = self._refinement()
+            star.iterate()
+            self.rewires = star.rewires
 
     def update_best(self) -> bool:
         if self.phase == CONNECT:
@@ -124,29 +135,31 @@ class AnytimeRRTStar(Planner):
                 return False
             self.best_cost = path_cost(self.connect.found[0], self.primitives.distance)
             return True  # the raw path is the first solution; improved_solution() starts phase 2
-        self.star.update_best()
-        if self.star.best_cost < self.best_cost - 1e-12:
-            self.best_cost = self.star.best_cost
+        star = self._refinement()
+        star.update_best()
+        if star.best_cost < self.best_cost - 1e-12:
+            self.best_cost = star.best_cost
             return True
         return False
 
     def improved_solution(self) -> None:
         if self.phase == CONNECT:
             self._start_refinement()
-        elif self.star.settings.prune:
-            self.star.prune()
+        elif self._refinement().settings.prune:
+            self._refinement().prune()
 
     def stop_reason(self, progress: SearchProgress) -> Optional[str]:
         if self.phase == CONNECT:
             return None
-        if self.star.best_cost < self.best_cost - 1e-12:
+        star = self._refinement()
+        if star.best_cost < self.best_cost - 1e-12:
             return None  # the simplified path is not adopted yet: one more pass records it
-        return self.star.stop_reason(progress)
+        return star.stop_reason(progress)
 
     def solution(self):
         if self.star is not None and self.star.best_cost <= self.best_cost:
             return self.star.solution()
-        path, member = self.connect.found
+        path, member = self._first_path()
         return path, self.best_cost, member
 
     def graph_size(self) -> Tuple[int, int]:
@@ -158,10 +171,13 @@ class AnytimeRRTStar(Planner):
     # -- phase 2 -------------------------------------------------------------------------------------
     def _start_refinement(self) -> None:
         """Simplify the first path and seed an (Informed) RRT* tree with it."""
-        path, member = self.connect.found
+        path, member = self._first_path()
         self.raw_path = path
         if self.settings.simplify and len(path) > 2:
-            stop = (lambda: self._termination()) if self._termination is not None else None
+            # a plain callable, not the Termination: simplify() would start() that again on its own
+            # progress, and the search's iteration limit would then never be reached
+            termination = self._termination
+            stop = (lambda: termination()) if termination is not None else None
             path = PathSimplifier(self.primitives, self.rng).simplify(path, self.settings.simplify_rounds, stop)
         self.simplified_cost = path_cost(path, self.primitives.distance)
         cls = InformedRRTStar if self.settings.informed else RRTStar

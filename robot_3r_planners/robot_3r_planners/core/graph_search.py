@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import heapq
 import math
-import numbers
-from typing import Callable, Collection, List, Optional, Sequence, Tuple, Union
+from typing import Callable, Collection, Iterable, List, Optional, Sequence, Tuple, Union
 
 __all__ = ["astar_graph", "dijkstra_graph"]
 
@@ -29,7 +28,8 @@ def astar_graph(adjacency: Adjacency, source: int, target: Union[int, Collection
     Returns (path or None, cost (inf if unreachable), number of vertices expanded).
     """
     h = heuristic or (lambda v: 0.0)
-    targets = {int(target)} if isinstance(target, numbers.Integral) else {int(t) for t in target}
+    # one vertex (int or NumPy integer), or a collection of them
+    targets = {int(t) for t in target} if isinstance(target, Iterable) else {int(target)}
     g = {source: 0.0}
     parent = {source: -1}
     closed = set()

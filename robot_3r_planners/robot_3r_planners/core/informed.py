@@ -44,7 +44,7 @@ is exactly the single-PHS recipe above.
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import List, Optional, Tuple
 
 import numpy as np
 
@@ -158,9 +158,10 @@ class InformedSampler:
                                for g in self.goals] if len(self.goals) > 1 else None
         self.c_best = math.inf
         self.b = math.inf
-        self.l_scale = None  # L_scale, rebuilt whenever c_best improves
-        self._transform = None
-        self._phs = []  # (centre, transform, measure) of every non-empty member PHS
+        self.l_scale: Optional[np.ndarray] = None  # L_scale, rebuilt whenever c_best improves
+        self._transform: Optional[np.ndarray] = None  # R_align · L_scale
+        #: (centre, transform, measure) of every non-empty member PHS
+        self._phs: List[Tuple[np.ndarray, np.ndarray, float]] = []
         self.informed_samples = 0
         self.rejected = 0
 
@@ -210,6 +211,8 @@ class InformedSampler:
 
     def sample_ellipsoid(self, rng: np.random.Generator, n: Optional[int] = None) -> np.ndarray:
         """x_f = R_align · L_scale · x_ball + x_centre (no bounds check; the nearest member's PHS)."""
+        if self._transform is None:
+            raise RuntimeError("no informed set yet: call update(c_best) with a finite cost first")
         ball = sample_unit_ball(rng, self.dimension, n)
         return ball @ self._transform.T + self.centre
 

@@ -36,7 +36,7 @@ from typing import Callable, List, Optional, Tuple
 
 import numpy as np
 
-from .problem import PlanningProblem, Primitives, invalid_goal_message
+from .problem import GoalRegion, PlanningProblem, Primitives, invalid_goal_message
 from .result import PlanResult, Status
 from .termination import SearchProgress, Termination, as_termination
 
@@ -62,7 +62,7 @@ class Planner:
     #: name in results and logs (OMPL ``getName``)
     name = "Planner"
     #: the frozen settings dataclass of the planner (it has ``replace(**changes)``)
-    settings_type: type = None
+    settings_type: type  # set by every subclass
 
     def __init__(self, problem: PlanningProblem, primitives: Primitives, settings=None, rng=None, **overrides):
         if problem.dimension != primitives.dimension:
@@ -87,12 +87,19 @@ class Planner:
         self.rewires = 0
         self.total_iterations = 0
         self._inputs_checked = False
-        self._use_goal_members(np.arange(len(self.problem.goal_region)))
+        self._use_goal_members(np.arange(len(self.goal_region)))
+
+    @property
+    def goal_region(self) -> GoalRegion:
+        """The problem's goal region; ``PlanningProblem`` always fills it ({goal} when none was given)."""
+        region = self.problem.goal_region
+        assert region is not None, "PlanningProblem.__post_init__ sets goal_region"
+        return region
 
     def _use_goal_members(self, members) -> None:
         """Plan towards these members of the goal region (the valid ones, once checked)."""
         self.goal_members = np.asarray(members, int)  # indices into problem.goal_region
-        self.goals = self.problem.goal_region.states[self.goal_members]  # (K, d)
+        self.goals = self.goal_region.states[self.goal_members]  # (K, d)
 
     def resolved_settings(self):
         """The settings in use: every setting left at None replaced by the value :meth:`setup`
@@ -105,8 +112,8 @@ class Planner:
     def start_search(self) -> None:
         """Once per search, after the start and goal checks (e.g. roots, a direct start → goal try)."""
 
-    def iterate(self) -> None:  # pragma: no cover - abstract
-        """One iteration of the planner's loop."""
+    def iterate(self) -> Optional[bool]:  # pragma: no cover - abstract
+        """One iteration of the planner's loop; the template ignores a returned value (RRT's: goal reached)."""
         raise NotImplementedError
 
     def update_best(self) -> bool:  # pragma: no cover - abstract
@@ -135,7 +142,7 @@ class Planner:
             return Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
         members_valid = self.primitives.valid(self.goals)
         if not members_valid.any():
-            return Status.INVALID_GOAL, invalid_goal_message(self.problem.goal_region)
+            return Status.INVALID_GOAL, invalid_goal_message(self.goal_region)
         if not members_valid.all():
             self._use_goal_members(self.goal_members[members_valid])
         return None
@@ -193,8 +200,10 @@ class Planner:
         result.motion_checks = self.primitives.motion_checks - counters[1]
         result.rewires = self.rewires - counters[2]
         if status is Status.EXACT_SOLUTION:
-            result.path, result.cost, result.goal_index = self.solution()
-            result.goal_name = self.problem.goal_region.names[result.goal_index]
+            found = self.solution()
+            assert found is not None, "an exact solution has a path"
+            result.path, result.cost, result.goal_index = found
+            result.goal_name = self.goal_region.names[result.goal_index]
             if not result.progress or result.progress[-1][1] != progress.iterations:
                 result.progress.append((result.time, progress.iterations, self.best_cost))
         result.message = message or ("solved" if status is Status.EXACT_SOLUTION

@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import List, Optional, Tuple
+from typing import List, Optional, Set, Tuple
 
 import numpy as np
 
@@ -72,7 +72,7 @@ class PRM(Planner):
     def clear(self) -> None:
         self.states = np.empty((0, self.primitives.dimension))
         self.adjacency: List[List[Tuple[int, float]]] = []
-        self._tried = set()  # vertex pairs whose edge was already checked
+        self._tried: Set[Tuple[int, int]] = set()  # vertex pairs whose edge was already checked
         self.num_edges = 0
         self.samples_drawn = 0
         self.best_vertices: Optional[List[int]] = None  # the best roadmap path found
@@ -115,9 +115,9 @@ class PRM(Planner):
                     pairs.append(key)
         if not pairs:
             return 0
-        pairs = np.asarray(pairs, int)
+        pair_array = np.asarray(pairs, int)
         added = 0
-        for chunk in np.array_split(pairs, max(1, len(pairs) // 512)):  # bounded batch size
+        for chunk in np.array_split(pair_array, max(1, len(pair_array) // 512)):  # bounded batch size
             a, b = self.states[chunk[:, 0]], self.states[chunk[:, 1]]
             free = self.primitives.motions_valid(a, b)
             for (v, w), ok in zip(chunk.tolist(), free.tolist()):

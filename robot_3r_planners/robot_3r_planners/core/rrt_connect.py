@@ -76,6 +76,9 @@ class RRTConnect(Planner):
 
     name = "RRTConnect"
     settings_type = RRTConnectSettings
+    #: the tree that EXTENDs and the one that CONNECTs; SWAP exchanges them (set in start_search())
+    tree_a: Tree
+    tree_b: Tree
 
     def setup(self) -> None:
         s = self.settings
@@ -175,7 +178,7 @@ class RRTConnect(Planner):
 
     def _root_goal_tree(self, members: np.ndarray) -> None:
         """T_b: one root per goal member (indices into problem.goal_region)."""
-        region = self.problem.goal_region
+        region = self.goal_region
         self.goal_tree = Tree(self.primitives.space, region.states[members[0]])
         self.root_member = {0: int(members[0])}
         for k in members[1:]:
@@ -184,7 +187,7 @@ class RRTConnect(Planner):
 
     def _direct(self, members: np.ndarray) -> Optional[Tuple[np.ndarray, int]]:
         """The straight start → member edge, nearest free member first (one batched check)."""
-        goals = self.problem.goal_region.states[members]
+        goals = self.goal_region.states[members]
         free = self.primitives.motions_valid(self.problem.start[None, :], goals)
         if not free.any():
             return None

@@ -98,8 +98,11 @@ def rrt_star_radius(n: int, d: int, *, max_radius: float = math.inf,
         raise ValueError("give exactly one of connect_circle_dist (lab form) or measure (gamma form)")
     if n <= 1:
         return float(max_radius)
-    gamma = (float(connect_circle_dist) if connect_circle_dist is not None
-             else rrt_star_gamma(d, float(measure), rewire_factor))
+    if connect_circle_dist is not None:
+        gamma = float(connect_circle_dist)
+    else:
+        assert measure is not None  # exactly one of the two was given (checked above)
+        gamma = rrt_star_gamma(d, float(measure), rewire_factor)
     return float(min(gamma * (math.log(n) / n) ** (1.0 / d), max_radius))
 
 
@@ -229,7 +232,7 @@ class RRTStar(Planner):
         self.goal_link_member: Dict[int, int] = {}
         self.best_vertex = -1
         self.uniform = UniformSampler(space)
-        self.informed = None
+        self.informed: Optional[InformedSampler] = None  # made by _use_goal_members if informed_sampling
         self._free_samples = np.empty((0, space.dimension))  # sample_free buffer, used from the end
         super().clear()
 
@@ -442,9 +445,9 @@ class RRTStar(Planner):
         if len(self.goals) == 1:
             order, distances = [0], [d]
         else:
-            distances = self.primitives.distances(self.goals, q)
-            order = np.argsort(distances, kind="stable").tolist()
-            distances = distances[order].tolist()
+            member_distances = self.primitives.distances(self.goals, q)
+            order = np.argsort(member_distances, kind="stable").tolist()
+            distances = member_distances[order].tolist()
         for rank, (k, d) in enumerate(zip(order, distances)):
             if not self._goal_edge_wanted(float(self.tree.cost[i]), d):
                 return False  # out of range, or cannot improve the solution (nor can farther members)

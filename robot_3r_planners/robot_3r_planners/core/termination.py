@@ -111,7 +111,7 @@ class _TimeLimit(Termination):
             raise ValueError("time limit must be >= 0 seconds")
         self.seconds = float(seconds)
         self.description = f"time_limit({self.seconds:g} s)"
-        self._deadline = None
+        self._deadline: Optional[float] = None  # perf_counter() value at which the time is up
 
     def start(self, progress: SearchProgress) -> None:
         super().start(progress)
