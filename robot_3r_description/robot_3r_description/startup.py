@@ -59,6 +59,7 @@ import signal
 import sys
 import threading
 import time
+from typing import TypedDict
 
 EXIT_INTERRUPTED_NODE = 0
 EXIT_INTERRUPTED_TOOL = 128 + signal.SIGINT  # 130
@@ -68,7 +69,17 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 # Where the guarded program is; read by the signal handler (which runs in the main thread,
 # between two bytecodes of whatever the main thread is doing).
 _IMPORTING, _RUNNING, _HELD, _STOPPING, _DONE = "importing", "running", "held", "stopping", "done"
-_state = {"phase": _DONE, "status": 0, "node": False, "signum": signal.SIGINT, "since": 0.0}
+
+
+class _GuardState(TypedDict):
+    phase: str  # one of the five above
+    status: int  # the exit status of an interrupted program
+    node: bool  # a ROS node (True) or a tool
+    signum: int  # the signal being acted on
+    since: float  # time.monotonic() of the last Ctrl+C acted on
+
+
+_state: _GuardState = {"phase": _DONE, "status": 0, "node": False, "signum": signal.SIGINT, "since": 0.0}
 REDELIVERY_PERIOD = 0.05  # s between re-sends of a held signal
 REPEAT_GRACE = 1.0  # s after a Ctrl+C during which another one is the same Ctrl+C
 
@@ -117,6 +128,7 @@ def _has_children() -> bool:
 def _redeliver(signum: int) -> None:
     """Re-send a held signal to the main thread until it is acted on (see ``_on_signal``)."""
     main = threading.main_thread().ident
+    assert main is not None  # the main thread has started: it is running the guarded program
     while _state["phase"] == _HELD:
         time.sleep(REDELIVERY_PERIOD)
         if _state["phase"] == _HELD:
@@ -138,7 +150,7 @@ def _on_signal(signum, frame):
             if phase == _RUNNING:
                 _hold(signum)
             return
-        _state.update(phase=_STOPPING, signum=signum, since=time.monotonic())
+        _state.update({"phase": _STOPPING, "signum": signum, "since": time.monotonic()})
         raise KeyboardInterrupt
     if phase == _STOPPING:
         if time.monotonic() - _state["since"] < REPEAT_GRACE:
@@ -245,7 +257,7 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
     A script run as ``python script.py`` (the concept scripts) gets the same Ctrl+C and closed-pipe
     handling for its ``main`` with ``sys.exit(startup.run_main(lambda: main))``.
     """
-    _state.update(phase=_IMPORTING, status=interrupted, node=node)
+    _state.update({"phase": _IMPORTING, "status": interrupted, "node": node})
     _install(_on_signal)
     sys.unraisablehook = _on_unraisable
     status = interrupted
@@ -260,7 +272,7 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
     except BrokenPipeError:
         status = EXIT_BROKEN_PIPE
     finally:
-        _state.update(phase=_DONE, status=status)
+        _state.update({"phase": _DONE, "status": status})
         _install(_on_signal)  # the program may have installed its own handlers
         # Late in interpreter finalization Python resets its handlers to SIG_DFL, and a signal
         # then killed the process (status -2 instead of ``status``): ignore signals from the
