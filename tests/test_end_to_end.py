@@ -106,7 +106,10 @@ def test_default_via_points_in_the_sparse_scene(mcap_recorder):
             via.wait_for(r"Sending 163-point VIA trajectory to controller", timeout=30)
             via.wait_for(r"Goal successfully reached!", timeout=60)
             assert via.wait_exit(timeout=15) == 0
-            assert "[WARN]" not in via.output  # 0.148 m from the nearest post
+            # no clearance warning (0.148 m from the nearest post); the lab's wait for the action
+            # server is the only warning a busy machine may add
+            assert not [line for line in via.output.splitlines() if "[WARN]" in line
+                        and "Trajectory controller action server not available" not in line]
         messages = rec.stop()
     check_execution(messages, lab_via_points())
     # The node's via-point markers were recorded: 19 spheres at the via points' end-effector positions.

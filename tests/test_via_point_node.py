@@ -178,7 +178,11 @@ def test_planned_path_from_the_sampling_planner_topic(ros_node):
         assert node.wait_exit(timeout=15) == 0
         clearance = node.wait_for(r"Minimum obstacle clearance along the trajectory: ([0-9.]+) m", timeout=1)
         assert float(clearance.group(1)) >= 0.1
-        assert "[WARN]" not in node.output
+        # no clearance or path warning; the lab's wait for the action server is one (discovery
+        # of the simulator's server can take a moment on a busy machine)
+        warnings = [line for line in node.output.splitlines() if "[WARN]" in line
+                    and "Trajectory controller action server not available" not in line]
+        assert not warnings, warnings
     del keep
 
 
@@ -373,3 +377,25 @@ def test_lab_via_points_timed_by_toppra_are_executed():
         assert float(built.group(2)) < 14.1
         node.wait_for(r"Goal successfully reached!", timeout=90)
         assert node.wait_exit(timeout=15) == 0
+
+
+def test_a_late_obstacle_message_is_waited_for_while_a_publisher_exists(ros_node):
+    """The scene is latched: while a node publishes /obstacle_markers, the Cartesian source waits for
+    its message (OBSTACLE_PUBLISHER_WAIT_TICKS) instead of checking the line against no obstacles
+    after OBSTACLE_WAIT_TICKS (what a busy machine showed: a target inside a post accepted)."""
+    import time
+
+    from robot_3r_description.markers import scene_to_marker_array
+    from robot_3r_description.scene import load_scene
+    from robot_3r_trajectory.via_point_node import OBSTACLE_WAIT_TICKS
+
+    publisher = ros_node.create_publisher(MarkerArray, "/obstacle_markers", LATCHED)
+    with sim() as _simulator, \
+            via_node("via_points_source:=cartesian", "cartesian_target:=[0.6, 0.0, 0.99]") as node:
+        node.wait_for(r"Waiting for obstacles on /obstacle_markers", timeout=60)
+        time.sleep(OBSTACLE_WAIT_TICKS + 2.0)  # longer than the wait without a publisher
+        assert "Sending" not in node.output and "Cartesian path" not in node.output
+        publisher.publish(scene_to_marker_array(load_scene("sparse")))
+        node.wait_for(r"\[ERROR\].*Cartesian target \[0\.6, 0\.0, 0\.99\] is inside an obstacle", timeout=60)
+        assert node.wait_exit(timeout=15) == 1
+    ros_node.destroy_publisher(publisher)

@@ -89,6 +89,9 @@ DENSE_POINTS_PER_SEGMENT = 25
 
 #: Timer ticks (s) to wait for /obstacle_markers before sending without a clearance check.
 OBSTACLE_WAIT_TICKS = 2
+#: ... and while a node publishes /obstacle_markers (latched: its message is on the way, only late
+#: on a busy machine), up to this many ticks before giving up on it.
+OBSTACLE_PUBLISHER_WAIT_TICKS = 30
 #: Default of planner_path_timeout (s). The Informed RRT* node's default plan (10 attempts) takes
 #: about 1.5 s on a quiet 2-core machine but 26 s under a load average of 15, after a start-up of
 #: up to 20 s there (measured with scripts/demo, which starts planner and this node together);
@@ -512,6 +515,23 @@ class ViaPointTrajectoryNode(Node):
                                    f"{self._path_publishers()}")
         return True
 
+    def _keep_waiting_for_obstacles(self) -> bool:
+        """True (and a waiting line) while the scene is missing and worth waiting for.
+
+        Obstacles are latched, so a publisher started together with us delivers them within a
+        moment: OBSTACLE_WAIT_TICKS when nobody publishes the topic yet, and as long as
+        OBSTACLE_PUBLISHER_WAIT_TICKS while a publisher exists (its message is on the way).
+        """
+        if self.scene is not None:
+            return False
+        publishing = self.count_publishers(self.resolve_topic_name(self.obstacle_topic)) > 0
+        limit = OBSTACLE_PUBLISHER_WAIT_TICKS if publishing else OBSTACLE_WAIT_TICKS
+        if self._obstacle_ticks >= limit:
+            return False
+        self._obstacle_ticks += 1
+        self._wait("obstacles", f"Waiting for obstacles on {self.obstacle_topic}...")
+        return True
+
     def send_trajectory_goal(self) -> None:
         """Timer callback (send_traj_goal_timer): send the trajectory once everything is there."""
         if self.goal_sent:
@@ -526,17 +546,12 @@ class ViaPointTrajectoryNode(Node):
         if waiting_for_path:
             return
         if self.plan is None:
-            if self.source == "cartesian" and self.scene is None and self._obstacle_ticks < OBSTACLE_WAIT_TICKS:
-                self._obstacle_ticks += 1  # the line is collision-checked: give the scene a moment
-                self._wait("obstacles", f"Waiting for obstacles on {self.obstacle_topic}...")
-                return
+            if self.source == "cartesian" and self._keep_waiting_for_obstacles():
+                return  # the line is collision-checked: give the scene a moment
             self.clearance_checked = False
             if not self.build_trajectory():
                 return
-        if self.scene is None and self._obstacle_ticks < OBSTACLE_WAIT_TICKS:
-            # Obstacles are latched; give a publisher started together with us a moment.
-            self._obstacle_ticks += 1
-            self._wait("obstacles", f"Waiting for obstacles on {self.obstacle_topic}...")
+        if self._keep_waiting_for_obstacles():
             return
         if self.scene is not None and not self.clearance_checked:
             self.check_clearance()
