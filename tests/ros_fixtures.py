@@ -102,3 +102,11 @@ def world():
     yield start
     for proc in reversed(procs):
         proc.stop()
+
+
+def planner(executable: str, *params: str) -> NodeProcess:
+    """A planner node process: ``executable --ros-args -p P1 -p P2 ...``."""
+    argv = [executable, "--ros-args"]
+    for item in params:
+        argv += ["-p", item]
+    return NodeProcess(argv)

@@ -22,7 +22,8 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from rosutil import NodeProcess, run
-from test_planner_nodes import GOAL_ARG, planner
+from ros_fixtures import planner
+from test_planner_nodes import GOAL_ARG
 
 from robot_3r_planners.nodes.planner_node import TEST_CHECK_DELAY_ENV
 

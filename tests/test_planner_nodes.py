@@ -18,7 +18,8 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
-from rosutil import NodeProcess, run
+from ros_fixtures import planner
+from rosutil import run
 
 from robot_3r_description.model import load_robot
 from robot_3r_description.scene import load_scene
@@ -37,13 +38,6 @@ PLANNED = r"Path cost: \d+\.\d{3}|Planning failed"
 
 
 # ------------------------------------------------------------------------------ helpers
-
-def planner(executable: str, *params: str) -> NodeProcess:
-    argv = [executable, "--ros-args"]
-    for item in params:
-        argv += ["-p", item]
-    return NodeProcess(argv)
-
 
 def waypoint_lines(output: str) -> list[np.ndarray]:
     rows = re.findall(r"Waypoint: \[([^\]]*)\]", output)

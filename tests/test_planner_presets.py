@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 
-from rosutil import NodeProcess
+from ros_fixtures import planner
 
 from robot_3r_planners import params as P
 from robot_3r_planners.arm_problem import make_arm_setup
@@ -98,29 +98,7 @@ def test_a_lab_failure_names_the_auto_preset_among_the_remedies():
 
 # ------------------------------------------------------------------------------ real nodes
 
-@pytest.fixture
-def world():
-    procs = []
-
-    def start(dense: bool):
-        sim = NodeProcess(["robot_3r_sim"])
-        procs.append(sim)
-        sim.wait_for(r"robot_3r_sim ready", timeout=60)
-        obstacles = NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p",
-                                 f"is_dense:={'true' if dense else 'false'}"])
-        procs.append(obstacles)
-        obstacles.wait_for(r"Published \d+ obstacle markers", timeout=60)
-
-    yield start
-    for proc in reversed(procs):
-        proc.stop()
-
-
-def planner(executable: str, *params: str) -> NodeProcess:
-    argv = [executable, "--ros-args"]
-    for item in params:
-        argv += ["-p", item]
-    return NodeProcess(argv)
+# `world` (the simulator and the obstacle publisher) is the fixture of tests/ros_fixtures.py.
 
 
 @pytest.mark.slow
