@@ -309,8 +309,13 @@ def test_every_console_script_starts_behind_the_guard_with_the_same_target_both_
         assert "def main(" in pathlib.Path(spec.origin).read_text(), f"{name}: {target} has no main()"
     # The guard itself stays import-light: nothing beyond a few standard-library modules.
     tree = ast.parse((ROOT / "robot_3r_description/robot_3r_description/startup.py").read_text())
+    typing_only = {id(n) for block in ast.walk(tree) if isinstance(block, ast.If)
+                   and isinstance(block.test, ast.Name) and block.test.id == "TYPE_CHECKING"
+                   for stmt in block.body for n in ast.walk(stmt)}  # never run: for mypy only
     imported = set()
     for n in ast.walk(tree):
+        if id(n) in typing_only:
+            continue
         if isinstance(n, ast.Import):
             imported |= {alias.name.split(".")[0] for alias in n.names}
         elif isinstance(n, ast.ImportFrom):

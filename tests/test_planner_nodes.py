@@ -150,6 +150,8 @@ def test_rrt_star_plans_publishes_and_keeps_running(world, mcap_recorder, listen
             rec.wait_for_topic(topic)
         world()
         rec.wait_for_topic("/joint_states")
+        # the recorder's reader matched the broadcaster (discovery lags on a busy machine)
+        rec.wait_for_message("/joint_states", timeout=60)
         cost = float(node.wait_for(r"Path cost: (\d+\.\d{3})$", timeout=120).group(1))
         output = node.output
         assert "Planning attempt 1/1" in output and "Found a path on attempt 1!" in output

@@ -399,3 +399,22 @@ def test_a_late_obstacle_message_is_waited_for_while_a_publisher_exists(ros_node
         node.wait_for(r"\[ERROR\].*Cartesian target \[0\.6, 0\.0, 0\.99\] is inside an obstacle", timeout=60)
         assert node.wait_exit(timeout=15) == 1
     ros_node.destroy_publisher(publisher)
+
+
+def test_waiting_lines_at_two_levels_do_not_crash_the_node(ros_node):
+    """The node logs its waits from one helper: "Waiting for obstacles..." (info) and then "action
+    server not available" (warning). rclpy caches each call site's severity and raised
+    "Logger severity cannot be changed between calls" when one line logged both (seen in CI)."""
+    from sensor_msgs.msg import JointState
+
+    publisher = ros_node.create_publisher(JointState, "/joint_states", 10)
+    timer = ros_node.create_timer(0.05, lambda: publisher.publish(
+        JointState(name=list(JOINT_NAMES), position=[0.0, 0.0, 0.0])))
+    with via_node() as node:  # no simulator: joint states from this test, no action server
+        node.wait_for(r"\[INFO\].*Waiting for obstacles on /obstacle_markers", timeout=60)
+        node.wait_for(r"\[WARN\].*Trajectory controller action server not available", timeout=60)
+        node.wait_for(r"Updated q0 with joint states", timeout=5)
+        assert node.proc.poll() is None, node.output
+        assert "Traceback" not in node.output
+    ros_node.destroy_timer(timer)
+    ros_node.destroy_publisher(publisher)

@@ -59,7 +59,9 @@ import signal
 import sys
 import threading
 import time
-from typing import TypedDict
+
+#: typing's flag without importing typing: the guard imports only what it needs before the program
+TYPE_CHECKING = False
 
 EXIT_INTERRUPTED_NODE = 0
 EXIT_INTERRUPTED_TOOL = 128 + signal.SIGINT  # 130
@@ -71,12 +73,15 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _IMPORTING, _RUNNING, _HELD, _STOPPING, _DONE = "importing", "running", "held", "stopping", "done"
 
 
-class _GuardState(TypedDict):
-    phase: str  # one of the five above
-    status: int  # the exit status of an interrupted program
-    node: bool  # a ROS node (True) or a tool
-    signum: int  # the signal being acted on
-    since: float  # time.monotonic() of the last Ctrl+C acted on
+if TYPE_CHECKING:  # for mypy only
+    from typing import TypedDict
+
+    class _GuardState(TypedDict):
+        phase: str  # one of the five above
+        status: int  # the exit status of an interrupted program
+        node: bool  # a ROS node (True) or a tool
+        signum: int  # the signal being acted on
+        since: float  # time.monotonic() of the last Ctrl+C acted on
 
 
 _state: _GuardState = {"phase": _DONE, "status": 0, "node": False, "signum": signal.SIGINT, "since": 0.0}

@@ -476,7 +476,12 @@ class ViaPointTrajectoryNode(Node):
     def _wait(self, key: str, message: str, warn: bool = False) -> None:
         """Log a waiting message (the lab prints "Waiting for joint states..." on every tick)."""
         if key == "joint_states" or key not in self._waiting_logged:
-            (self.get_logger().warn if warn else self.get_logger().info)(message)
+            # Two call sites: rclpy's logger caches each call site's severity and raises
+            # "Logger severity cannot be changed between calls" if one line logs at two levels.
+            if warn:
+                self.get_logger().warning(message)
+            else:
+                self.get_logger().info(message)
             self._waiting_logged.add(key)
 
     def _path_publishers(self) -> str:
