@@ -114,7 +114,7 @@ def test_child_publishes_exactly_the_plan_it_is_sent(ros):
             states.append(msg)
             got.notify_all()
 
-    sub = ros.create_subscription(JointState, "/joint_states", on_state, 100)
+    sub = ros.create_subscription(JointState, "/joint_states", on_state, 1000)
     proc = _spawn_child()
     try:
         config = jsc.child_config(ros, publish_rate=100.0, joint_states_depth=50, joints=JOINTS,
@@ -122,15 +122,23 @@ def test_child_publishes_exactly_the_plan_it_is_sent(ros):
         assert config["node"] == "joint_state_clock_test_joint_state_broadcaster"
         jsc.write_frame(proc.stdin.fileno(), config)
         assert proc.stdout.readline() == b"ready\n"
+        # Discovery first: a held state received proves the child's publisher is matched, so the
+        # plan's messages that follow cannot fall before the match (under load it takes seconds).
+        end = time.monotonic() + 30
+        while not states and time.monotonic() < end:
+            rclpy.spin_once(ros, timeout_sec=0.05)
+        assert states, "no /joint_states from the child within 30 s"
         # As the simulator does: a change decided now, in effect a little ahead.
         takeup = ros.get_clock().now().nanoseconds + jsc.lead_ns(300)
         plan = plan_of(300, takeup)
         jsc.write_frame(proc.stdin.fileno(), (1, (takeup, plan, ex.hold([0.0, 0.0, 0.0]))))
         stamp, seq = 0, 0
+        applied_at = {}  # the child's reports: stamp -> number of the last plan applied by then
         deadline = time.monotonic() + 30
-        while seq < 1 or stamp < takeup + conv.NS // 2:  # the child's reports: stamp, plan number
+        while seq < 1 or stamp < takeup + conv.NS // 2:
             assert time.monotonic() < deadline, "the child never reported the plan published"
             stamp, seq = map(int, proc.stdout.readline().split())
+            applied_at[stamp] = seq
         end = time.monotonic() + 30
         while time.monotonic() < end:
             rclpy.spin_once(ros, timeout_sec=0.05)
@@ -145,7 +153,10 @@ def test_child_publishes_exactly_the_plan_it_is_sent(ros):
     on_plan = 0
     for msg in states:
         t = conv.time_to_ns(msg.header.stamp)
-        if t >= takeup:  # the plan arrived before its take-up: exact from the first stamp on
+        # A machine stalled for longer than the lead delivers the plan after its take-up: the
+        # stamps published before it arrived (reported with plan 0) hold, as the module says.
+        # Every stamp published once it arrived is the plan's exact sample.
+        if t >= takeup and applied_at.get(t) != 0:
             expected = plan.sample_at(t)
             assert list(msg.position) == expected.positions.tolist()
             assert list(msg.velocity) == expected.velocities.tolist()
