@@ -3,8 +3,12 @@
 The executables are discovered, not listed: the console scripts of pyproject.toml and of every
 package's setup.py (both must name the same set), and the executable files in scripts/. For each:
 
-* ``--help`` exits 0 and prints a usage line; a ROS node's help names every parameter of the table
-  it declares its parameters from (robot_3r_description.parameters), so the help cannot drift;
+* ``--help`` exits 0 and prints a usage line; a ROS node's help lists exactly the rows, in order,
+  of the table it declares its parameters from (robot_3r_description.parameters), and an
+  executable without a table lists none;
+* each ROS node, running, declares exactly what its help lists (read back over the parameter
+  services with rclpy's list_parameters/describe_parameters; the descriptions are the help's),
+  so neither can drift from the other;
 * ``--frobnicate`` exits 2 with exactly one line on stderr (``prog: error: ...``), nothing on
   stdout and no traceback.
 
@@ -20,7 +24,7 @@ import re
 
 import pytest
 
-from rosutil import run
+from rosutil import NodeProcess, run
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 BAD_FLAG = "--frobnicate"
@@ -57,22 +61,56 @@ def _argv(name: str) -> list[str]:
     return [str(ROOT / name)] if name.startswith("scripts/") else [name]
 
 
+#: the module whose PARAMETERS table a node declares from (the planners: see _parameter_names)
+PARAMETER_TABLES = {
+    "simple_obstacle_publisher": "robot_3r_description.nodes.obstacle_publisher",
+    "robot_geom_publisher": "robot_3r_description.nodes.robot_geom_publisher",
+    "via_point_trajectory": "robot_3r_trajectory.via_point_node",
+    "robot_3r_sim": "robot_3r_sim.sim_node",
+}
+#: every executable that is a ROS node, with the name of its node
+NODE_NAMES = {
+    "simple_obstacle_publisher": "simple_obstacle_publisher",
+    "robot_geom_publisher": "robot_geom_publisher",
+    "via_point_trajectory": "via_point_trajectory_node",
+    "robot_3r_sim": "robot_3r_sim",
+    "sampling_based_planner": "sampling_based_planner",
+    "informed_rrts_planner": "informed_rrt_star",
+    "robot_3r_record": "robot_3r_record",  # a node without ROS parameters (its flags are flags)
+}
+#: parameters rclpy declares on every node itself
+RCLPY_PARAMETERS = {"use_sim_time", "start_type_description_service"}
+
+
 def _parameter_names(name: str) -> list[str]:
     """Names of the parameter table a node declares from (empty for executables without one)."""
+    import importlib
+
     if name in ("sampling_based_planner", "informed_rrts_planner"):
         from robot_3r_planners import params
 
         variant = params.SAMPLING if name == "sampling_based_planner" else params.INFORMED
         return [spec.name for spec in params.param_specs(variant)]
-    if name == "via_point_trajectory":
-        from robot_3r_trajectory import via_point_node
-
-        return [spec.name for spec in via_point_node.PARAMETERS]
-    if name == "robot_3r_sim":
-        from robot_3r_sim import sim_node
-
-        return [spec.name for spec in sim_node.PARAMETERS]
+    if name in PARAMETER_TABLES:
+        return [spec.name for spec in importlib.import_module(PARAMETER_TABLES[name]).PARAMETERS]
     return []
+
+
+def _help_parameters(help_text: str) -> dict[str, str]:
+    """{name: text} of the rows of a help's "ROS parameters" block (parameter_help's layout: a
+    line ``  name (default X)``, then the description indented by 6), in order."""
+    if "ROS parameters (" not in help_text:
+        return {}
+    block = help_text.split("ROS parameters (", 1)[1].split("\n\n", 1)[0]
+    rows: dict[str, str] = {}
+    for line in block.splitlines()[1:]:
+        row = re.fullmatch(r"  (\S+) \(default .*\)", line)
+        if row:
+            rows[row.group(1)] = ""
+        else:
+            assert line.startswith("      ") and rows, f"not a parameter row: {line!r}"
+            rows[list(rows)[-1]] += " " + line.strip()
+    return {key: text.strip() for key, text in rows.items()}
 
 
 #: what a user relies on in a help text (the manual's defaults, the examples), per executable
@@ -111,8 +149,7 @@ def test_help_prints_usage_and_every_parameter(name):
     assert "Traceback" not in result.stdout + result.stderr
     assert re.search(r"^usage: ", result.stdout, re.M | re.I), result.stdout[:500]
     text = " ".join(result.stdout.split())  # argparse wraps lines at the terminal width
-    missing = [p for p in _parameter_names(name) if f"{p} (default " not in result.stdout]
-    assert not missing, f"{name} --help does not list the parameters {missing}"
+    assert list(_help_parameters(result.stdout)) == _parameter_names(name), name
     for words in HELP_MENTIONS.get(name, []):
         assert words in result.stdout or " ".join(words.split()) in text, (name, words)
     # every default is stated as what it means, never as Python's None
@@ -131,3 +168,53 @@ def test_bad_flag_is_one_line_and_exit_2(name):
     assert (f"unrecognized arguments: {BAD_FLAG}" in lines[0] or f"unknown argument: {BAD_FLAG}" in lines[0]
             or "the following arguments are required" in lines[0]), lines[0]
     assert "Traceback" not in result.stderr
+
+
+def _declared_parameters(node_name: str, timeout: float = 60.0) -> dict:
+    """{name: ParameterDescriptor} of a running node, read over its parameter services."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter_client import AsyncParameterClient
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("test_cli_parameters", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def result(future, what):
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+        assert future.done(), f"no answer to {what} from /{node_name} within {timeout:.0f} s"
+        return future.result()
+
+    try:
+        client = AsyncParameterClient(node, node_name)
+        assert client.wait_for_services(timeout_sec=timeout), f"/{node_name} has no parameter services"
+        names = result(client.list_parameters(), "list_parameters").result.names
+        descriptors = result(client.describe_parameters(names), "describe_parameters").descriptors
+        return {d.name: d for d in descriptors}
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize("name", sorted(NODE_NAMES))
+def test_running_node_declares_exactly_what_its_help_lists(name, tmp_path):
+    assert name in EXECUTABLES
+    rows = _help_parameters(run(_argv(name) + ["--help"], timeout=120, cwd=str(ROOT)).stdout)
+    argv = [name] + (["-o", str(tmp_path / "parameters.mcap")] if name == "robot_3r_record" else [])
+    with NodeProcess(argv) as node:
+        declared = _declared_parameters(NODE_NAMES[name])
+        assert node.proc.poll() is None, node.output  # still running: it answered, not a leftover
+    assert "use_sim_time" in declared, sorted(declared)  # read from the node, not from a table
+    ours = sorted(set(declared) - RCLPY_PARAMETERS)
+    # a row may stand for one parameter per joint: constraints.<joint>.goal
+    patterns = {row: re.compile(re.sub(r"<\w+>", "[^.]+", re.escape(row)) + "$") for row in rows}
+    unlisted = [p for p in ours if not any(rx.match(p) for rx in patterns.values())]
+    assert not unlisted, f"{name} declares {unlisted}, which its --help does not list"
+    undeclared = [row for row, rx in patterns.items() if not any(rx.match(p) for p in ours)]
+    assert not undeclared, f"{name} --help lists {undeclared}, which the node does not declare"
+    for row, text in rows.items():  # the help's text is the descriptor's description
+        if row in declared:
+            assert " ".join(declared[row].description.split()) in text, (row, text)

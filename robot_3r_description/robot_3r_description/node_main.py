@@ -76,8 +76,10 @@ def error_line(exc: BaseException) -> str:
 
 
 def _wrap(paragraph: str, width: int = 100) -> str:
-    """A one-line paragraph wrapped to ``width``; a paragraph already laid out in lines as it is."""
-    return paragraph if "\n" in paragraph.strip() else textwrap.fill(paragraph.strip(), width=width)
+    """A one-line paragraph wrapped to ``width`` at spaces; a paragraph already laid out in lines
+    as it is."""
+    return paragraph if "\n" in paragraph.strip() else textwrap.fill(paragraph.strip(), width=width,
+                                                                      break_on_hyphens=False)
 
 
 class NodeArgumentParser(OneLineArgumentParser):
@@ -170,15 +172,21 @@ def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.Argument
              exit_status: Callable[[Any], Optional[int]] = lambda node: None,
              interrupted: Callable[[Any], int] = lambda node: EXIT_OK,
              before_destroy: Callable[[Any], None] = lambda node: None,
+             after_spin: Callable[[Any, Any], None] = lambda node, executor: None,
+             failures: tuple = (),
              make_executor: Optional[Callable[[], Any]] = None, pass_stop: bool = False) -> int:
     """Run ``make_node()`` until Ctrl+C, SIGTERM or ``exit_status(node)`` is not None; the exit status.
 
     ``args``: the command line after the program name (default ``sys.argv[1:]``).
     ``user_errors``: exception types that mean bad input (a malformed scene file, a parameter the
     node refuses): one line, exit status 2, as are rclpy's rejected overrides.
+    ``failures``: exception types that mean the node cannot run here (an output file another
+    process holds): one line, exit status 1.
     ``interrupted(node)``: the status of a run ended by a signal (``node`` None when it came while
-    the node was being built). ``before_destroy(node)``: runs before the executor is stopped, e.g.
-    to cancel a worker thread or end open goals whose callbacks wait for an outcome.
+    the node was being built). ``after_spin(node, executor)``: runs once the spin has ended (a
+    signal or ``exit_status``), the node still on the executor, e.g. to take in what DDS has already
+    delivered. ``before_destroy(node)``: runs before the executor is stopped, also after an error,
+    e.g. to cancel a worker thread, end open goals whose callbacks wait for an outcome, close a file.
     ``make_executor``: default a SingleThreadedExecutor. ``pass_stop``: call ``make_node(stop=Event)``
     (a constructor that waits, e.g. for a child process, ends its wait on Ctrl+C).
     """
@@ -201,12 +209,16 @@ def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.Argument
         node = make_node(stop=stop) if pass_stop else make_node()
         executor.add_node(node)
         spin_until(executor, stop, done=lambda: exit_status(node) is not None)
+        after_spin(node, executor)
         code = exit_status(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (*user_errors, ParameterException) as exc:
         print(f"{prog}: error: {error_line(exc)}", file=sys.stderr)
         code = EXIT_USAGE
+    except failures as exc:
+        print(f"{prog}: error: {error_line(exc)}", file=sys.stderr)
+        code = EXIT_FAILURE
     finally:
         if node is not None:
             before_destroy(node)  # first: callbacks that wait for it (a worker, open goals) return

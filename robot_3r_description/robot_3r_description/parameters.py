@@ -89,7 +89,8 @@ def format_default(value: Any) -> str:
 
 def parameter_help(specs: Sequence[ParamSpec], width: int = 100) -> str:
     """The ``--help`` block of a parameter table: ``name (default X)`` and the description,
-    its range and its constraints, wrapped."""
+    its range and its constraints, wrapped at spaces only (never inside ``time-optimal`` or
+    ``--ros-args``)."""
     lines = ["ROS parameters (name, default; set with --ros-args -p NAME:=VALUE):"]
     for spec in specs:
         lines.append(f"  {spec.name} (default {format_default(spec.default)})")
@@ -101,5 +102,5 @@ def parameter_help(specs: Sequence[ParamSpec], width: int = 100) -> str:
         if spec.constraint_text():
             text += " " + " ".join(spec.constraint_text().split())
         lines.append(textwrap.fill(text, width=width, initial_indent="      ",
-                                   subsequent_indent="      "))
+                                   subsequent_indent="      ", break_on_hyphens=False))
     return "\n".join(lines)

@@ -22,16 +22,15 @@ scene changes under their plan; via_point_trajectory aborts a goal whose rest no
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.markers import apply_marker_updates, scene_to_marker_array
-from robot_3r_description.node_main import run_node
+from robot_3r_description.node_main import NodeArgumentParser, run_node
+from robot_3r_description.parameters import ParamSpec, declare_parameters
 from robot_3r_description.scene import SceneError, load_scene
 
 TOPIC = "/obstacle_markers"
@@ -41,22 +40,25 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+#: What the node declares; ``--help`` lists the same rows.
+PARAMETERS = (
+    ParamSpec("is_dense", False, "false: the lab's 2 posts; true: the 10-post ring (ignored if "
+                                 "scene_file is set)"),
+    ParamSpec("scene_file", "", "path of a YAML scene file (or 'sparse'/'dense'); overrides is_dense"),
+    ParamSpec("republish_period", 0.0,
+              "seconds between re-publications (0 = publish once; the topic is latched)",
+              low=0.0, high=3600.0),
+)
+
 
 class ObstaclePublisher(Node):
     """Publishes the scene once (latched), and again every ``republish_period`` s if > 0."""
 
     def __init__(self, **kwargs):
         super().__init__("simple_obstacle_publisher", **kwargs)
-        self.declare_parameter("is_dense", False, ParameterDescriptor(
-            description="false: the lab's 2 posts; true: the 10-post ring (ignored if "
-                        "scene_file is set)"))
-        self.declare_parameter("scene_file", "", ParameterDescriptor(
-            description="path of a YAML scene file (or 'sparse'/'dense'); overrides is_dense"))
-        self.declare_parameter("republish_period", 0.0, ParameterDescriptor(
-            description="seconds between re-publications (0 = publish once; the topic is latched)",
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)]))
-        scene_file = self.get_parameter("scene_file").value.strip()
-        dense = self.get_parameter("is_dense").value
+        values = declare_parameters(self, PARAMETERS)
+        scene_file = values["scene_file"].strip()
+        dense = values["is_dense"]
         # SceneError (one line, naming the file) propagates to main().
         self.scene = load_scene(scene_file if scene_file else ("dense" if dense else "sparse"))
         self._pub = self.create_publisher(MarkerArray, TOPIC, LATCHED_QOS)
@@ -67,7 +69,7 @@ class ObstaclePublisher(Node):
                                                             reliability=ReliabilityPolicy.RELIABLE))
         self._publish()
         self.get_logger().info(f"Published {len(self.scene)} obstacle markers")
-        period = self.get_parameter("republish_period").value
+        period = values["republish_period"]
         if period > 0.0:
             self.create_timer(period, self._publish)
 
@@ -95,22 +97,18 @@ class ObstaclePublisher(Node):
                                f"{len(scene)} obstacle markers on {TOPIC}")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(
-        prog="simple_obstacle_publisher",
-        description="Publish the obstacle scene as visualization_msgs/MarkerArray on "
-                    "/obstacle_markers (CUBE markers, ns 'obstacles', frame 'world', latched).",
-        epilog="ROS parameters (--ros-args -p name:=value):\n"
-               "  is_dense          false: 2 posts (default); true: the 10-post ring\n"
-               "  scene_file        YAML scene file; overrides is_dense (default: '')\n"
-               "  republish_period  s between re-publications, 0 = once (default: 0.0)\n\n"
-               "live scene: publish MarkerArray edits on /obstacle_updates (CUBE markers, frame\n"
-               "world; ADD/MODIFY adds or moves the box with that id, DELETE removes it,\n"
-               "DELETEALL removes all); the scene is re-published on /obstacle_markers.\n\n"
-               "examples:\n"
-               "  simple_obstacle_publisher --ros-args -p is_dense:=true\n"
-               "  simple_obstacle_publisher --ros-args -p scene_file:=my_scene.yaml",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+def build_parser() -> NodeArgumentParser:
+    return NodeArgumentParser(
+        "simple_obstacle_publisher",
+        "Publish the obstacle scene as visualization_msgs/MarkerArray on /obstacle_markers "
+        "(CUBE markers, ns 'obstacles', frame 'world', latched).",
+        PARAMETERS,
+        examples=["simple_obstacle_publisher --ros-args -p is_dense:=true",
+                  "simple_obstacle_publisher --ros-args -p scene_file:=my_scene.yaml"],
+        notes="live scene: publish MarkerArray edits on /obstacle_updates (CUBE markers, frame "
+              "world; ADD/MODIFY adds or moves the box with that id, DELETE removes it, "
+              "DELETEALL removes all); the scene is re-published on /obstacle_markers.",
+        ros_args_example="--ros-args -p is_dense:=true")
 
 
 def main(args=None) -> int:

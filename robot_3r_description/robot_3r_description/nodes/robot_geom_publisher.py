@@ -12,11 +12,9 @@ Unlike the lab's node (which piled up timers and only knew the zero configuratio
 """
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -25,7 +23,8 @@ from visualization_msgs.msg import MarkerArray
 
 from robot_3r_description.markers import robot_link_markers
 from robot_3r_description.model import RobotModelError, load_robot
-from robot_3r_description.node_main import run_node
+from robot_3r_description.node_main import NodeArgumentParser, run_node
+from robot_3r_description.parameters import ParamSpec, declare_parameters
 from robot_3r_description.ros_conversions.joint_state import MissingJointsError, joint_state_to_q
 
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -33,22 +32,25 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MARKER_TOPIC = "/robot_link_markers"
 
+#: What the node declares; ``--help`` lists the same rows.
+PARAMETERS = (
+    ParamSpec("urdf_file", "", "URDF to publish (default: the package's robot_3r.urdf)"),
+    ParamSpec("marker_rate", 20.0,
+              "maximum Hz of /robot_link_markers (published only when the arm moved)",
+              low=0.1, high=1000.0),
+    ParamSpec("frame_id", "world", "frame of the link markers"),
+)
+
 
 class RobotGeomPublisher(Node):
     """See the module docstring."""
 
     def __init__(self, **kwargs):
         super().__init__("robot_geom_publisher", **kwargs)
-        self.declare_parameter("urdf_file", "", ParameterDescriptor(
-            description="URDF to publish (default: the package's robot_3r.urdf)"))
-        self.declare_parameter("marker_rate", 20.0, ParameterDescriptor(
-            description="maximum Hz of /robot_link_markers (published only when the arm moved)",
-            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=1000.0)]))
-        self.declare_parameter("frame_id", "world", ParameterDescriptor(
-            description="frame of the link markers"))
-        urdf = self.get_parameter("urdf_file").value.strip()
+        values = declare_parameters(self, PARAMETERS)
+        urdf = values["urdf_file"].strip()
         self.robot = load_robot(urdf or None)  # RobotModelError propagates to main()
-        self._frame = self.get_parameter("frame_id").value
+        self._frame = values["frame_id"]
         self._description_pub = self.create_publisher(String, "/robot_description", LATCHED_QOS)
         self._description_pub.publish(String(data=self.robot.urdf_xml))
         self._marker_pub = self.create_publisher(MarkerArray, MARKER_TOPIC, LATCHED_QOS)
@@ -56,7 +58,7 @@ class RobotGeomPublisher(Node):
         self._drawn: np.ndarray | None = None
         self._problem = ""
         self.create_subscription(JointState, "/joint_states", self._on_joint_state, 10)
-        self.create_timer(1.0 / self.get_parameter("marker_rate").value, self._publish_markers)
+        self.create_timer(1.0 / values["marker_rate"], self._publish_markers)
         links = [box.link for box in self.robot.link_boxes]
         self.get_logger().info(
             f"Publishing robot geometry for {self.robot.name} with {len(links)} links: {links}")
@@ -78,18 +80,13 @@ class RobotGeomPublisher(Node):
             self.robot, self._drawn, self._frame, self.get_clock().now().to_msg()))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(
-        prog="robot_geom_publisher",
-        description="Publish /robot_description (latched) and the arm's collision boxes as "
-                    "CUBE markers on /robot_link_markers at the current /joint_states.",
-        epilog="ROS parameters (--ros-args -p name:=value):\n"
-               "  urdf_file    URDF to publish (default: the package's robot_3r.urdf)\n"
-               "  marker_rate  maximum marker rate in Hz (default: 20.0)\n"
-               "  frame_id     frame of the markers (default: world)\n\n"
-               "example:\n"
-               "  robot_geom_publisher --ros-args -p marker_rate:=10.0",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+def build_parser() -> NodeArgumentParser:
+    return NodeArgumentParser(
+        "robot_geom_publisher",
+        "Publish /robot_description (latched) and the arm's collision boxes as CUBE markers on "
+        "/robot_link_markers at the current /joint_states.",
+        PARAMETERS, examples=["robot_geom_publisher --ros-args -p marker_rate:=10.0"],
+        ros_args_example="--ros-args -p marker_rate:=10.0")
 
 
 def main(args=None) -> int:

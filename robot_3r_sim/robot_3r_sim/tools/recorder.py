@@ -34,21 +34,16 @@ import errno
 import fnmatch
 import os
 import pathlib
-import signal
 import sys
 import threading
 import time
 from datetime import datetime
 from typing import Iterable, Sequence
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
-from rclpy.signals import SignalHandlerOptions
 from robot_3r_description.cli_types import OneLineArgumentParser
-from robot_3r_description.node_main import split_ros_args
-from robot_3r_description.startup import stop_on_signals
+from robot_3r_description.node_main import run_node, split_ros_args
 
 # Schema text, type hashes and message classes: one implementation for the recorder and the
 # Foxglove live view (msgdefs follows rosbag2's LocalMessageDefinitionSource).
@@ -148,6 +143,10 @@ class TopicSelection:
 
 class OutputBusy(OSError):
     """The output file is being written by another recorder."""
+
+
+class CannotRecord(Exception):
+    """The output file cannot be opened for writing (one line for the user, exit status 1)."""
 
 
 def _open_exclusive(path: pathlib.Path):
@@ -274,6 +273,17 @@ class McapRecorder(Node):
         self._open_bytes = 0
         self.chunks += 1
 
+    def drain(self, executor, quiet: float = 0.25, limit: float = 3.0) -> None:
+        """After a stop: no more discovery; keep taking what DDS has already delivered until no
+        message came for ``quiet`` s (at most ``limit`` s), so nothing received is lost."""
+        self.destroy_timer(self._discovery_timer)
+        quiet_since, last = time.monotonic(), self.count
+        deadline = time.monotonic() + limit
+        while time.monotonic() - quiet_since < quiet and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+            if self.count != last:
+                quiet_since, last = time.monotonic(), self.count
+
     def close(self) -> None:
         with self._write_lock:
             if self._file_closed:
@@ -370,7 +380,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args=None) -> int:
     argv = list(sys.argv[1:] if args is None else args)
-    ours, ros = split_ros_args(argv)
+    ours, _ros = split_ros_args(argv)  # the ROS arguments go to run_node with argv
     parser = build_parser()
     _add_arguments(parser)
     opts = parser.parse_args(ours)
@@ -401,46 +411,25 @@ def main(args=None) -> int:
     if output.exists() and output.is_dir():
         parser.error(f"--output {output} is a directory")
 
-    # Our own signal handling: rclpy's would shut the context down on SIGTERM before we drain.
-    # Taken over before rclpy.init, so that no signal falls between the start-up guard and us.
-    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    stop = stop_on_signals()
-    rclpy.init(args=["robot_3r_record"] + ros, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    try:
+    def make_node() -> McapRecorder:
         try:
             node = McapRecorder(output, selection, opts.discovery_period, opts.chunk_interval,
                                 opts.chunk_size)
-        except OSError as exc:
-            print(f"robot_3r_record: error: cannot write {output}: {exc.strerror}",
-                  file=sys.stderr)
-            return 1
+        except OSError as exc:  # the lock is held by another recorder, no permission, disk full
+            raise CannotRecord(f"cannot write {output}: {exc.strerror}") from None
         print(f"Recording to {output}", flush=True)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.05)
-        # Drain: keep taking what DDS has already delivered until the flow stops.
-        node.destroy_timer(node._discovery_timer)
-        quiet_since, last = time.monotonic(), node.count
-        deadline = time.monotonic() + 3.0
-        while time.monotonic() - quiet_since < 0.25 and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.02)
-            if node.count != last:
-                quiet_since, last = time.monotonic(), node.count
-    except ExternalShutdownException:
-        pass
-    finally:
-        if node is not None:
-            node.close()
-            summary = ", ".join(f"{t}: {n}" for t, n in sorted(node.counts.items()))
-            print(f"Wrote {node.count} messages to {output} ({summary or 'no topics'})",
-                  flush=True)
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return 0
+        return node
+
+    def finish(node: McapRecorder) -> None:
+        node.close()
+        summary = ", ".join(f"{t}: {n}" for t, n in sorted(node.counts.items()))
+        print(f"Wrote {node.count} messages to {output} ({summary or 'no topics'})", flush=True)
+
+    # The project's node entry point: SIGINT/SIGTERM only end the spin (rclpy's handlers would
+    # shut the context down before the drain); then drain, close the file, report. The flags
+    # were parsed above; run_node's second look at them finds nothing left over.
+    return run_node("robot_3r_record", make_node, parser, args=argv, failures=(CannotRecord,),
+                    after_spin=lambda node, executor: node.drain(executor), before_destroy=finish)
 
 
 if __name__ == "__main__":
