@@ -177,3 +177,48 @@ def test_benchmark_runs_ours_rrt_connect():
     record = run_task(Task(problem="dense_g2", planner="ours.RRTConnect", time_limit=10.0, seed=0), setup)
     assert record["solved"] and record["correct_solution_strict"], record.get("message")
     assert record["planner"] == "ours.RRTConnect"
+
+
+def test_bisection_order_visits_every_state_once_end_first():
+    from robot_3r_planners.core.problem import bisection_order
+
+    assert bisection_order(1).tolist() == [0]
+    assert bisection_order(4).tolist() == [3, 1, 0, 2]  # the end, t = 1/2, then 1/4 and 3/4
+    for n in range(1, 40):
+        order = bisection_order(n)
+        assert sorted(order.tolist()) == list(range(n)) and order[0] == n - 1
+
+
+@pytest.mark.parametrize("goal_name", ["G1", "G3"])
+def test_probing_edges_first_never_changes_an_answer(goal_name):
+    """The probe checks states the validator checks too: same answers, with probe 0 or 4."""
+    setup = make_arm_setup("dense", start=[0, 0, 0], goal=DENSE_GOALS[goal_name], clearance=0.1, resolution=0.1)
+    primitives = setup.primitives
+    rng = np.random.default_rng(7)
+    starts = rng.uniform(-3.14, 3.14, (300, 3))
+    starts = starts[primitives.valid(starts)][:120]
+    ends = np.array([primitives.steer(a, b, 2.175) for a, b in zip(starts, rng.uniform(-3.14, 3.14, (120, 3)))])
+    whole = primitives.motions_valid(starts, ends)
+    assert 0 < whole.sum() < len(whole)  # both kinds of edges are tested
+    before = primitives.state_checks
+    np.testing.assert_array_equal(primitives.motions_valid(starts, ends, probe=4), whole)
+    assert primitives.state_checks - before > 0
+    passed = primitives.probe_motions(starts, ends, 4)
+    assert passed[whole].all()  # a free edge always passes the probe
+    assert (~passed).sum() > 0  # and the probe alone rejects some blocked ones
+
+
+def test_the_probe_gives_the_same_search_with_fewer_checked_states():
+    """Same seed, probe 0 or 4: the same iterations and path (only the checker's work differs)."""
+    setup = make_arm_setup("dense", start=[0, 0, 0], goal=DENSE_GOALS["G3"], clearance=0.1, resolution=0.1)
+    fewer = 0
+    for seed in range(4):
+        whole = RRTConnect(setup.problem, setup.primitives, rng=seed, probe=0).solve(iteration_limit(3000))
+        probed = RRTConnect(setup.problem, setup.primitives, rng=seed).solve(iteration_limit(3000))
+        assert whole.solved and probed.solved
+        assert probed.iterations == whole.iterations
+        np.testing.assert_array_equal(probed.path, whole.path)
+        fewer += probed.state_checks < whole.state_checks
+    assert fewer >= 3
+    with pytest.raises(ValueError):
+        RRTConnectSettings(probe=-1)

@@ -137,10 +137,14 @@ class Planner:
 
     # -- the template --------------------------------------------------------------------------------
     def _check_inputs(self) -> Optional[Tuple[Status, str]]:
-        """Step 1: the start must be valid and so must one goal member (the others are dropped)."""
-        if not self.primitives.is_valid(self.problem.start):
+        """Step 1: the start must be valid and so must one goal member (the others are dropped).
+
+        Start and members go to the checker in one batched call (a call has a fixed overhead).
+        """
+        valid = self.primitives.valid(np.vstack([self.problem.start[None, :], self.goals]))
+        if not valid[0]:
             return Status.INVALID_START, "start configuration is invalid (in collision or out of bounds)"
-        members_valid = self.primitives.valid(self.goals)
+        members_valid = valid[1:]
         if not members_valid.any():
             return Status.INVALID_GOAL, invalid_goal_message(self.goal_region)
         if not members_valid.all():

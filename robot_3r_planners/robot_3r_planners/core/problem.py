@@ -28,6 +28,8 @@ collision checker to these primitives.
 """
 from __future__ import annotations
 
+import collections
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence, Tuple
@@ -49,12 +51,35 @@ __all__ = [
     "se2_space",
     "make_primitives",
     "unit_ball_volume",
+    "bisection_order",
 ]
 
 
 def unit_ball_volume(d: int) -> float:
     """Volume ζ_d of the unit d-ball, ζ_d = π^(d/2) / Γ(d/2 + 1)."""
     return math.pi ** (d / 2.0) / math.gamma(d / 2.0 + 1.0)
+
+
+@functools.lru_cache(maxsize=256)
+def bisection_order(n: int) -> np.ndarray:
+    """The n states of a discretised edge (index i at t = (i + 1) / n) in the order OMPL's
+    ``DiscreteMotionValidator::checkMotion`` visits them: the end first, then the middle of every
+    interval not yet split, breadth first (½, then ¼ and ¾, …). Obstacles that block an edge
+    usually cover several neighbouring states, so early states of this order find them soonest.
+    """
+    order = [n - 1]
+    intervals = collections.deque([(0, n)])  # step positions: 0 = the start (valid), n = the end
+    while intervals:
+        lo, hi = intervals.popleft()
+        if hi - lo < 2:
+            continue
+        mid = (lo + hi) // 2
+        order.append(mid - 1)
+        intervals.append((lo, mid))
+        intervals.append((mid, hi))
+    result = np.array(order, int)
+    result.setflags(write=False)
+    return result
 
 
 def _as_vector(values, name: str, dimension: Optional[int] = None) -> np.ndarray:
@@ -483,18 +508,22 @@ class Primitives:
     def is_valid(self, q) -> bool:
         return bool(self.valid(np.asarray(q, float)[None, :])[0])
 
-    def is_motion_valid(self, a, b) -> bool:
-        """Local path a → b, asked of the motion validator (``a`` is assumed valid)."""
-        return bool(self.motions_valid(a, b)[0])
+    def is_motion_valid(self, a, b, probe: int = 0) -> bool:
+        """Local path a → b, asked of the motion validator (``a`` is assumed valid); ``probe``: see
+        :meth:`motions_valid`."""
+        return bool(self.motions_valid(a, b, probe)[0])
 
     def edge_states(self, a, b) -> np.ndarray:
         """The states the discrete check visits along a → b (``a`` excluded, ``b`` included)."""
         return self.space.edge_states(a, b, self.resolution, self.step_norm)
 
-    def motions_valid(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    def motions_valid(self, starts: np.ndarray, ends: np.ndarray, probe: int = 0) -> np.ndarray:
         """Several edges in one validator call: result[i] tells whether starts[i] → ends[i] is free.
 
-        One start (or end) against several ends (or starts) broadcasts.
+        One start (or end) against several ends (or starts) broadcasts. ``probe`` > 0 first asks
+        :meth:`probe_motions` (one batched state check of a few states per edge); only the edges
+        it does not reject go to the motion validator. The answers are the same, since the
+        validator checks those states too; the cost is lower when many edges are blocked.
         """
         starts = np.atleast_2d(np.asarray(starts, float))
         ends = np.atleast_2d(np.asarray(ends, float))
@@ -502,7 +531,41 @@ class Primitives:
             return np.zeros(0, bool)
         starts, ends = np.broadcast_arrays(starts, ends)
         self.motion_checks += len(starts)
-        return np.asarray(self.motion_validator.motions_valid(self, starts, ends), bool)
+        if probe <= 0:
+            return np.asarray(self.motion_validator.motions_valid(self, starts, ends), bool)
+        ok = self.probe_motions(starts, ends, probe)
+        if ok.any():
+            ok[ok] = np.asarray(self.motion_validator.motions_valid(self, starts[ok], ends[ok]), bool)
+        return ok
+
+    def probe_motions(self, starts: np.ndarray, ends: np.ndarray, probe: int) -> np.ndarray:
+        """bool (E,): False for an edge one of whose first ``probe`` states in :func:`bisection_order`
+        is invalid (the edge is blocked), True otherwise (not decided: ask the motion validator).
+
+        Why: the checker is batched, so it cannot stop at an edge's first invalid state as OMPL's
+        per-state ``DiscreteMotionValidator`` does; a checker call costs a fixed overhead plus a
+        share per state, so checking a long blocked edge whole wastes most of its states. One call
+        on the end, the middle and the quarter points (``probe`` 4) finds most blocked edges; the
+        full check then runs only on the others. Edges of at most ``probe`` states are not probed
+        (the validator checks them whole at the same price). The probed states are states the
+        validator checks (:meth:`Space.edges_states` at this resolution), so a valid edge is never
+        rejected; a validator that looks between those states can still reject the rest.
+        """
+        starts = np.atleast_2d(np.asarray(starts, float))
+        ends = np.atleast_2d(np.asarray(ends, float))
+        starts, ends = np.broadcast_arrays(starts, ends)
+        ok = np.ones(len(starts), bool)
+        counts = self.space.edge_steps(starts, ends, self.resolution, self.step_norm)
+        probed = np.flatnonzero(counts > probe)
+        if probed.size == 0:
+            return ok
+        fractions = [(bisection_order(int(n))[:probe] + 1) / n for n in counts[probed].tolist()]
+        owner = np.repeat(probed, probe)
+        t = np.concatenate(fractions)
+        states = self.space.wrap(starts[owner] + t[:, None] * self.space.difference(starts[owner], ends[owner]))
+        free = self.valid(states)
+        ok[probed] = np.logical_and.reduceat(free, np.arange(0, free.size, probe))
+        return ok
 
     def motion_states_valid(self, states: np.ndarray) -> np.ndarray:
         """States along a motion that is not a straight edge, checked as the validator checks edges."""

@@ -62,10 +62,17 @@ class RRTConnectSettings:
     expand_dist: Optional[float] = None
     #: try the straight start → goal edge first (a free line is the path, no tree needed)
     connect_start_to_goal: bool = True
+    #: states of every new edge checked first, in OMPL's bisection order, before the whole edge
+    #: (``Primitives.probe_motions``); 0 checks each edge whole at once. Most EXTENDs toward a
+    #: uniform sample are blocked, and a probe of 4 states (the end, the middle, the quarters) finds
+    #: 95 % of the blocked 2.2 rad edges (the arm on generated scenes of seed 3) at a fifth of the states
+    probe: int = 4
 
     def __post_init__(self):
         if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
             raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
+        if self.probe < 0:
+            raise ValueError(f"probe must be >= 0, got {self.probe}")
 
     def replace(self, **changes) -> "RRTConnectSettings":
         return dataclasses.replace(self, **changes)
@@ -108,7 +115,7 @@ class RRTConnect(Planner):
         if self.primitives.distance(q_near, q) <= 1e-12:
             return ExtendStatus.REACHED, i_near  # q is a vertex already: no zero-length edge
         q_new = self.primitives.steer(q_near, q, self.expand_dist)
-        if not self.primitives.is_motion_valid(q_near, q_new):
+        if not self.primitives.is_motion_valid(q_near, q_new, self.settings.probe):
             return ExtendStatus.TRAPPED, -1
         i_new = tree.add(q_new, i_near, tree.cost[i_near] + self.primitives.distance(q_near, q_new))
         reached = self.primitives.distance(q_new, q) <= 1e-12
@@ -117,8 +124,11 @@ class RRTConnect(Planner):
     def connect(self, tree: Tree, q) -> Tuple[ExtendStatus, int]:
         """CONNECT(T, q): EXTEND T toward q until it is no longer Advanced.
 
-        The repeated steps go from T's nearest vertex straight toward q, η at a time, so all their
-        edges are checked in one batched call; the vertices up to the first invalid edge are added.
+        The repeated steps go from T's nearest vertex straight toward q, η at a time, so their
+        edges are checked together: first a probe of every edge (one call, ``probe`` states each),
+        then the edges before the first one the probe rejects, whole (one call); the vertices up to
+        the first invalid edge are added. That is the tree of edge-by-edge EXTENDs, which stop at
+        the first blocked step, without checking the steps behind it.
         Returns the status and the last vertex added (or the nearest one, -1 if none was added).
         """
         i_near = tree.nn.nearest(q)
@@ -131,8 +141,14 @@ class RRTConnect(Planner):
         states = np.atleast_2d(self.primitives.interpolate(q_near, q, fractions))
         states[-1] = q  # the last step ends exactly at q
         chain = np.vstack([q_near[None, :], states])
-        ok = self.primitives.motions_valid(chain[:-1], chain[1:])
-        valid_steps = steps if ok.all() else int(np.argmin(ok))
+        valid_steps = steps
+        probe = self.settings.probe
+        if probe > 0:
+            maybe = self.primitives.probe_motions(chain[:-1], chain[1:], probe)
+            valid_steps = steps if maybe.all() else int(np.argmin(maybe))
+        if valid_steps > 0:
+            ok = self.primitives.motions_valid(chain[:valid_steps], chain[1:valid_steps + 1])
+            valid_steps = valid_steps if ok.all() else int(np.argmin(ok))
         i = i_near
         for k in range(valid_steps):
             i = tree.add(chain[k + 1], i, tree.cost[i] + self.primitives.distance(chain[k], chain[k + 1]))
@@ -188,7 +204,7 @@ class RRTConnect(Planner):
     def _direct(self, members: np.ndarray) -> Optional[Tuple[np.ndarray, int]]:
         """The straight start → member edge, nearest free member first (one batched check)."""
         goals = self.goal_region.states[members]
-        free = self.primitives.motions_valid(self.problem.start[None, :], goals)
+        free = self.primitives.motions_valid(self.problem.start[None, :], goals, self.settings.probe)
         if not free.any():
             return None
         distances = self.primitives.distances(goals, self.problem.start)
