@@ -2,7 +2,7 @@
 """Point-to-point cubic joint trajectory for the 3R arm (lab manual §4.1).
 
 q(t) = a_0 + a_1 t + a_2 t² + a_3 t³ per joint, with the coefficients solved from q(0) = q0,
-q'(0) = 0, q(tf) = qf, q'(tf) = 0 by numpy.linalg.solve (robot_3r_trajectory.polynomial).  The
+q'(0) = 0, q(tf) = qf, q'(tf) = 0 by numpy.linalg.solve (robot_3r_description.polynomial).  The
 velocity q'(t) = a_1 + 2 a_2 t + 3 a_3 t² is a parabola; its extremum is where the acceleration
 2 a_2 + 6 a_3 t vanishes, t* = −a_2 / (3 a_3), which for rest-to-rest motion is tf/2, with the peak
 velocity 3 (qf − q0) / (2 tf) (Question 8).  The plot shows position and velocity of each joint,
@@ -16,7 +16,7 @@ import sys
 import lab2r  # first: it checks the environment (project_env)
 import numpy as np
 
-from robot_3r_trajectory.polynomial import PolynomialSegment
+from robot_3r_description.polynomial import PolynomialSegment
 
 EXAMPLES = """\
 examples (run from concepts/):

@@ -3,7 +3,7 @@
 <package format="3">
   <name>robot_3r_description</name>
   <version>0.1.0</version>
-  <description>The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, scene/marker conversions and safe angle-expression parsing.</description>
+  <description>The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, the cubic/quintic polynomials a JointTrajectory is interpolated with, scene/marker conversions and safe angle-expression parsing.</description>
   <maintainer email="maintainers@robot3r.dev">robot_3r maintainers</maintainer>
   <license>MIT</license>
 

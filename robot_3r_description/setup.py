@@ -26,7 +26,7 @@ setup(
     zip_safe=True,
     maintainer='robot_3r maintainers',
     maintainer_email='maintainers@robot3r.dev',
-    description='The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, scene/marker conversions and safe angle-expression parsing.',
+    description='The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, the cubic/quintic polynomials a JointTrajectory is interpolated with, scene/marker conversions and safe angle-expression parsing.',
     license='MIT',
     extras_require={'test': ['pytest']},
     # The publishers of what this package describes; they start behind the start-up guard

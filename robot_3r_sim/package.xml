@@ -14,7 +14,8 @@
        robot_3r_planners (tests/test_layering.py); the simulator and its tools import
        robot_3r_description only. -->
   <exec_depend>robot_3r_planners</exec_depend>
-  <!-- execution.py interpolates with its polynomials; the demo runs via_point_trajectory -->
+  <!-- Also for the starting layer only: the demo runs the via_point_trajectory executable. The
+       simulator interpolates with robot_3r_description.polynomial, not this package. -->
   <exec_depend>robot_3r_trajectory</exec_depend>
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

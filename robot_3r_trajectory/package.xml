@@ -3,7 +3,7 @@
 <package format="3">
   <name>robot_3r_trajectory</name>
   <version>0.1.0</version>
-  <description>Cubic and quintic polynomial segments, via-point trajectories and the via_point_trajectory node.</description>
+  <description>Via-point trajectories (on the polynomial segments of robot_3r_description) and the via_point_trajectory node.</description>
   <maintainer email="maintainers@robot3r.dev">robot_3r maintainers</maintainer>
   <license>MIT</license>
 

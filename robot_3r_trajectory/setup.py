@@ -16,7 +16,7 @@ setup(
     zip_safe=True,
     maintainer='robot_3r maintainers',
     maintainer_email='maintainers@robot3r.dev',
-    description='Cubic and quintic polynomial segments, via-point trajectories and the via_point_trajectory node.',
+    description='Via-point trajectories (on the polynomial segments of robot_3r_description) and the via_point_trajectory node.',
     license='MIT',
     extras_require={'test': ['pytest']},
     # Every executable starts behind the start-up guard (robot_3r_description/startup.py).

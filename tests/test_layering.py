@@ -2,15 +2,19 @@
 
     robot_3r_description   the world model, the bottom layer: imports none of the other three
     robot_3r_planners      description
-    robot_3r_trajectory    description (never the planners)
-    robot_3r_sim           description, trajectory; only the layer that starts everything
-                           (bringup/, launch/) may import the planners
+    robot_3r_trajectory    description (never the planners, never the simulator)
+    robot_3r_sim           description; only the layer that starts everything (bringup/, launch/)
+                           may import the planners and the trajectory package
 
-and, inside robot_3r_sim, three layers (issue 11 item 5):
+and, inside robot_3r_sim, three layers (issue 11 items 2 and 5):
 
-    robot_3r_sim/*.py      the simulator: description, trajectory; never tools/ or bringup/
+    robot_3r_sim/*.py      the simulator: description and the message packages; never the
+                           planners, the trajectory package, tools/ or bringup/
     robot_3r_sim/tools/    recorder, render, MCAP: description and the message packages only
     robot_3r_sim/bringup/  what starts everything (robot_3r_bringup, the demo, the bench): anything
+
+The JTC-style spline maths both the trajectory package and the simulator need is
+robot_3r_description/polynomial.py, so neither has to import the other.
 
 Every ``import``/``from ... import`` statement of every module is parsed (ast, so imports inside
 functions count too), relative imports resolved to their package, plus ``importlib.import_module``
@@ -29,7 +33,7 @@ PACKAGES = ("robot_3r_description", "robot_3r_planners", "robot_3r_trajectory", 
 STARTING_LAYER = ("robot_3r_sim/bringup/", "launch/")
 #: robot_3r_sim's layers -> (its layers, other packages) that a module of the layer must not import
 SIM_LAYER_RULES = {
-    "simulator": ({"tools", "bringup"}, {"robot_3r_planners"}),
+    "simulator": ({"tools", "bringup"}, {"robot_3r_planners", "robot_3r_trajectory"}),
     "tools": ({"simulator", "bringup"}, {"robot_3r_planners", "robot_3r_trajectory"}),
     "bringup": (set(), set()),
 }
@@ -131,8 +135,15 @@ def test_the_trajectory_package_never_imports_the_planners_or_the_simulator():
     assert upward_imports("robot_3r_trajectory", {"robot_3r_planners", "robot_3r_sim"}) == []
 
 
-def test_the_simulator_and_its_tools_never_import_the_planners():
-    assert upward_imports("robot_3r_sim", {"robot_3r_planners"}, exempt=STARTING_LAYER) == []
+def test_the_simulator_and_its_tools_import_neither_the_planners_nor_the_trajectory_package():
+    assert upward_imports("robot_3r_sim", {"robot_3r_planners", "robot_3r_trajectory"},
+                          exempt=STARTING_LAYER) == []
+
+
+def test_the_spline_maths_lives_in_the_description():
+    """One home: the polynomials the trajectory package and the simulator share are not in either."""
+    assert (ROOT / "robot_3r_description/robot_3r_description/polynomial.py").is_file()
+    assert not (ROOT / "robot_3r_trajectory/robot_3r_trajectory/polynomial.py").exists()
 
 
 def test_the_planners_never_import_the_trajectory_package_or_the_simulator():
@@ -181,7 +192,10 @@ def test_robot_3r_sim_keeps_each_module_in_its_layer():
     ("tools/foxglove.py", "from ..bringup.stack import main\n", "(tools) imports robot_3r_sim.bringup.stack.main"),
     ("tools/foxglove.py", "from .recorder import TopicSelection\n", None),
     ("bringup/demo.py", "from ..tools import render\nfrom .. import sim_node\nimport robot_3r_planners\n", None),
-    ("conversions.py", "from . import execution\nimport robot_3r_trajectory\n", None),
+    ("execution.py", "from robot_3r_trajectory import polynomial\n",
+     "(simulator) imports robot_3r_trajectory.polynomial"),
+    ("joint_state_clock.py", "def f():\n    import robot_3r_trajectory\n", "(simulator) imports robot_3r_trajectory"),
+    ("conversions.py", "from . import execution\nfrom robot_3r_description import polynomial\n", None),
 ])
 def test_the_sim_layer_check_sees_a_wrong_way_import(tmp_path, relative, source, expected):
     """test_the_simulator_its_tools_and_its_bringup_are_three_layers can fail."""

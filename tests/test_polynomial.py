@@ -1,10 +1,10 @@
-"""Cubic and quintic point-to-point polynomials (robot_3r_trajectory.polynomial)."""
+"""Cubic and quintic point-to-point polynomials (robot_3r_description.polynomial)."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robot_3r_trajectory.polynomial import (
+from robot_3r_description.polynomial import (
     PiecewiseTrajectory, PolynomialSegment, boundary_matrix, cubic_coefficients,
     evaluate_coefficients, quintic_coefficients)
 

@@ -1,1 +1,1 @@
-"""The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, scene/marker conversions and safe angle-expression parsing."""
+"""The world model of the 3R arm: URDF, scene files, joint limits and RViz configs; Python loader, batched forward kinematics, IK, the collision checker and box distance, edge discretisation, the cubic/quintic polynomials a JointTrajectory is interpolated with, scene/marker conversions and safe angle-expression parsing."""

@@ -33,7 +33,7 @@ from typing import Sequence
 
 import numpy as np
 
-from robot_3r_trajectory import polynomial
+from robot_3r_description import polynomial
 
 # control_msgs/action/FollowJointTrajectory Result.error_code values.
 SUCCESSFUL = 0
@@ -305,7 +305,7 @@ def make_segment(t0: float, t1: float, p0, v0, a0, p1, v1, a1, degree: int
     """One segment on [t0, t1] in local time τ = t − t0.
 
     Linear: q(τ) = p0 + (p1 − p0) τ / T. Cubic (p, v at both ends) and quintic (p, v, a) are the
-    lab manual's boundary-value systems, solved by robot_3r_trajectory.polynomial.
+    lab manual's boundary-value systems, solved by robot_3r_description.polynomial.
     """
     if degree == 1:
         p0, p1 = np.asarray(p0, float), np.asarray(p1, float)

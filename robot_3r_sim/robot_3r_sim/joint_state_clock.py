@@ -331,10 +331,9 @@ def _child_environment() -> dict:
     """The simulator's environment, with the folders of our packages first on PYTHONPATH: the
     child imports them as the simulator did, however that one was started."""
     import robot_3r_description
-    import robot_3r_trajectory
 
     roots = [os.path.dirname(os.path.dirname(os.path.abspath(module.__file__)))
-             for module in (sys.modules[__package__], robot_3r_description, robot_3r_trajectory)]
+             for module in (sys.modules[__package__], robot_3r_description)]
     # An installed package's folder is on the child's path anyway (and must not go before the
     # standard library, as PYTHONPATH entries do).
     roots = [r for r in roots if os.path.basename(r) not in ("site-packages", "dist-packages")]

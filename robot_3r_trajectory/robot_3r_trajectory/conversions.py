@@ -22,9 +22,9 @@ from std_msgs.msg import ColorRGBA
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
+from robot_3r_description.polynomial import TrajectorySamples
 from robot_3r_description.ros_conversions.time import NS
 from robot_3r_description.ros_conversions.trajectory import joint_trajectory_positions, trajectory_to_msg
-from robot_3r_trajectory.polynomial import TrajectorySamples
 
 __all__ = [
     "samples_to_joint_trajectory",

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_3r_trajectory.polynomial import (PiecewiseTrajectory, PolynomialSegment, TrajectorySamples,
-                                            batch_coefficients)
+from robot_3r_description.polynomial import (PiecewiseTrajectory, PolynomialSegment, TrajectorySamples,
+                                             batch_coefficients)
 
 __all__ = ["SAMPLE_PERIOD", "CHECK_PERIOD", "ToppraUnavailable", "TimeOptimalTrajectory",
            "toppra_trajectory", "peak_ratios"]

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot_3r_trajectory.polynomial import PiecewiseTrajectory, PolynomialSegment, TrajectorySamples
+from robot_3r_description.polynomial import PiecewiseTrajectory, PolynomialSegment, TrajectorySamples
 
 __all__ = [
     "LAB_VIA_POINTS",

@@ -6,6 +6,6 @@
 - :mod:`.bench_sim` — ``scripts/bench_sim``: the simulator's rate and action latency over DDS.
 
 What it may import: everything — the simulator (``robot_3r_sim.*``), the tools
-(``robot_3r_sim.tools``), the description, the trajectory package and, here only (with
-``launch/``), the planners. Nothing below imports this layer (tests/test_layering.py).
+(``robot_3r_sim.tools``), the description and, here only (with ``launch/``), the trajectory
+package and the planners. Nothing below imports this layer (tests/test_layering.py).
 """

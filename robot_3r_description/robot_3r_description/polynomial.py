@@ -1,5 +1,9 @@
 """Point-to-point polynomial trajectories in joint space (the lab manual's §4.1).
 
+This is the maths of how a JointTrajectory is interpolated between its points (the linear, cubic
+and quintic splines of ros2_control's joint_trajectory_controller). Both the trajectory generator
+(robot_3r_trajectory) and the simulator (robot_3r_sim.execution) need it, so it lives here, below both.
+
 A joint trajectory between two configurations is written as an m-th order polynomial
 (manual, equation (6))::
 
