@@ -145,6 +145,19 @@ def test_bad_flags_exit_2(argv, message):
     assert message in proc.stderr.splitlines()[-1]
 
 
+def test_malformed_ros_args_exit_2_and_leave_the_output_alone(tmp_path):
+    """The ROS arguments are checked (by rclpy.init, in the one node entry point) before the
+    output file is opened: an earlier recording under that name keeps its bytes."""
+    output = tmp_path / "earlier.mcap"
+    output.write_bytes(b"an earlier recording")
+    proc = run(["robot_3r_record", "-o", str(output), "--ros-args", "-r", "__bogus"], timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.splitlines()[-1].startswith(
+        "robot_3r_record: error: invalid --ros-args: Couldn't parse remap rule: '-r __bogus'")
+    assert "Traceback" not in proc.stderr and proc.stdout == ""
+    assert output.read_bytes() == b"an earlier recording"
+
+
 def test_a_second_recorder_on_the_same_file_is_refused(node, mcap_recorder):
     """Two recorders writing one file would interleave records into a file no reader accepts:
     the second one stops with one line, and the first one's file stays complete."""
