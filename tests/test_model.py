@@ -1,5 +1,8 @@
 """robot_3r_description: URDF content, resources lookup, limits, named states and batched FK."""
+import json
+import os
 import pathlib
+import subprocess
 import sys
 
 import numpy as np
@@ -220,3 +223,66 @@ def test_urdf_files_that_are_not_urdf(robot, tmp_path):
             load_robot(path)
         message = str(info.value)
         assert message.startswith(f"{path}: ") and fragment in message and "\n" not in message, message
+
+
+def _model_facts(model) -> dict:
+    """Everything a node reads from the model, as plain values (FK at fixed configurations too)."""
+    qs = np.random.default_rng(7).uniform(-3.0, 3.0, (20, 3))
+    return {"name": model.name, "links": model.links, "tool": model.tool_link,
+            "limits": model.limits.tolist(), "velocity": model.velocity_limit.tolist(),
+            "acceleration": model.acceleration_limit.tolist(),
+            "boxes": [(b.link, b.size.tolist(), b.origin_transform.tolist()) for b in model.link_boxes],
+            "named": {k: v.tolist() for k, v in model.named_states.items()},
+            "pairs": model.self_collision_pairs(),
+            "fk": {link: t.tolist() for link, t in model.fk(qs).items()}}
+
+
+def test_the_urdf_extract_cache_gives_the_parsed_model_without_yourdfpy(robot, tmp_path, monkeypatch):
+    """First load: parsed with yourdfpy and cached; a new process then builds the same model from
+    the cache without importing yourdfpy (its trimesh/SciPy imports are most of a node's start)."""
+    from robot_3r_description.model import RobotModel
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("ROBOT_3R_CACHE_DIR", str(cache))
+    srdf, limits = (resources.share_file("robot_3r_description", "config", name)
+                    for name in ("robot_3r.srdf", "joint_limits.yaml"))
+    parsed = RobotModel(robot.urdf_path, srdf, limits)
+    entries = list(cache.glob("urdf-*.json"))
+    assert len(entries) == 1
+    script = ("import json, sys\n"
+              "from robot_3r_description.model import load_robot\n"
+              "model = load_robot()\n"
+              "print(json.dumps(['yourdfpy' in sys.modules, 'trimesh' in sys.modules]))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         env={**os.environ, "ROBOT_3R_CACHE_DIR": str(cache)}, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == [False, False]
+    cached = RobotModel(robot.urdf_path, srdf, limits)  # in this process: from the entry too
+    assert _model_facts(cached) == _model_facts(parsed) == _model_facts(robot)
+    entries[0].write_text("{\"version\": 1, \"name\"")  # damaged: parsed again and rewritten
+    assert _model_facts(RobotModel(robot.urdf_path, srdf, limits)) == _model_facts(parsed)
+    assert json.loads(entries[0].read_text())["name"] == "robot_3r"
+
+
+def test_the_cache_follows_the_urdf_text_and_keeps_no_failures(robot, tmp_path, monkeypatch):
+    """An edited URDF is a new entry with the edited values (never a stale model); a URDF that
+    fails to build leaves no entry; an empty ROBOT_3R_CACHE_DIR turns the cache off."""
+    from robot_3r_description.model import RobotModel
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("ROBOT_3R_CACHE_DIR", str(cache))
+    RobotModel(robot.urdf_path, None, None)
+    assert "upper=\"3.14\"" in robot.urdf_xml
+    edited = tmp_path / "edited.urdf"
+    edited.write_text(robot.urdf_xml.replace("upper=\"3.14\"", "upper=\"2.5\"", 1))
+    assert RobotModel(edited, None, None).upper[0] == 2.5
+    assert len(list(cache.glob("urdf-*.json"))) == 2
+    assert RobotModel(edited, None, None).upper[0] == 2.5  # from its own entry
+    no_joint = tmp_path / "no_joint3.urdf"
+    no_joint.write_text(robot.urdf_xml.replace("name=\"joint3\"", "name=\"joint9\"", 1))
+    with pytest.raises(RobotModelError, match="missing joints"):
+        RobotModel(no_joint, None, None)
+    assert len(list(cache.glob("urdf-*.json"))) == 2
+    off = tmp_path / "off"
+    monkeypatch.setenv("ROBOT_3R_CACHE_DIR", "")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(off))
+    assert RobotModel(edited, None, None).upper[0] == 2.5
+    assert not off.exists()

@@ -18,6 +18,13 @@ Forward kinematics of a serial chain (e.g. Lynch & Park, *Modern Robotics*, ch. 
 
 Each step is done for all N configurations at once on arrays of shape (N, 4, 4).
 
+Start-up cost: yourdfpy imports trimesh and SciPy, about 0.7 s of CPU that every node loading
+the model would pay. What the model keeps of the parse (the "extract": names, joint origins, axes,
+limits, collision boxes) is therefore cached as JSON under ``$ROBOT_3R_CACHE_DIR`` (default
+``$XDG_CACHE_HOME/robot_3r`` or ``~/.cache/robot_3r``), keyed by the SHA-256 of the URDF text, the
+installed yourdfpy (its file's size and time) and :data:`EXTRACT_VERSION`; another URDF, another
+yourdfpy or a damaged entry means a new parse. ``ROBOT_3R_CACHE_DIR=`` (empty) always parses.
+
 Acceleration limits are not part of URDF: they come from ``config/joint_limits.yaml`` (the lab's
 MoveIt joint_limits.yaml, max_acceleration 0.8 rad/s²). Named states (arm_up, arm_ready) and the
 disabled self-collision pairs come from ``config/robot_3r.srdf``.
@@ -26,12 +33,16 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import hashlib
+import json
 import os
 import pathlib
+import tempfile
 import xml.etree.ElementTree as ET
+import importlib.util
+from typing import Any
 
 import numpy as np
-import yourdfpy
 
 from .resources import share_file
 from .safe_yaml import InputFileError, brief, load_yaml_file, read_text_file
@@ -51,6 +62,8 @@ JOINT_NAMES = ("joint1", "joint2", "joint3")
 COLLISION_LINKS = ("base_link", "link0", "link1", "link2", "link3")
 #: Largest URDF file read (the shipped one is a few kB; URDFs with inline comments stay far below).
 MAX_URDF_BYTES = 4 << 20
+#: Format of the cached URDF extract; bump it whenever :func:`_extract` keeps something new.
+EXTRACT_VERSION = 1
 
 
 class RobotModelError(ValueError):
@@ -95,6 +108,83 @@ def _readonly(array) -> np.ndarray:
     return out
 
 
+@dataclasses.dataclass(frozen=True)
+class _UrdfJoint:
+    """One ``<joint>`` of the extract, as yourdfpy read it (origin 4x4 and axis as lists)."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    axis: list | None
+    origin: list | None
+    limit: list | None  # [lower, upper, velocity], any of them None
+
+
+def _extract(urdf) -> dict[str, Any]:
+    """What :class:`RobotModel` keeps of a yourdfpy ``URDF``, as plain JSON-able data."""
+    def matrix(value) -> list | None:
+        return None if value is None else np.asarray(value, dtype=float).tolist()
+
+    links = []
+    for link in urdf.robot.links:
+        coll = link.collisions[0] if link.collisions else None
+        box = None if coll is None or coll.geometry.box is None else coll.geometry.box.size
+        links.append({"name": link.name, "box": matrix(box),
+                      "box_origin": matrix(np.eye(4) if coll is None or coll.origin is None
+                                           else coll.origin)})
+    joints = [{"name": j.name, "type": j.type, "parent": j.parent, "child": j.child,
+               "axis": matrix(j.axis), "origin": matrix(j.origin),
+               "limit": None if j.limit is None else [j.limit.lower, j.limit.upper,
+                                                      j.limit.velocity]}
+              for j in urdf.robot.joints]
+    return {"version": EXTRACT_VERSION, "name": urdf.robot.name, "links": links, "joints": joints}
+
+
+def _cache_file(urdf_xml: str) -> pathlib.Path | None:
+    """Where the extract of this URDF text is cached; None when caching is off."""
+    folder = os.environ.get("ROBOT_3R_CACHE_DIR")
+    if folder is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        folder = os.path.join(base, "robot_3r")
+    if not folder:
+        return None
+    try:  # the installed reader: a new yourdfpy (a new file) may read the same text differently
+        origin = importlib.util.find_spec("yourdfpy").origin  # type: ignore[union-attr]
+        st = os.stat(origin)  # type: ignore[arg-type]
+        reader = f"{origin}:{st.st_size}:{st.st_mtime_ns}"
+    except (AttributeError, TypeError, ImportError, OSError):
+        reader = "?"
+    key = hashlib.sha256(f"{EXTRACT_VERSION}\0{reader}\0{urdf_xml}".encode()).hexdigest()
+    return pathlib.Path(folder) / f"urdf-{key[:32]}.json"
+
+
+def _read_cached_extract(path: pathlib.Path | None) -> dict[str, Any] | None:
+    """The cached extract, or None if there is none or it is damaged (then the URDF is parsed)."""
+    if path is None:
+        return None
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("version") != EXTRACT_VERSION:
+        return None
+    return data
+
+
+def _write_cached_extract(path: pathlib.Path, extract: dict[str, Any]) -> None:
+    """Write atomically (a reader never sees half a file); a read-only cache is no error."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".urdf-", suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(extract, f)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
 class RobotModel:
     """Kinematic and collision description of robot_3r (read-only once built).
 
@@ -124,52 +214,64 @@ class RobotModel:
             raise RobotModelError(str(exc)) from None
         if "<!ENTITY" in self.urdf_xml:  # entity expansion is XML's billion laughs; URDF needs none
             raise RobotModelError(f"{self.urdf_path}: XML entity declarations are not allowed")
+        cache = _cache_file(self.urdf_xml)
+        cached = _read_cached_extract(cache)
+        urdf = self._parse() if cached is None else cached
+        self.name = urdf["name"]
+        self._build_chain(urdf)
+        self._build_boxes(urdf)
+        self._read_limits(urdf, limits_path)
+        self._read_srdf(srdf_path)
+        if cached is None and cache is not None:  # only extracts that built a model are kept
+            _write_cached_extract(cache, urdf)
+
+    def _parse(self) -> dict[str, Any]:
+        """The extract of the URDF, parsed with yourdfpy (imported here: see the module docstring)."""
         try:  # well-formed first: yourdfpy logs a bad file on stderr before it raises
             ET.fromstring(self.urdf_xml.encode("utf-8"))
+            import yourdfpy
+
             urdf = yourdfpy.URDF.load(str(self.urdf_path), build_scene_graph=False,
                                       load_meshes=False)
         except Exception as exc:  # lxml and yourdfpy raise several types for bad XML/URDF
             reason = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
             raise RobotModelError(f"{self.urdf_path}: cannot parse URDF: {reason}") from None
-        self.name = urdf.robot.name
-        self._build_chain(urdf)
-        self._build_boxes(urdf)
-        self._read_limits(urdf, limits_path)
-        self._read_srdf(srdf_path)
+        return _extract(urdf)
 
     # ------------------------------------------------------------------ construction
     def _build_chain(self, urdf) -> None:
-        joints = list(urdf.robot.joints)
-        children = {j.child for j in joints}
-        roots = [link.name for link in urdf.robot.links if link.name not in children]
+        joints = [_UrdfJoint(**j) for j in urdf["joints"]]
+        children = {uj.child for uj in joints}
+        roots = [link["name"] for link in urdf["links"] if link["name"] not in children]
         if len(roots) != 1:
             raise RobotModelError(f"{self.urdf_path}: expected one root link, found {roots}")
         self.root_link = roots[0]
-        missing = [n for n in JOINT_NAMES if n not in urdf.joint_map]
+        missing = [n for n in JOINT_NAMES if n not in {uj.name for uj in joints}]
         if missing:
             raise RobotModelError(f"{self.urdf_path}: missing joints {missing}")
         # Topological order: a joint comes after the joint that produces its parent link.
         by_parent: dict[str, list] = {}
-        for j in joints:
-            by_parent.setdefault(j.parent, []).append(j)
-        ordered, frontier = [], [self.root_link]
+        for uj in joints:
+            by_parent.setdefault(uj.parent, []).append(uj)
+        ordered: list[_UrdfJoint] = []
+        frontier = [self.root_link]
         while frontier:
             link = frontier.pop(0)
-            for j in by_parent.get(link, []):
-                ordered.append(j)
-                frontier.append(j.child)
+            for uj in by_parent.get(link, []):
+                ordered.append(uj)
+                frontier.append(uj.child)
         chain = []
-        for j in ordered:
-            if j.type not in ("fixed", "revolute", "continuous", "prismatic"):
-                raise RobotModelError(f"{self.urdf_path}: joint {j.name}: type {j.type} unsupported")
-            axis = np.array(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
-            if j.type != "fixed":
+        for uj in ordered:
+            if uj.type not in ("fixed", "revolute", "continuous", "prismatic"):
+                raise RobotModelError(f"{self.urdf_path}: joint {uj.name}: type {uj.type} unsupported")
+            axis = np.array(uj.axis if uj.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+            if uj.type != "fixed":
                 axis = axis / np.linalg.norm(axis)
-            origin = np.array(j.origin if j.origin is not None else np.eye(4), dtype=float)
-            q_index = JOINT_NAMES.index(j.name) if j.name in JOINT_NAMES else -1
-            if j.type != "fixed" and q_index < 0:
-                raise RobotModelError(f"{self.urdf_path}: unexpected moving joint {j.name}")
-            chain.append(_Joint(j.name, j.type, j.parent, j.child, _readonly(origin),
+            origin = np.array(uj.origin if uj.origin is not None else np.eye(4), dtype=float)
+            q_index = JOINT_NAMES.index(uj.name) if uj.name in JOINT_NAMES else -1
+            if uj.type != "fixed" and q_index < 0:
+                raise RobotModelError(f"{self.urdf_path}: unexpected moving joint {uj.name}")
+            chain.append(_Joint(uj.name, uj.type, uj.parent, uj.child, _readonly(origin),
                                 _readonly(axis), q_index))
         self._chain = tuple(chain)
         consts = []
@@ -192,25 +294,25 @@ class RobotModel:
     def _build_boxes(self, urdf) -> None:
         boxes = []
         for name in COLLISION_LINKS:
-            link = urdf.link_map.get(name)
-            if link is None or not link.collisions or link.collisions[0].geometry.box is None:
+            link = next((link for link in urdf["links"] if link["name"] == name), None)
+            if link is None or link["box"] is None:
                 raise RobotModelError(f"{self.urdf_path}: link {name} needs a box collision shape")
-            coll = link.collisions[0]
-            origin = np.array(coll.origin if coll.origin is not None else np.eye(4), dtype=float)
-            boxes.append(LinkBox(name, _readonly(coll.geometry.box.size),
-                                 _readonly(origin[:3, 3]), _readonly(origin)))
+            origin = np.array(link["box_origin"], dtype=float)
+            boxes.append(LinkBox(name, _readonly(link["box"]), _readonly(origin[:3, 3]),
+                                 _readonly(origin)))
         self.link_boxes = tuple(boxes)
         self.box_links = tuple(b.link for b in boxes)
 
     def _read_limits(self, urdf, limits_path) -> None:
         lower, upper, vel = [], [], []
+        limits = {j["name"]: j["limit"] for j in urdf["joints"]}
         for name in JOINT_NAMES:
-            limit = urdf.joint_map[name].limit
-            if limit is None or limit.lower is None or limit.upper is None:
+            limit = limits[name]
+            if limit is None or limit[0] is None or limit[1] is None:
                 raise RobotModelError(f"{self.urdf_path}: joint {name} has no position limits")
-            lower.append(limit.lower)
-            upper.append(limit.upper)
-            vel.append(limit.velocity)
+            lower.append(limit[0])
+            upper.append(limit[1])
+            vel.append(np.nan if limit[2] is None else limit[2])
         acc = [np.inf] * len(JOINT_NAMES)
         if limits_path is not None:
             try:
