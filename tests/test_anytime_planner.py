@@ -146,3 +146,22 @@ def test_benchmark_runs_the_anytime_planner():
     assert record["solved"] and record["correct_solution_strict"], record.get("message")
     assert record["best_cost"] <= record["cost_first_solution"]
     assert math.isclose(record["settings"]["expand_dist"], 0.2 * math.sqrt(3) * 2 * 3.14, rel_tol=1e-3)
+
+
+def test_same_seed_same_result_and_reshortened_paths_are_seeded_into_the_tree():
+    problem, primitives, check = cluttered_world()
+    runs = [AnytimeInformedRRTStar(problem, primitives, rng=5).solve(iteration_limit(300)) for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].path, runs[1].path)
+    assert runs[0].cost == runs[1].cost and [c for *_, c in runs[0].progress] == [c for *_, c in runs[1].progress]
+    planner = AnytimeInformedRRTStar(problem, primitives, rng=5)
+    result = planner.solve(iteration_limit(300))
+    assert planner.shorten_checks > 0 and planner.refine_checks > 0  # the refinement's paths were shortened
+    # the best path is a path of the refinement's tree, valid finely, its cost the reported one
+    np.testing.assert_array_equal(planner.star.best_path(), result.path)
+    assert fine_primitives(primitives, check).path_valid(result.path)
+    assert_cost_never_rises(result)
+    # without reshortening the same seed gives the plain refinement, never a cheaper first path
+    plain_planner = AnytimeInformedRRTStar(problem, primitives, rng=5, reshorten=False)
+    plain = plain_planner.solve(iteration_limit(300))
+    assert plain.cost_first_solution == result.cost_first_solution and plain.solved
+    assert plain_planner.shorten_checks == 0

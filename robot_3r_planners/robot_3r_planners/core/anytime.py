@@ -17,7 +17,10 @@ grow one tree from the start: their first path comes late when the way to the go
    simplified cost before the first refinement sample and informed sampling draws from the
    ellipse { x : ‖x − x_start‖ + ‖x_goal − x‖ ≤ c_best } at once. RRT*'s rewiring then shortens
    that path; the cost never rises (the seeded path stays in the tree until a cheaper one
-   replaces it as best, pruning keeps the best path).
+   replaces it as best, pruning keeps the best path). Every better path the refinement finds is
+   shortened too (one simplifier round, ``reshorten``) and seeded into the tree the same way when
+   that is shorter, while the simplifier has made no more motion checks than the refinement: a
+   new way around an obstacle arrives with RRT*'s zig-zags, and shortcuts remove them at once.
 
 The refinement runs until the termination condition (e.g. ``time_limit(1.0)``) or until the best
 cost equals the straight-line lower bound. All settings left unset are the core's problem-derived
@@ -59,10 +62,15 @@ class AnytimeSettings:
     informed: bool = False
     #: simplify the first path before the refinement (OMPL PathSimplifier)
     simplify: bool = True
-    #: rounds of PathSimplifier.simplify (each: reduce, collapse, reduce, shortcut)
-    simplify_rounds: int = 5
+    #: rounds of PathSimplifier.simplify on the first path (each: reduce, collapse, reduce, shortcut);
+    #: a third to fifth round rarely shortens it further and costs the refinement its time
+    simplify_rounds: int = 2
     #: the refinement's RRT* settings (its expand_dist is replaced by this planner's η)
     refine: RRTStarSettings = field(default_factory=RRTStarSettings)
+    #: shorten every better path the refinement finds (one PathSimplifier round) and seed the
+    #: shortened path into its tree, as long as the simplifier has made no more motion checks than
+    #: the refinement (the balance of planning and shortening of OMPL's AnytimePathShortening)
+    reshorten: bool = True
 
     def __post_init__(self):
         if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
@@ -92,6 +100,9 @@ class AnytimeRRTStar(Planner):
         self.raw_path: Optional[np.ndarray] = None  # RRT-Connect's path, before simplification
         self.simplified_cost = math.inf
         self._termination: Optional[Termination] = None
+        #: motion checks of the refinement's iterations and of the shortening of its paths
+        self.refine_checks = 0
+        self.shorten_checks = 0
         super().clear()
 
     @property
@@ -126,7 +137,9 @@ class AnytimeRRTStar(Planner):
             self.connect.iterate()
         else:
             star = self._refinement()
+            checks = self.primitives.motion_checks
             star.iterate()
+            self.refine_checks += self.primitives.motion_checks - checks
             self.rewires = star.rewires
 
     def update_best(self) -> bool:
@@ -138,6 +151,8 @@ class AnytimeRRTStar(Planner):
         star = self._refinement()
         star.update_best()
         if star.best_cost < self.best_cost - 1e-12:
+            if self.settings.reshorten and self.settings.simplify and self.shorten_checks <= self.refine_checks:
+                self._reshorten(star)
             self.best_cost = star.best_cost
             return True
         return False
@@ -169,28 +184,49 @@ class AnytimeRRTStar(Planner):
         return states, motions
 
     # -- phase 2 -------------------------------------------------------------------------------------
+    def _simplify(self, path: np.ndarray, rounds: int) -> np.ndarray:
+        """PathSimplifier on the planner's rng, stopped by the search's termination too."""
+        # a plain callable, not the Termination: simplify() would start() that again on its own
+        # progress, and the search's iteration limit would then never be reached
+        termination = self._termination
+        stop = (lambda: termination()) if termination is not None else None
+        return PathSimplifier(self.primitives, self.rng).simplify(path, rounds, stop)
+
+    def _seed(self, star: RRTStar, path: np.ndarray, k: int) -> None:
+        """Insert path[1:] into the refinement's tree as a chain from its root; the last vertex (in
+        the goal region, member k of ``star.goals``) becomes a goal vertex."""
+        tree = star.tree
+        i = 0
+        for q in path[1:]:
+            i = tree.add(q, i, tree.cost[i] + self.primitives.distance(tree.state(i), q))
+        star.goal_links[i], star.goal_link_member[i] = 0.0, k
+        star.update_best()
+
+    def _reshorten(self, star: RRTStar) -> None:
+        """Shorten the refinement's new best path (one round) and seed it when that is shorter."""
+        path = star.best_path()
+        if path is None or len(path) < 3:
+            return
+        k = star.goal_link_member[star.best_vertex]
+        checks = self.primitives.motion_checks
+        shorter = self._simplify(path, 1)
+        self.shorten_checks += self.primitives.motion_checks - checks
+        if path_cost(shorter, self.primitives.distance) < star.best_cost - 1e-12:
+            self._seed(star, shorter, k)
+
     def _start_refinement(self) -> None:
         """Simplify the first path and seed an (Informed) RRT* tree with it."""
         path, member = self._first_path()
         self.raw_path = path
         if self.settings.simplify and len(path) > 2:
-            # a plain callable, not the Termination: simplify() would start() that again on its own
-            # progress, and the search's iteration limit would then never be reached
-            termination = self._termination
-            stop = (lambda: termination()) if termination is not None else None
-            path = PathSimplifier(self.primitives, self.rng).simplify(path, self.settings.simplify_rounds, stop)
+            path = self._simplify(path, self.settings.simplify_rounds)
         self.simplified_cost = path_cost(path, self.primitives.distance)
         cls = InformedRRTStar if self.settings.informed else RRTStar
         star = cls(self.problem, self.primitives, self.settings.refine, rng=self.rng, expand_dist=self.expand_dist)
         star._use_goal_members(self.goal_members)
         star._inputs_checked = True
-        tree = star.tree
-        i = 0
-        for q in path[1:]:
-            i = tree.add(q, i, tree.cost[i] + self.primitives.distance(tree.state(i), q))
         k = int(np.flatnonzero(self.goal_members == member)[0])  # the member's index in star.goals
-        star.goal_links[i], star.goal_link_member[i] = 0.0, k
-        star.update_best()
+        self._seed(star, path, k)
         if star.settings.prune:
             star.prune()
         self.star = star
