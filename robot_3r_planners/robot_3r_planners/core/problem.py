@@ -551,18 +551,24 @@ class Primitives:
         validator checks (:meth:`Space.edges_states` at this resolution), so a valid edge is never
         rejected; a validator that looks between those states can still reject the rest.
         """
-        starts = np.atleast_2d(np.asarray(starts, float))
-        ends = np.atleast_2d(np.asarray(ends, float))
-        starts, ends = np.broadcast_arrays(starts, ends)
+        starts, ends = np.broadcast_arrays(np.atleast_2d(np.asarray(starts, float)),
+                                           np.atleast_2d(np.asarray(ends, float)))
         ok = np.ones(len(starts), bool)
-        counts = self.space.edge_steps(starts, ends, self.resolution, self.step_norm)
+        delta = self.space.difference(starts, ends)
+        counts = motion.edge_steps(delta, self.resolution, self.step_norm, self.space.weights)
         probed = np.flatnonzero(counts > probe)
         if probed.size == 0:
             return ok
-        fractions = [(bisection_order(int(n))[:probe] + 1) / n for n in counts[probed].tolist()]
+        if probed.size == 1:  # the common case (one EXTEND): no gathering
+            k = int(probed[0])
+            n = int(counts[k])
+            t = (bisection_order(n)[:probe] + 1) / n
+            states = self.space.wrap(starts[k] + t[:, None] * delta[k])
+            ok[k] = bool(self.valid(states).all())
+            return ok
+        t = np.concatenate([(bisection_order(int(n))[:probe] + 1) / n for n in counts[probed].tolist()])
         owner = np.repeat(probed, probe)
-        t = np.concatenate(fractions)
-        states = self.space.wrap(starts[owner] + t[:, None] * self.space.difference(starts[owner], ends[owner]))
+        states = self.space.wrap(starts[owner] + t[:, None] * delta[owner])
         free = self.valid(states)
         ok[probed] = np.logical_and.reduceat(free, np.arange(0, free.size, probe))
         return ok
