@@ -17,7 +17,7 @@ from robot_3r_description.scene import load_scene
 from robot_3r_planners.bench import cli, runner
 from robot_3r_planners.bench.generate import (FULL_MODE_COUNT, FULL_MODE_SEED, GENERATED_FAMILY, GenerationError,
                                               generate, problem_name, write_problems)
-from robot_3r_planners.bench.plots import family_aggregates, family_table
+from robot_3r_planners.bench.plots import family_aggregates, family_table, problem_table
 from robot_3r_planners.bench.records import default_family, read_jsonl
 from robot_3r_description.collision import ArmCollisionChecker, edge_configurations
 from rosutil import run
@@ -162,6 +162,11 @@ def test_the_per_family_aggregate_on_hand_checkable_records():
     assert "| generated | 1 | ours.X | 2 | 3/6 (50 %) | ∞ | 0/2 / 0/2 | ∞ | ∞ |" in table
     assert "| generated | 1 | ompl.RRTConnect/edge | 2 | 6/6 (100 %) | 1.250 | 1/2 / 1/2 | 1.500 | 1.000 |" in table
     assert "| dense | 1 | ours.X | 1 | 1/1 (100 %) | 0.500 | 1/1 / 1/1 | 0.500 | 2.000 |" in table
+    # the per-problem rows behind those medians: only families of two or more problems, only ours.*
+    rows = problem_table(records).splitlines()[2:]
+    assert rows == [
+        "| generated_a | 1 | ours.X | 2/3 | 2.200 | ompl.BITstar/edge (2.000) | 1.100 | 0.2000 | 0.1000 | 2.000 |",
+        "| generated_b | 1 | ours.X | 1/3 | — | ompl.RRTConnect/edge (4.000) | ∞ | — | 0.0500 | ∞ |"]
 
 
 def test_family_keys_of_problem_files(tmp_path):

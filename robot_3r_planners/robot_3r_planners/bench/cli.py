@@ -368,6 +368,9 @@ def _write_outputs(args, records, out, problems, speed_setup, skipped, info) -> 
                 "ompl.RRTConnect/edge's; then the median over the family's problems (those where the reference "
                 "solved; ∞: the planner's median is unsolved). solved = valid runs ÷ all runs of the family.\n\n"
                 + plots.family_table(records))
+    summary += ("\n### Per problem: our planners\n\nThe per-problem ratios behind the medians above (families of "
+                "two or more problems), with OMPL's best planner on each problem named.\n\n"
+                + plots.problem_table(records))
     with open(os.path.join(out, "summary.md"), "w", encoding="utf-8") as handle:
         handle.write(summary)
     if not args.no_plots:

@@ -20,7 +20,7 @@ import numpy as np
 from .records import best_cost_at, default_family
 
 __all__ = ["group_runs", "quartiles", "summary_markdown", "plot_cost_vs_time", "target_table", "family_aggregates",
-           "family_table", "RRT_CONNECT_REFERENCE"]
+           "family_table", "problem_table", "RRT_CONNECT_REFERENCE"]
 
 
 def group_runs(records: Sequence[dict]) -> Dict[tuple, List[dict]]:
@@ -163,6 +163,45 @@ def _ratio(value: float, reference: float) -> Optional[float]:
     return value / reference  # inf when the planner's median is unsolved
 
 
+def _references(entries: Dict[str, dict]):
+    """(median best cost of OMPL's best planner, median t first of RRTConnect, that best planner's name)
+    on one problem, from its planner_stats by planner name (inf / "" when absent or unsolved)."""
+    ompl = {name: s["best_c"][1] for name, s in entries.items() if name.startswith("ompl.")}
+    best = min(ompl, key=lambda name: ompl[name]) if ompl else ""
+    connect = next((entries[name]["first_t"][1] for name in RRT_CONNECT_REFERENCE if name in entries), math.inf)
+    return (ompl[best] if best else math.inf), connect, best
+
+
+def problem_table(records: Sequence[dict], prefix: str = "ours.") -> str:
+    """Per problem (families of two or more problems) and time limit, one row per planner named
+    ``prefix``…: solved, median best cost ÷ OMPL's best planner's (named), median t first ÷
+    RRTConnect's: the rows behind the per-family medians of :func:`family_aggregates`."""
+    groups = group_runs(records)
+    problems: Dict[tuple, Dict[str, dict]] = OrderedDict()
+    families: Dict[str, set] = {}
+    for (problem, budget, planner), runs in groups.items():
+        problems.setdefault((problem, budget), OrderedDict())[planner] = planner_stats(runs)
+        families.setdefault(runs[0].get("family") or default_family(problem), set()).add(problem)
+    shown = {p for members in families.values() if len(members) >= 2 for p in members}
+    lines = ["| problem | time limit s | planner | solved | median cost | OMPL best (median cost) | cost ÷ OMPL best | "
+             "median t first s | RRTConnect t first s | t first ÷ RRTConnect |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for (problem, budget), entries in problems.items():
+        if problem not in shown:
+            continue
+        best_cost, connect, best = _references(entries)
+        for planner, stats in entries.items():
+            if not planner.startswith(prefix):
+                continue
+            cost, first = stats["best_c"][1], stats["first_t"][1]
+            cost_ratio, first_ratio = _ratio(cost, best_cost), _ratio(first, connect)
+            lines.append(
+                f"| {problem} | {budget:g} | {planner} | {stats['solved']}/{stats['n']} | {_fmt(cost)} | "
+                f"{best or '—'} ({_fmt(best_cost)}) | {'—' if cost_ratio is None else _fmt_ratio(cost_ratio)} | "
+                f"{_fmt(first, 4)} | {_fmt(connect, 4)} | {'—' if first_ratio is None else _fmt_ratio(first_ratio)} |")
+    return "\n".join(lines) + "\n"
+
+
 def family_aggregates(records: Sequence[dict]) -> List[dict]:
     """Per (family, time limit, planner): solved share and medians over the family's problems of two ratios.
 
@@ -186,11 +225,7 @@ def family_aggregates(records: Sequence[dict]) -> List[dict]:
             planner_stats(runs)
     rows = []
     for (family, budget), problems in families.items():
-        references = {}
-        for problem, entries in problems.items():
-            ompl = [s["best_c"][1] for name, s in entries.items() if name.startswith("ompl.")]
-            connect = next((entries[name]["first_t"][1] for name in RRT_CONNECT_REFERENCE if name in entries), math.inf)
-            references[problem] = (min(ompl) if ompl else math.inf, connect)
+        references = {problem: _references(entries)[:2] for problem, entries in problems.items()}
         planners = list(OrderedDict.fromkeys(name for entries in problems.values() for name in entries))
         for planner in planners:
             mine = {p: entries[planner] for p, entries in problems.items() if planner in entries}
