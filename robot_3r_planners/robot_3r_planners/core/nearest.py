@@ -10,10 +10,14 @@
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .problem import Space
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 __all__ = ["LinearNeighbors", "kd_tree", "kd_coordinates"]
 
@@ -105,5 +109,7 @@ def kd_coordinates(space: Space, states: np.ndarray):
 
 def kd_tree(space: Space, states: np.ndarray) -> cKDTree:
     """A ``cKDTree`` over ``states`` in the space's metric; query it with :func:`kd_coordinates`."""
+    from scipy.spatial import cKDTree  # here: scipy.spatial is 0.3 s of every planner node's start
+
     coords, box = kd_coordinates(space, states)
     return cKDTree(coords, boxsize=box)
