@@ -20,6 +20,11 @@ from typing import Iterable, Sequence
 from robot_3r_description.processes import stop_process
 
 LADDER_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
+#: Environment of a process a test kills with SIGKILL: UDP only, no Fast DDS shared memory. A peer
+#: that later writes to the shared-memory port of a process killed while it held the port's mutex
+#: can block forever inside rcl_publish, with the GIL held (Fast DDS 2.14 port recovery, eProsima
+#: Fast-DDS issue #6485; seen here as a test worker hung in Publisher.publish).
+KILLABLE_ENV = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 
 
 def executable(name: str) -> str:

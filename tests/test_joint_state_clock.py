@@ -29,7 +29,7 @@ from robot_3r_description.model import load_robot  # noqa: E402
 from robot_3r_sim import conversions as conv  # noqa: E402
 from robot_3r_sim import execution as ex  # noqa: E402
 from robot_3r_sim import joint_state_clock as jsc  # noqa: E402
-from rosutil import NodeProcess  # noqa: E402
+from rosutil import KILLABLE_ENV, NodeProcess  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -238,7 +238,7 @@ def test_broadcaster_takes_the_simulators_names_and_ends_with_it(ros):
             "-r", "/joint_states:=/jsc_states"]
     states = []
     sub = ros.create_subscription(JointState, "/jsc_states", states.append, 100)
-    with NodeProcess(argv) as sim:
+    with NodeProcess(argv, env=KILLABLE_ENV) as sim:
         sim.wait_for("robot_3r_sim ready", timeout=60)
         deadline = time.monotonic() + 30
         while len(states) < 40:
@@ -269,7 +269,7 @@ def test_simulator_stops_when_its_broadcaster_is_killed():
     and stops by itself, status 0."""
     with NodeProcess(["robot_3r_sim", "--ros-args", "-r", "__node:=orphan_sim",
                       "-p", "action_name:=/orphan_test/follow_joint_trajectory",
-                      "-r", "/joint_states:=/orphan_states"]) as sim:
+                      "-r", "/joint_states:=/orphan_states"], env=KILLABLE_ENV) as sim:
         sim.wait_for("robot_3r_sim ready", timeout=60)
         (child,) = _children(sim.proc.pid)
         os.kill(child, signal.SIGKILL)

@@ -25,7 +25,7 @@ from std_msgs.msg import String  # noqa: E402
 
 from recording import check_recordings  # noqa: E402
 from robot_3r_sim.tools.mcap_io import MAGIC, scan_mcap  # noqa: E402
-from rosutil import NodeProcess, run  # noqa: E402
+from rosutil import KILLABLE_ENV, NodeProcess, run  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -94,7 +94,8 @@ def test_kill_9_at_random_moments_loses_at_most_about_a_second(tmp_path):
     try:
         for trial in range(3):
             broken, fixed = tmp_path / f"killed_{trial}.mcap", tmp_path / f"fixed_{trial}.mcap"
-            rec = NodeProcess(["robot_3r_record", "-o", str(broken), topic, "--discovery-period", "0.05"])
+            rec = NodeProcess(["robot_3r_record", "-o", str(broken), topic, "--discovery-period", "0.05"],
+                              env=KILLABLE_ENV)
             try:
                 rec.wait_for(rf"^First message on {topic}$", timeout=30)
                 time.sleep(rng.uniform(1.5, 4.5))  # the kill moment, not a synchronisation
