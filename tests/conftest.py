@@ -19,6 +19,10 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 
 faulthandler.enable()
+#: s one test may take before its worker dumps every thread's stack and exits (the test then fails
+#: as "worker crashed" and the run goes on). faulthandler's timer is C code: it fires even when a
+#: thread blocked inside a C call holds the GIL, where pytest-timeout's Python handler never runs.
+TEST_WATCHDOG_S = float(os.environ.get("ROBOT_3R_TEST_WATCHDOG", "900"))
 
 
 
@@ -69,3 +73,11 @@ def artifacts_dir() -> pathlib.Path:
     path = ROOT / "artifacts"
     path.mkdir(exist_ok=True)
     return path
+
+
+@pytest.fixture(autouse=True)
+def _watchdog():
+    """A hung test ends its worker after TEST_WATCHDOG_S with all stacks on stderr, never the run."""
+    faulthandler.dump_traceback_later(TEST_WATCHDOG_S, exit=True)
+    yield
+    faulthandler.cancel_dump_traceback_later()
