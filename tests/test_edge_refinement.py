@@ -141,3 +141,39 @@ def test_dense_paths_pass_the_ten_times_finer_recheck(goal_name, planner_class):
         assert result.solved, (goal_name, seed)
         assert fine.path_valid(result.path), (goal_name, seed)
         assert finest.path_valid(result.path), (goal_name, seed)
+
+
+def test_self_collision_between_checked_states_rejects_the_edge():
+    """Two arm links approach each other between samples just as a link and an obstacle do: the
+    refinement's "far" also holds the self-collision pairs to their margin + tau. These edges
+    (found by a seeded search of 150 000 random 0.1 rad edges in the sparse scene) have both ends
+    and every 0.1 rad sample free, but link3 touches link0 in between; they used to be accepted."""
+    checker = ArmCollisionChecker("sparse")
+    edges = [([2.143112889270031, 1.9496688508332798, 1.710746228012194],
+              [2.043787273261222, 1.9126333479301751, 1.6571742108882015]),
+             ([1.876007821664054, -2.073488090214882, -1.971828763616935],
+              [1.9500931830826065, -1.9849267514860978, -1.8824352269478932])]
+    t = np.linspace(0.0, 1.0, 101)[:, None]
+    for a, b in edges:
+        a, b = np.array(a), np.array(b)
+        assert checker.valid(np.array([a, b])).all()
+        fine = checker.valid(a + t * (b - a))
+        assert not fine.all()
+        assert not checker.is_motion_valid(a, b, 0.1)
+        q = (a + t * (b - a))[~fine][0]  # the contact is the arm's own: link3 and link0
+        assert any(kind == "self" and d < 0.0 + 1e-9 for _, _, kind, d in checker.signed_distances(q))
+
+
+def test_self_extra_raises_only_the_self_collision_margins():
+    """valid_two's second answer with self_extra s equals a checker whose self_clearance is s."""
+    rng = np.random.default_rng(9)
+    base = ArmCollisionChecker("dense", clearance=0.1)
+    qs = rng.uniform(base.robot.lower, base.robot.upper, (4000, 3))
+    for extra in (0.0, 0.01, 0.05):
+        low, high = base.valid_two(qs, 0.1, 0.1, extra)
+        np.testing.assert_array_equal(low, base.valid(qs))
+        np.testing.assert_array_equal(
+            high, ArmCollisionChecker("dense", clearance=0.1, self_clearance=extra).valid(qs))
+    assert np.count_nonzero(base.valid_two(qs, 0.1, 0.1, 0.05)[1]) < np.count_nonzero(base.valid(qs))
+    with pytest.raises(ValueError, match="self_extra"):
+        base.valid_two(qs[:2], 0.1, 0.1, -1.0)

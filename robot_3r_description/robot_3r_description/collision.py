@@ -215,18 +215,20 @@ class ArmCollisionChecker:
         self._fast_cb = self._static_c[self._ib[self._fast]]  # (Kf, 3)
         self._fast_hb = self._half[self._ib[self._fast]]
         self._fast_m = self._margin[self._fast]
-        self._margin_cache = {self.min_obs_dist: (self._margin, self._fast_m)}
+        self._margin_cache = {(self.min_obs_dist, 0.0): (self._margin, self._fast_m)}
 
-    def _margins(self, clearance) -> tuple[np.ndarray, np.ndarray]:
-        """(margin per pair, margin per fast pair) with the obstacle margin set to ``clearance``."""
-        if clearance is None:
+    def _margins(self, clearance, self_extra: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(margin per pair, margin per fast pair) with the obstacle margin set to ``clearance``
+        and the self-collision margins raised by ``self_extra``."""
+        if clearance is None and self_extra == 0.0:
             return self._margin, self._fast_m
-        key = float(clearance)
+        key = (self.min_obs_dist if clearance is None else float(clearance), float(self_extra))
         found = self._margin_cache.get(key)
         if found is None:
-            if not (math.isfinite(key) and key >= 0):
+            if not (math.isfinite(key[0]) and key[0] >= 0):
                 raise ValueError(f"clearance must be a finite number >= 0, got {clearance!r}")
-            margin = np.where(self._obstacle_pairs, max(key, TOUCH_TOLERANCE), self._margin)
+            margin = np.where(self._obstacle_pairs, max(key[0], TOUCH_TOLERANCE),
+                              np.maximum(self._margin, self.self_clearance + key[1]))
             found = (margin, margin[self._fast])
             if len(self._margin_cache) < 16:  # a few margins are in use at a time (edge refinement)
                 self._margin_cache[key] = found
@@ -395,16 +397,21 @@ class ArmCollisionChecker:
             ok[part] = self._valid_chunk(qs[part], margins)
         return ok
 
-    def valid_two(self, qs, clearance: float, clearance_hi: float) -> tuple[np.ndarray, np.ndarray]:
+    def valid_two(self, qs, clearance: float, clearance_hi: float,
+                  self_extra: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Validity at two obstacle margins clearance ≤ clearance_hi in one pass: two bool (N,).
 
         The same answers as ``valid(qs, clearance)`` and ``valid(qs, clearance_hi)``, but the
-        bounds and exact distances of each box pair are computed once.
+        bounds and exact distances of each box pair are computed once. ``self_extra`` ≥ 0 raises
+        the self-collision margins of the second answer too (the edge refinement's "far from
+        every contact", obstacle or self).
         """
         if not clearance_hi >= clearance:
             raise ValueError(f"clearance_hi must be >= clearance, got {clearance_hi} < {clearance}")
+        if not (math.isfinite(self_extra) and self_extra >= 0):
+            raise ValueError(f"self_extra must be a finite number >= 0, got {self_extra!r}")
         qs = self._batch(qs)
-        lo, hi = self._margins(clearance), self._margins(clearance_hi)
+        lo, hi = self._margins(clearance), self._margins(clearance_hi, self_extra)
         self.checks += qs.shape[0]
         ok = np.all((qs >= self.robot.lower) & (qs <= self.robot.upper), axis=1)  # NaN fails too
         ok_hi = ok.copy()
@@ -436,8 +443,10 @@ class ArmCollisionChecker:
         deterministic, most edges costing one batched call:
 
         1. check the ``edge`` configurations (steps of at most r = ``resolution``, max-norm) at
-           c + tau(r): those that pass are *far*; the others are checked at c: *invalid* (the edge
-           is rejected) or *near*;
+           c + tau(r), and the self-collision pairs at their margin + tau(r): those that pass are
+           *far*; the others are checked at the plain margins: *invalid* (the edge is rejected)
+           or *near*; (two links of the arm approach each other between samples as a link and
+           an obstacle do: without the self margin an edge could pass link3 through link0);
         2. every step next to a near configuration is split into ``factor`` = 10 (r → r/10) and
            its configurations are classified the same way with tau(r/10); ``levels`` = 2 rounds;
         3. a configuration still near at the last level (0.001 rad steps, within tau = 0.1 mm of
@@ -492,7 +501,7 @@ class ArmCollisionChecker:
                 qs = a[e] + t[:, None] * delta[e]
             tau = EDGE_DIP_PER_RAD * step
             if level == 0:
-                free, far = self.valid_two(qs, c, c + tau)
+                free, far = self.valid_two(qs, c, c + tau, tau)
             else:
                 # The ends of a split step are last level's points: far ones stay far (tau only
                 # shrinks), near ones are checked again, once even if two steps share them.
@@ -502,7 +511,8 @@ class ArmCollisionChecker:
                 again_at = np.nonzero(end & near[src])[0]
                 again, which = np.unique(src[again_at], return_inverse=True)
                 inner = np.nonzero(~end)[0]
-                got_free, got_far = self.valid_two(np.concatenate([qs[inner], last_qs[again]]), c, c + tau)
+                got_free, got_far = self.valid_two(np.concatenate([qs[inner], last_qs[again]]), c,
+                                                     c + tau, tau)
                 free, far = np.ones(owner.size, dtype=bool), np.ones(owner.size, dtype=bool)
                 free[inner], far[inner] = got_free[:inner.size], got_far[:inner.size]
                 free[again_at], far[again_at] = got_free[inner.size + which], got_far[inner.size + which]

@@ -376,9 +376,9 @@ class _SlowedChecker(ArmCollisionChecker):
         time.sleep(self.delay)
         return super().valid(qs, clearance)
 
-    def valid_two(self, qs, clearance, clearance_hi):
+    def valid_two(self, qs, clearance, clearance_hi, self_extra=0.0):
         time.sleep(self.delay)
-        return super().valid_two(qs, clearance, clearance_hi)
+        return super().valid_two(qs, clearance, clearance_hi, self_extra)
 
 
 def _test_check_delay() -> float:
