@@ -77,6 +77,7 @@ def test_informed_plan_is_executed_through_every_waypoint(mcap_recorder, dense, 
     rec = mcap_recorder()
     with bringup("--is_dense", "true" if dense else "false") as _stack:
         rec.wait_for_topic("/joint_states")
+        rec.wait_for_message("/joint_states")  # matched the broadcaster, not only subscribed
         planner_argv = ["informed_rrts_planner"]
         if goal is not None:
             planner_argv += ["--ros-args", "-p", f"goal_config:={goal}"]
@@ -102,6 +103,7 @@ def test_default_via_points_in_the_sparse_scene(mcap_recorder):
     rec = mcap_recorder()
     with bringup() as _stack:
         rec.wait_for_topic("/joint_states")
+        rec.wait_for_message("/joint_states")  # matched the broadcaster, not only subscribed
         with NodeProcess(["via_point_trajectory", "--ros-args", "-p", "time_from_limits:=true"]) as via:
             via.wait_for(r"Sending 163-point VIA trajectory to controller", timeout=30)
             via.wait_for(r"Goal successfully reached!", timeout=60)
@@ -128,6 +130,7 @@ def test_exercise_2_sequence_as_printed_in_the_manual(mcap_recorder):
                       *DEEP_HISTORY]) as stack:
         stack.wait_for(r"robot_3r_sim ready", timeout=60)
         rec.wait_for_topic("/joint_states")
+        rec.wait_for_message("/joint_states")  # matched the broadcaster, not only subscribed
         with NodeProcess(["via_point_trajectory"]) as via:
             warning = via.wait_for(r"\[WARN\].*Minimum obstacle clearance along the trajectory: ([0-9.]+) m",
                                    timeout=30)

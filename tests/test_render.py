@@ -28,6 +28,7 @@ def recorded_run(artifacts_dir):
         with NodeProcess(["robot_3r_bringup", "--is_dense", "true"]) as stack:
             stack.wait_for(r"robot_3r_sim ready", timeout=60)
             rec.wait_for_topic("/joint_states")
+            rec.wait_for_message("/joint_states")  # matched the broadcaster, not only subscribed
             with NodeProcess(["via_point_trajectory", "--ros-args", "-p", "trajectory_duration:=0.6"]) as via:
                 via.wait_for(r"Goal successfully reached!", timeout=60)
                 assert via.wait_exit(timeout=15) == 0

@@ -175,6 +175,7 @@ def test_joint_states_start_at_zero_with_position_and_velocity(client):
 def test_cubic_trajectory_is_followed_exactly(client, sim, mcap_recorder):
     rec = mcap_recorder(["/joint_states"])
     rec.wait_for_topic("/joint_states")
+    rec.wait_for_message("/joint_states")  # matched the broadcaster, not only subscribed
     q0 = current_q(client)
     times = [0.0, 0.5, 1.1]
     positions = [q0, q0 + [0.3, -0.2, 0.25], q0 + [0.45, -0.1, 0.4]]
@@ -199,6 +200,7 @@ def test_quintic_blend_from_current_state_and_feedback(client, mcap_recorder):
     the take-up time is read from the feedback (stamp − desired.time_from_start)."""
     rec = mcap_recorder(["/joint_states"])
     rec.wait_for_topic("/joint_states")
+    rec.wait_for_message("/joint_states")  # matched the broadcaster, not only subscribed
     q0 = current_q(client)
     times = [0.4, 1.0]
     positions = [q0 + [-0.2, 0.1, 0.1], q0 + [-0.3, 0.3, 0.0]]
@@ -235,6 +237,7 @@ def test_quintic_blend_from_current_state_and_feedback(client, mcap_recorder):
 def test_linear_interpolation_and_joint_order(client, mcap_recorder):
     rec = mcap_recorder(["/joint_states"])
     rec.wait_for_topic("/joint_states")
+    rec.wait_for_message("/joint_states")  # matched the broadcaster, not only subscribed
     q0 = current_q(client)
     order = [2, 0, 1]  # send joint3, joint1, joint2
     times = [0.0, 0.6]

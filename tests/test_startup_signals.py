@@ -246,6 +246,7 @@ def _short_recording(path) -> None:
         with NodeProcess(["robot_3r_bringup"]) as stack:
             stack.wait_for(r"robot_3r_sim ready", timeout=90)
             rec.wait_for_topic("/joint_states")
+            rec.wait_for_message("/joint_states")  # matched is not written: render needs states
             rec.wait_for_message("/obstacle_markers")
         rec.stop()
     finally:
