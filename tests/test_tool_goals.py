@@ -92,6 +92,7 @@ def test_goal_position_and_goal_point(stack, client_factory, mcap_recorder, tmp_
     marker = client.wait("/tool_goal_marker").markers[0]
     assert (marker.header.frame_id, marker.ns, marker.type) == ("world", "tool_goal", marker.SPHERE)
     assert [marker.pose.position.x, marker.pose.position.y, marker.pose.position.z] == TARGET
+    rec.wait_for_message("/tool_goal_marker", timeout=60)  # the recorder has the latched marker
 
     # a point in another frame is refused with its reason; a world point starts a new plan
     count = client.count(PATH_TOPIC)
