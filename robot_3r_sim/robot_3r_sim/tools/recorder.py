@@ -208,16 +208,20 @@ class McapRecorder(Node):
                 continue
             type_name = types[0]
             # Wait for a publisher: its QoS decides ours (e.g. transient_local for latched data).
-            if not self._selection.wants(topic, type_name) or self.count_publishers(topic) == 0:
+            if not self._selection.wants(topic, type_name):
+                continue
+            # No offered profile yet (none, or the graph lists a publisher before its QoS): a
+            # guess could be volatile and miss latched data for good, so look again next period.
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            if not offered:
                 continue
             try:
-                self._subscribe(topic, type_name)
+                self._subscribe(topic, type_name, offered)
             except (FileNotFoundError, ImportError, AttributeError, ValueError) as exc:
                 self.get_logger().warning(f"Not recording {topic} [{type_name}]: {exc}")
                 self._recorded[topic] = None  # do not retry every period
 
-    def _subscribe(self, topic: str, type_name: str) -> None:
-        offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+    def _subscribe(self, topic: str, type_name: str, offered: list) -> None:
         if type_name not in self._schemas:
             self._schemas[type_name] = self._writer.register_schema(
                 name=type_name, encoding="ros2msg",
