@@ -277,16 +277,38 @@ class McapRecorder(Node):
         self._open_bytes = 0
         self.chunks += 1
 
-    def drain(self, executor, quiet: float = 0.25, limit: float = 3.0) -> None:
-        """After a stop: no more discovery; keep taking what DDS has already delivered until no
-        message came for ``quiet`` s (at most ``limit`` s), so nothing received is lost."""
+    def drain(self, executor, quiet: float = 0.25, limit: float = 30.0) -> None:
+        """After a stop: no more discovery; write everything DDS has already delivered.
+
+        Each pass takes from every reader until it is empty (a direct take: no wait set per
+        message, so a loaded machine drains thousands of queued messages in well under a second),
+        then spins for what is still on its way, until nothing came for ``quiet`` s. ``limit``
+        only bounds a publisher that never stops; an acknowledged message is in a reader
+        (KEEP_ALL, see :func:`subscription_qos`) and so is written before it is reached.
+        """
         self.destroy_timer(self._discovery_timer)
-        quiet_since, last = time.monotonic(), self.count
         deadline = time.monotonic() + limit
-        while time.monotonic() - quiet_since < quiet and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.02)
-            if self.count != last:
-                quiet_since, last = time.monotonic(), self.count
+        quiet_since = time.monotonic()
+        while time.monotonic() < deadline:
+            if self._take_all(deadline):
+                quiet_since = time.monotonic()
+            elif time.monotonic() - quiet_since >= quiet:
+                break
+            else:
+                executor.spin_once(timeout_sec=0.02)
+
+    def _take_all(self, deadline: float) -> int:
+        """Take and write every message queued in the readers now; the number written."""
+        written = 0
+        for topic, sub in list(self._recorded.items()):
+            while sub is not None and time.monotonic() < deadline:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                self._write(topic, taken[0])
+                written += 1
+        return written
 
     def close(self) -> None:
         with self._write_lock:
