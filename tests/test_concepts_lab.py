@@ -1,7 +1,9 @@
 """The lab manual's §2 and §4.1 concept scripts, run exactly as the manual prints them (headless).
 
-Each script is run as ``<venv python> /work/main/concepts/<script>.py ...`` with the working directory
-set to a fresh temporary folder and no display, so the figures the scripts save land there.
+Each command runs the script's file with the manual's arguments, the working directory set to a fresh
+temporary folder and the Agg backend, so the figures the scripts save land there. The script's code
+runs in the test process (``inprocess.py``: same argv, output and exit status, without a new
+interpreter's 0.9 s of imports); ``test_help_explains_with_an_example`` starts each one in a real interpreter.
 """
 
 import importlib
@@ -16,19 +18,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import inprocess
+
 CONCEPTS = Path(__file__).resolve().parent.parent / "concepts"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def run_script(command, cwd, timeout=120):
-    """Run a manual command line ("python3 coll_det.py ...") with the venv python, headless, in cwd."""
+    """Run a manual command line ("python3 coll_det.py ...") headless in cwd: the script's code in
+    this process (``inprocess.run_script``, the same argv, exit status and output); ``timeout`` is
+    kept for the callers and not enforced in-process."""
     argv = shlex.split(command)
     assert argv[0] == "python3"
-    script = CONCEPTS / argv[1]
-    env = {key: value for key, value in os.environ.items() if key not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    env["MPLBACKEND"] = "Agg"
-    return subprocess.run([sys.executable, str(script), *argv[2:]], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    return inprocess.run_script(CONCEPTS / argv[1], argv[2:], cwd)
 
 
 def assert_png(path):
@@ -310,7 +312,10 @@ SCRIPTS = ["random_sampling.py", "coll_det.py", "config_space.py", "astar_search
 
 @pytest.mark.parametrize("script", SCRIPTS)
 def test_help_explains_with_an_example(tmp_path, script):
-    result = run_script(f"python3 {script} --help", tmp_path)
+    # a real interpreter (every other command runs in-process): the script's imports and parser
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    result = subprocess.run([sys.executable, str(CONCEPTS / script), "--help"], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
     assert result.returncode == 0
     assert "example" in result.stdout and f"python3 {script}" in result.stdout
 

@@ -1,5 +1,8 @@
 """CS460 scripts run as the report runs them (from a working directory, headless): every command of
-the report, outputs, progress lines, usage errors, impossible problems, the other scripts."""
+the report, outputs, progress lines, usage errors, impossible problems, the other scripts.
+
+The commands run the script's code in this process (``inprocess.py``: the same argv, output and exit
+status, without a new interpreter's imports); the ``--help`` tests start each script for real."""
 import csv
 import math
 import pathlib
@@ -9,6 +12,7 @@ import sys
 import numpy as np
 import pytest
 
+import inprocess
 from rosutil import run
 
 CONCEPTS = pathlib.Path(__file__).resolve().parent.parent / "concepts"
@@ -19,7 +23,8 @@ import cs460  # noqa: E402
 
 
 def script(name, *args, cwd):
-    return run([sys.executable, str(CONCEPTS / name), *args], cwd=str(cwd), timeout=120)
+    """``python <concepts>/name args`` in cwd, the script's code run in this process (inprocess.py)."""
+    return inprocess.run_script(CONCEPTS / name, args, cwd)
 
 
 def assert_one_line_usage_error(result, fragment):
@@ -254,5 +259,6 @@ def test_compare_planners_progress_bar(tmp_path):
 @pytest.mark.parametrize("name", ["environments.py", "nearest_neighbors.py", "collision_checking.py", "prm.py", "rrt.py",
                                   "rrt_star.py", "compare_planners.py"])
 def test_help_explains_flags_with_an_example(tmp_path, name):
-    result = script(name, "--help", cwd=tmp_path)
+    # a real interpreter (every other command runs in-process): the script's imports and parser
+    result = run([sys.executable, str(CONCEPTS / name), "--help"], cwd=str(tmp_path), timeout=120)
     assert result.returncode == 0 and "example" in result.stdout and "--" in result.stdout
