@@ -16,6 +16,14 @@ planning", ICRA 2000. The paper's procedures, as named there (and in OMPL's ``RR
 
 EXTEND steps by η = ``expand_dist`` (OMPL ``range``); left unset it is OMPL's default
 0.2 × the space's maximum extent (``Space.maximum_extent``), derived from the space, not a scene.
+Batched EXTENDs (``extend_batch`` = K, default 3): an iteration draws K configurations and EXTENDs
+T_a toward each from the tree as it stands, their K edges checked in one batched call; steps 3–4
+then run for each new vertex in turn until one CONNECT reaches. Why: a checker call costs a fixed
+overhead plus a share per state, and most EXTENDs toward a uniform sample are Trapped, so one call
+for K of them is cheaper than K calls (first path on the tuning problems, ``generate(20, 3)`` ×
+20 seeds, CPU time: median ratio to K = 1 0.82 with K = 3, total 0.72). K = 1 is the paper's
+iteration exactly.
+
 CONNECT's steps lie on one straight line (each new vertex is the nearest to q_new, being η
 closer than the previous nearest), so their edges are checked in one batched call and the valid
 prefix is added: the same tree as edge-by-edge EXTENDs, with fewer calls of the checker.
@@ -67,12 +75,17 @@ class RRTConnectSettings:
     #: uniform sample are blocked, and a probe of 4 states (the end, the middle, the quarters) finds
     #: 95 % of the blocked 2.2 rad edges (the arm on generated scenes of seed 3) at a fifth of the states
     probe: int = 4
+    #: EXTENDs per iteration (see the module docstring), their edges checked together; 1 is the
+    #: paper's iteration (one q_rand, one EXTEND)
+    extend_batch: int = 3
 
     def __post_init__(self):
         if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
             raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
         if self.probe < 0:
             raise ValueError(f"probe must be >= 0, got {self.probe}")
+        if self.extend_batch < 1:
+            raise ValueError(f"extend_batch must be >= 1, got {self.extend_batch}")
 
     def replace(self, **changes) -> "RRTConnectSettings":
         return dataclasses.replace(self, **changes)
@@ -105,21 +118,46 @@ class RRTConnect(Planner):
         """RANDOM_CONFIG: a uniform sample of the space."""
         return self.sampler.sample(self.rng)
 
+    def random_configs(self, n: int) -> np.ndarray:
+        """RANDOM_CONFIG n times (the same draws as n calls of :meth:`random_config`)."""
+        return self.sampler.sample_many(self.rng, n)
+
     def extend(self, tree: Tree, q) -> Tuple[ExtendStatus, int]:
         """EXTEND(T, q): one step of at most η from T's nearest vertex toward q.
 
         Returns the status and the vertex now standing at the step's end (-1 when Trapped).
         """
-        i_near = tree.nn.nearest(q)
-        q_near = tree.state(i_near)
-        if self.primitives.distance(q_near, q) <= 1e-12:
-            return ExtendStatus.REACHED, i_near  # q is a vertex already: no zero-length edge
-        q_new = self.primitives.steer(q_near, q, self.expand_dist)
-        if not self.primitives.is_motion_valid(q_near, q_new, self.settings.probe):
-            return ExtendStatus.TRAPPED, -1
-        i_new = tree.add(q_new, i_near, tree.cost[i_near] + self.primitives.distance(q_near, q_new))
-        reached = self.primitives.distance(q_new, q) <= 1e-12
-        return (ExtendStatus.REACHED if reached else ExtendStatus.ADVANCED), i_new
+        return self.extend_many(tree, np.asarray(q, float)[None, :])[0]
+
+    def extend_many(self, tree: Tree, qs: np.ndarray) -> List[Tuple[ExtendStatus, int]]:
+        """EXTEND(T, q) for every row q of qs from T as it stands, the edges checked in one call.
+
+        Each q is extended from its nearest vertex among those T had before this call; the
+        new vertices are added in the order of qs. Returns (status, vertex) per q, as :meth:`extend`.
+        """
+        p = self.primitives
+        near = [tree.nn.nearest(q) for q in qs]
+        outcome: List[Tuple[ExtendStatus, int]] = [(ExtendStatus.TRAPPED, -1)] * len(qs)
+        steps, targets = [], []  # EXTENDs that need an edge: (row, q_new)
+        for row, (q, i_near) in enumerate(zip(qs, near)):
+            if p.distance(tree.state(i_near), q) <= 1e-12:
+                outcome[row] = (ExtendStatus.REACHED, i_near)  # q is a vertex already: no edge
+            else:
+                steps.append(row)
+                targets.append(p.steer(tree.state(i_near), q, self.expand_dist))
+        if not steps:
+            return outcome
+        q_new = np.array(targets)
+        q_near = tree.states[[near[row] for row in steps]]
+        free = p.motions_valid(q_near, q_new, self.settings.probe)
+        for row, q_step, ok in zip(steps, q_new, free.tolist()):
+            if not ok:
+                continue
+            i_near = near[row]
+            i_new = tree.add(q_step, i_near, tree.cost[i_near] + p.distance(tree.state(i_near), q_step))
+            reached = p.distance(q_step, qs[row]) <= 1e-12
+            outcome[row] = (ExtendStatus.REACHED if reached else ExtendStatus.ADVANCED), i_new
+        return outcome
 
     def connect(self, tree: Tree, q) -> Tuple[ExtendStatus, int]:
         """CONNECT(T, q): EXTEND T toward q until it is no longer Advanced.
@@ -171,14 +209,16 @@ class RRTConnect(Planner):
         return np.vstack([to_meeting, from_meeting[1:]]), self.root_member[root]
 
     def iterate(self) -> None:
-        """One iteration: steps 1–5; ``found`` holds (path, member) once the trees meet."""
-        q_rand = self.random_config()
-        status, i_new = self.extend(self.tree_a, q_rand)
-        if status is not ExtendStatus.TRAPPED:
-            q_new = self.tree_a.state(i_new)
-            status, i_other = self.connect(self.tree_b, q_new)
+        """One iteration: steps 1–5 for ``extend_batch`` configurations; ``found`` holds (path,
+        member) once the trees meet."""
+        q_rands = self.random_configs(self.settings.extend_batch)
+        for status, i_new in self.extend_many(self.tree_a, q_rands):
+            if status is ExtendStatus.TRAPPED:
+                continue
+            status, i_other = self.connect(self.tree_b, self.tree_a.state(i_new))
             if status is ExtendStatus.REACHED:
                 self.found = self.path(self.tree_a, i_new, self.tree_b, i_other)
+                break
         self.swap()
 
     def swap(self) -> None:
