@@ -419,10 +419,12 @@ def test_runs_on_the_ros_clock_with_use_sim_time(client):
         node = Node("sim_time_clock")
         clock_pub = node.create_publisher(Clock, "/clock", 10)
         states = []
-        node.create_subscription(JointState, "/sim_time_joint_states", states.append, 100)
+        sub = node.create_subscription(JointState, "/sim_time_joint_states", states.append, 100)
         deadline = time.monotonic() + 20
-        while clock_pub.get_subscription_count() == 0:
-            assert time.monotonic() < deadline, "the simulator never subscribed to /clock"
+        # both ends matched first: the /clock reader and the broadcaster child's publisher (under
+        # load a child matched late published its first states before this subscriber saw them)
+        while clock_pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
+            assert time.monotonic() < deadline, "the simulator never matched /clock and /joint_states"
             rclpy.spin_once(node, timeout_sec=0.05)
         t0 = 1000 * S
         sent = []

@@ -134,6 +134,11 @@ class Timeline:
         plan, held = self.at(t_ns)
         return plan.sample_at(t_ns) if plan is not None else held
 
+    @property
+    def settled(self) -> bool:
+        """No change of plan waits ahead: the one in effect (after :meth:`forget_before`) is the last."""
+        return len(self._changes) == 1
+
     def forget_before(self, t_ns: int) -> None:
         """Drop changes that a later-decided one in effect at ``t_ns`` has replaced for good."""
         while len(self._changes) > 1 and self._changes[1][0] <= t_ns:

@@ -16,10 +16,12 @@ rate: it takes trajectories up and monitors the goal by sampling the plan itself
 samples the same plan on its own timer, so every published JointState stamp is a sample time of
 the spline.
 
-Threads: a MultiThreadedExecutor with a ReentrantCallbackGroup runs the timers and the action
-callbacks in parallel; all shared state is guarded by one lock, and only one goal is ever active.
-An execute callback does not loop or sleep: it waits on an event that the update timer sets when
-the goal ends and the child has published the state the result reports on.
+Threads: a MultiThreadedExecutor runs the two timers (each in its own mutually exclusive group)
+and the action callbacks (reentrant) in parallel; all shared state is guarded by one lock, and
+only one goal is ever active. An execute callback does not loop or sleep: it waits on an event
+that the update timer sets when the goal ends and the child has published the state the result
+reports on. While the arm is idle (no goal, held, nothing pending) both timers sleep and a new
+trajectory wakes them (``_sleep_if_idle``): an idle simulator used 0.9 s of CPU per 10 s, now 0.1 s.
 
 What keeps ``/joint_states`` on time whatever arrives (issue 13):
 
@@ -225,6 +227,7 @@ class KinematicArmSim(Node):
         # once it has published a state stamped >= stamp from a plan numbered >= seq.
         self._releases: list[tuple[_Goal, int, int]] = []
         self._ready_parts: set[str] = set()
+        self._sleeping = False  # update and feedback timers stopped while idle (_sleep_if_idle)
 
         group = ReentrantCallbackGroup()
         rate = self.get_parameter("publish_rate").value
@@ -239,7 +242,7 @@ class KinematicArmSim(Node):
         self._update_timer = self.create_timer(1.0 / rate, self._update,
                                                callback_group=MutuallyExclusiveCallbackGroup())
         self._monitor_timer = self.create_timer(1.0 / monitor_rate, self._publish_feedback,
-                                                callback_group=group)
+                                                callback_group=MutuallyExclusiveCallbackGroup())
         services = QoSProfile(history=qos_profile_services_default.history,
                               depth=ACTION_QUEUE_DEPTH,
                               reliability=qos_profile_services_default.reliability,
@@ -315,7 +318,7 @@ class KinematicArmSim(Node):
             raw, self._joints, self._limits, now,
             allow_nonzero_velocity_at_trajectory_end=allow_moving_end)
         with self._lock:
-            state = self._state
+            state = self._timeline.state_at(now)  # also right while the update timer sleeps
         start = trajectory.stamp_ns or now
         plan = ex.SplineTrajectory(trajectory, start, now, state)
         ex.check_feasibility(
@@ -391,6 +394,7 @@ class KinematicArmSim(Node):
                     self._active = goal
                     goal.executing = True
                     self._pending = goal.trajectory
+                    self._wake()
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
         self.get_logger().info("Got request to cancel goal")
@@ -405,6 +409,7 @@ class KinematicArmSim(Node):
             return
         with self._lock:
             self._pending = trajectory
+            self._wake()
 
     # ------------------------------------------------------------------ execution
     def _finish(self, goal: _Goal, outcome: ex.Outcome, stamp_ns: int | None = None) -> None:
@@ -525,9 +530,41 @@ class KinematicArmSim(Node):
                 elif outcome is not None:
                     # Its result goes out once the broadcaster has published this state.
                     self._finish(goal, outcome, now)
+            self._sleep_if_idle(plan, now)
+
+    def _sleep_if_idle(self, plan, now: int) -> None:
+        """Stop the update timer while nothing can change (lock held, called by the update).
+
+        Idle: no goal, nothing to take up or hand over, the arm held (no plan, or past the plan's
+        last point, where it holds) and no change of plan ahead. The broadcaster child publishes
+        /joint_states on its own timer meanwhile; an idle update would only sample the same hold
+        100 times a second (about a tenth of a core in rclpy's executor). The feedback timer
+        stops itself at its next tick. :meth:`_wake` restarts both when a trajectory arrives.
+
+        Each timer is cancelled only inside its own callback (each has a mutually exclusive
+        group): a timer cancelled by another thread after the executor found it ready makes
+        rclpy's take fail ("timer is canceled") and the executor stop.
+        """
+        if ((plan is None or now >= plan.end_ns) and self._active is None and self._pending is None
+                and not self._releases and self._timeline.settled):
+            self._update_timer.cancel()
+            self._sleeping = True
+
+    def _wake(self) -> None:
+        """Restart the timers that sleep while idle (lock held); the first update comes one
+        period later, as the next tick would have."""
+        if self._sleeping:
+            self._sleeping = False
+            self._update_timer.reset()
+            self._monitor_timer.reset()  # cancelled by itself, or still running: a new period
+            if self.executor is not None:
+                self.executor.wake()  # a wait in progress would not see the timer come back
 
     def _publish_feedback(self) -> None:
         with self._lock:
+            if self._sleeping:
+                self._monitor_timer.cancel()  # its own callback: see _sleep_if_idle
+                return
             goal = self._active
             if goal is None or goal.feedback is None or goal.outcome is not None:
                 return
