@@ -78,7 +78,7 @@ def test_informed_refinement_starts_inside_the_ellipse_of_the_simplified_path():
     result = planner.solve(iteration_limit(1))
     while not result.solved:
         result = planner.solve(iteration_limit(1))
-    assert planner.phase == "refine"
+    assert planner.phase == "restart"  # the first restart runs; the tree is seeded already
     informed = planner.informed
     assert informed is not None and informed.active
     assert informed.c_best == pytest.approx(planner.simplified_cost)
@@ -165,3 +165,25 @@ def test_same_seed_same_result_and_reshortened_paths_are_seeded_into_the_tree():
     plain = plain_planner.solve(iteration_limit(300))
     assert plain.cost_first_solution == result.cost_first_solution and plain.solved
     assert plain_planner.shorten_checks == 0
+
+
+def test_restarts_search_inside_the_ellipse_and_seed_shorter_paths():
+    """Restarts: fresh RRT-Connect searches that sample the informed set; a shorter path found
+    is seeded into the tree (the best cost drops to it), never a longer one; then the refinement."""
+    problem, primitives, check = cluttered_world()
+    seeded = 0
+    for seed in range(6):
+        planner = AnytimeInformedRRTStar(problem, primitives, rng=seed)
+        result = planner.solve(iteration_limit(1500))
+        assert result.solved and planner.restarts_done == planner.settings.restarts == 6
+        assert planner.phase == "refine" and planner.restart is None
+        assert fine_primitives(primitives, check).path_valid(result.path)
+        assert_cost_never_rises(result)
+        seeded += planner.restart_paths_seeded
+    assert seeded > 0  # on this world some restart found a shorter way
+    # restarts=0: straight from the seeded tree to the refinement
+    planner = AnytimeInformedRRTStar(problem, primitives, rng=0, restarts=0)
+    planner.solve(iteration_limit(200))
+    assert planner.restarts_done == 0 and planner.phase == "refine"
+    with pytest.raises(ValueError):
+        AnytimeInformedRRTStar(problem, primitives, restarts=-1)

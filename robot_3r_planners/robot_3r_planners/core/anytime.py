@@ -11,7 +11,18 @@ grow one tree from the start: their first path comes late when the way to the go
 2. **simplification**: :class:`~.simplify.PathSimplifier` (OMPL's ``PathSimplifier``: reduce
    vertices, collapse close vertices, shortcut), with the same motion check. The raw path is the
    first solution (its time is RRT-Connect's); the simplified one is the first improvement.
-3. **refinement**: an :class:`~.rrt_star.RRTStar` (``informed`` → the Informed RRT* preset of
+3. **restarts** (``restarts`` = 6): more RRT-Connect searches, each a fresh pair of trees whose
+   samples come from the refinement's informed set (the ellipse of the best cost so far; uniform
+   for plain RRT*), ended at its first path or after ``restart_iterations`` = 400 iterations. A
+   path found is simplified (one round) and seeded into the tree below when it is shorter. Why:
+   RRT*'s rewiring improves the way around the obstacles its tree already goes, and reaches a
+   different, shorter way only late; a restart inside the ellipse finds one in a few dozen
+   iterations when it exists (OMPL's ``AnytimePathShortening`` runs several planners for the same
+   reason). Tuning set ``generate(20, 3)`` × 5 seeds at 1 s, median cost with ÷ without restarts,
+   two runs: 0.999 over the problems, better on 10–11 of 20 (down to 0.975×), worse on 4, three
+   of them by ≤ 0.25 % and generated_s3_016 by 6 % (there the tree's own rewiring found the
+   shorter way on most seeds, and the restarts took its time).
+4. **refinement**: an :class:`~.rrt_star.RRTStar` (``informed`` → the Informed RRT* preset of
    Gammell, Srinivasa & Barfoot, IROS 2014) whose tree is *seeded* with the simplified path: its
    vertices are inserted as a chain from the start, the last one a goal vertex, so c_best is the
    simplified cost before the first refinement sample and informed sampling draws from the
@@ -22,7 +33,7 @@ grow one tree from the start: their first path comes late when the way to the go
    that is shorter, while the simplifier has made no more motion checks than the refinement: a
    new way around an obstacle arrives with RRT*'s zig-zags, and shortcuts remove them at once.
 
-The refinement runs until the termination condition (e.g. ``time_limit(1.0)``) or until the best
+The restarts and the refinement run until the termination condition (e.g. ``time_limit(1.0)``) or until the best
 cost equals the straight-line lower bound. All settings left unset are the core's problem-derived
 defaults (η = 0.2 × maximum extent for both phases, γ rule, goal bias 0.05, free-sample batches).
 
@@ -49,7 +60,7 @@ from .termination import SearchProgress, Termination, as_termination
 __all__ = ["AnytimeSettings", "AnytimeRRTStar", "AnytimeInformedRRTStar"]
 
 #: phases of the search
-CONNECT, REFINE = "connect", "refine"
+CONNECT, RESTART, REFINE = "connect", "restart", "refine"
 
 
 @dataclass(frozen=True)
@@ -71,12 +82,18 @@ class AnytimeSettings:
     #: shortened path into its tree, as long as the simplifier has made no more motion checks than
     #: the refinement (the balance of planning and shortening of OMPL's AnytimePathShortening)
     reshorten: bool = True
+    #: informed RRT-Connect searches after the first path (see the module docstring, step 3)
+    restarts: int = 6
+    #: iterations after which a restart without a path gives up
+    restart_iterations: int = 400
 
     def __post_init__(self):
         if self.expand_dist is not None and not (self.expand_dist > 0 and math.isfinite(self.expand_dist)):
             raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
         if self.simplify_rounds < 1:
             raise ValueError("simplify_rounds must be >= 1")
+        if self.restarts < 0 or self.restart_iterations < 1:
+            raise ValueError("restarts must be >= 0 and restart_iterations >= 1")
 
     def replace(self, **changes) -> "AnytimeSettings":
         return dataclasses.replace(self, **changes)
@@ -103,6 +120,12 @@ class AnytimeRRTStar(Planner):
         #: motion checks of the refinement's iterations and of the shortening of its paths
         self.refine_checks = 0
         self.shorten_checks = 0
+        #: restarts run so far, the one running (None outside the RESTART phase), its iterations,
+        #: and how many restart paths were shorter than the tree's best and seeded into it
+        self.restarts_done = 0
+        self.restart: Optional[RRTConnect] = None
+        self._restart_iterations = 0
+        self.restart_paths_seeded = 0
         super().clear()
 
     @property
@@ -135,6 +158,10 @@ class AnytimeRRTStar(Planner):
     def iterate(self) -> None:
         if self.phase == CONNECT:
             self.connect.iterate()
+        elif self.phase == RESTART:
+            checks = self.primitives.motion_checks
+            self._restart_step()  # planning work, as the refinement's (the reshortening balance)
+            self.refine_checks += self.primitives.motion_checks - checks
         else:
             star = self._refinement()
             checks = self.primitives.motion_checks
@@ -179,6 +206,9 @@ class AnytimeRRTStar(Planner):
 
     def graph_size(self) -> Tuple[int, int]:
         states, motions = self.connect.graph_size()
+        if self.restart is not None:
+            more = self.restart.graph_size()
+            states, motions = states + more[0], motions + more[1]
         if self.star is not None:
             states, motions = states + len(self.star.tree), motions + self.star.tree.num_edges
         return states, motions
@@ -231,6 +261,42 @@ class AnytimeRRTStar(Planner):
             star.prune()
         self.star = star
         self.phase = REFINE
+        self._next_restart()
+
+    # -- phase 3: restarts ---------------------------------------------------------------------------
+    def _next_restart(self) -> None:
+        """Start the next restart (RESTART phase), or go on with the refinement (REFINE)."""
+        if self.restarts_done >= self.settings.restarts:
+            self.restart, self.phase = None, REFINE
+            return
+        self.restarts_done += 1
+        rc = RRTConnect(self.problem, self.primitives,
+                        RRTConnectSettings(expand_dist=self.expand_dist, connect_start_to_goal=False),
+                        rng=self.rng)
+        rc._use_goal_members(self.goal_members)
+        rc._inputs_checked = True
+        rc.start_search()
+        if self.informed is not None:
+            rc.sampler = self.informed  # the ellipse of the best cost, shrinking with it
+        self.restart, self._restart_iterations, self.phase = rc, 0, RESTART
+
+    def _restart_step(self) -> None:
+        """One iteration of the running restart; at its path (or its limit) seed and go on."""
+        rc = self.restart
+        assert rc is not None, "a restart runs only in the RESTART phase"
+        rc.iterate()
+        self._restart_iterations += 1
+        if rc.found is None and self._restart_iterations < self.settings.restart_iterations:
+            return
+        if rc.found is not None:
+            path, member = rc.found
+            if self.settings.simplify and len(path) > 2:
+                path = self._simplify(path, 1)
+            star = self._refinement()
+            if path_cost(path, self.primitives.distance) < star.best_cost - 1e-12:
+                self._seed(star, path, int(np.flatnonzero(self.goal_members == member)[0]))
+                self.restart_paths_seeded += 1
+        self._next_restart()
 
 
 class AnytimeInformedRRTStar(AnytimeRRTStar):
