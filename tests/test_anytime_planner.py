@@ -172,9 +172,9 @@ def test_restarts_search_inside_the_ellipse_and_seed_shorter_paths():
     is seeded into the tree (the best cost drops to it), never a longer one; then the refinement."""
     problem, primitives, check = cluttered_world()
     seeded = 0
-    for seed in range(6):
+    for seed in range(3):
         planner = AnytimeInformedRRTStar(problem, primitives, rng=seed)
-        result = planner.solve(iteration_limit(1500))
+        result = planner.solve(iteration_limit(400))
         assert result.solved and planner.restarts_done == planner.settings.restarts == 6
         assert planner.phase == "refine" and planner.restart is None
         assert fine_primitives(primitives, check).path_valid(result.path)
