@@ -26,6 +26,24 @@ TEST_WATCHDOG_S = float(os.environ.get("ROBOT_3R_TEST_WATCHDOG", "900"))
 
 
 
+#: The files that take longest (wall clock, measured on 2 cores with 4 workers), longest first.
+#: They are collected first, so that pytest-xdist (``--dist loadfile`` hands out whole files in
+#: collection order) starts them first; in alphabetical order via_point_node and end_to_end came
+#: last and the run ended with one or two workers busy for two minutes.
+SLOW_FILES_FIRST = (
+    "test_via_point_node.py", "test_end_to_end.py", "test_planner_node_lifecycle.py",
+    "test_planner_nodes.py", "test_startup_signals.py", "test_cs460_scripts.py",
+    "test_bench_cluster.py", "test_recorder_recovery.py", "test_demo.py", "test_anytime_planner.py",
+    "test_sim_faults.py", "test_edge_refinement.py", "test_tool_goals.py", "test_render.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Run the slow files first (see SLOW_FILES_FIRST); the others keep their order."""
+    rank = {name: k for k, name in enumerate(SLOW_FILES_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: order within files
+
+
 def _claim_domain_id() -> int:
     """A ROS domain id no other test run on this machine holds (an flock per id in /tmp).
 
