@@ -71,6 +71,8 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(HERE / "fastdds_fast_discovery.xml"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 os.environ.setdefault("PYTHONUNBUFFERED", "1")
+# a child that dies of a fatal signal (SIGSEGV, SIGABRT) prints every thread's Python stack first
+os.environ.setdefault("PYTHONFAULTHANDLER", "1")
 os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
 
 # Helpers shared by the test modules live next to this file (rosutil.py, recording.py).
