@@ -222,3 +222,30 @@ def test_the_probe_gives_the_same_search_with_fewer_checked_states():
     assert fewer >= 3
     with pytest.raises(ValueError):
         RRTConnectSettings(probe=-1)
+
+
+@pytest.mark.parametrize("world", [disc_world, cluttered_world])
+def test_extend_batch_one_is_the_papers_iteration_and_three_still_meets(world):
+    """extend_batch 1: the same trees as the paper's loop (RANDOM_CONFIG, EXTEND, CONNECT, SWAP)
+    replayed by hand on the same seed; extend_batch 3 (the default) finds start-to-goal paths."""
+    problem, primitives, check = world()
+    for seed in range(3):
+        planner = RRTConnect(problem, primitives, rng=seed, extend_batch=1)
+        result = planner.solve(iteration_limit(3000))
+        replay = RRTConnect(problem, primitives, rng=seed, extend_batch=1)
+        replay.solve(iteration_limit(0))  # checks and roots the trees, no iteration
+        found = None
+        for _ in range(result.iterations):
+            status, i_new = replay.extend(replay.tree_a, replay.random_config())
+            if status is not ExtendStatus.TRAPPED:
+                status, i_other = replay.connect(replay.tree_b, replay.tree_a.state(i_new))
+                if status is ExtendStatus.REACHED:
+                    found = replay.path(replay.tree_a, i_new, replay.tree_b, i_other)
+            replay.swap()
+        assert found is not None, seed
+        np.testing.assert_array_equal(found[0], result.path)
+        np.testing.assert_array_equal(replay.start_tree.states, planner.start_tree.states)
+        batched = RRTConnect(problem, primitives, rng=seed).solve(iteration_limit(3000))
+        assert batched.solved and planner.settings.extend_batch == 1
+        np.testing.assert_array_equal(batched.path[0], problem.start)
+        assert fine_primitives(primitives, check).path_valid(batched.path)
