@@ -167,23 +167,48 @@ def test_same_seed_same_result_and_reshortened_paths_are_seeded_into_the_tree():
     assert plain_planner.shorten_checks == 0
 
 
-def test_restarts_search_inside_the_ellipse_and_seed_shorter_paths():
-    """Restarts: fresh RRT-Connect searches that sample the informed set; a shorter path found
-    is seeded into the tree (the best cost drops to it), never a longer one; then the refinement."""
+def test_restarts_take_turns_with_the_refinement_and_seed_shorter_paths():
+    """Restarts: fresh RRT-Connect searches that sample the informed set, in turn with the
+    refinement (a restart iteration whenever the restarts have made no more motion checks than
+    the refinement); a shorter path found is seeded into the tree, never a longer one."""
     problem, primitives, check = cluttered_world()
+    fine = fine_primitives(primitives, check)
     seeded = 0
     for seed in range(3):
         planner = AnytimeInformedRRTStar(problem, primitives, rng=seed)
-        result = planner.solve(iteration_limit(400))
-        assert result.solved and planner.restarts_done == planner.settings.restarts == 6
-        assert planner.phase == "refine" and planner.restart is None
-        assert fine_primitives(primitives, check).path_valid(result.path)
+        assert planner.settings.restarts is None  # no cap: half of the planning work
+        result = planner.solve(iteration_limit(1))
+        while not result.solved:
+            result = planner.solve(iteration_limit(1))
+        turns = {"restart": 0, "refine": 0}
+        for _ in range(300):
+            restarts_so_far = planner.restart_checks
+            refinement_so_far = planner.refine_checks - planner.restart_checks
+            phase = planner.phase
+            turns[phase] += 1
+            if phase == "restart":
+                assert restarts_so_far <= refinement_so_far
+            else:
+                assert planner.restart is None or restarts_so_far > refinement_so_far
+            result = planner.solve(iteration_limit(1))
+            if phase == "refine":  # the refinement's iterations leave the restarts' count alone
+                assert planner.restart_checks == restarts_so_far
+        assert turns["restart"] > 0 and turns["refine"] > 0, turns
+        assert planner.restarts_done >= 2  # restarts end (a path or their limit) and new ones start
+        assert fine.path_valid(result.path)
         assert_cost_never_rises(result)
         seeded += planner.restart_paths_seeded
     assert seeded > 0  # on this world some restart found a shorter way
+    # a cap: two restarts, then the refinement alone
+    planner = AnytimeInformedRRTStar(problem, primitives, rng=0, restarts=2)
+    planner.solve(iteration_limit(1500))
+    assert planner.restarts_done == 2 and planner.restart is None and planner.phase == "refine"
+    checks = planner.restart_checks
+    planner.solve(iteration_limit(50))
+    assert planner.restart_checks == checks and planner.phase == "refine"
     # restarts=0: straight from the seeded tree to the refinement
     planner = AnytimeInformedRRTStar(problem, primitives, rng=0, restarts=0)
     planner.solve(iteration_limit(200))
-    assert planner.restarts_done == 0 and planner.phase == "refine"
+    assert planner.restarts_done == 0 and planner.phase == "refine" and planner.restart_checks == 0
     with pytest.raises(ValueError):
         AnytimeInformedRRTStar(problem, primitives, restarts=-1)

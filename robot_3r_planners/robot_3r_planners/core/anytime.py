@@ -11,17 +11,20 @@ grow one tree from the start: their first path comes late when the way to the go
 2. **simplification**: :class:`~.simplify.PathSimplifier` (OMPL's ``PathSimplifier``: reduce
    vertices, collapse close vertices, shortcut), with the same motion check. The raw path is the
    first solution (its time is RRT-Connect's); the simplified one is the first improvement.
-3. **restarts** (``restarts`` = 6): more RRT-Connect searches, each a fresh pair of trees whose
-   samples come from the refinement's informed set (the ellipse of the best cost so far; uniform
-   for plain RRT*), ended at its first path or after ``restart_iterations`` = 400 iterations. A
-   path found is simplified (one round) and seeded into the tree below when it is shorter. Why:
-   RRT*'s rewiring improves the way around the obstacles its tree already goes, and reaches a
-   different, shorter way only late; a restart inside the ellipse finds one in a few dozen
-   iterations when it exists (OMPL's ``AnytimePathShortening`` runs several planners for the same
-   reason). Tuning set ``generate(20, 3)`` × 5 seeds at 1 s, median cost with ÷ without restarts,
-   two runs: 0.999 over the problems, better on 10–11 of 20 (down to 0.975×), worse on 4, three
-   of them by ≤ 0.25 % and generated_s3_016 by 6 % (there the tree's own rewiring found the
-   shorter way on most seeds, and the restarts took its time).
+3. **restarts**, alternating with step 4 until the end: more RRT-Connect searches, each a fresh
+   pair of trees whose samples come from the refinement's informed set (the ellipse of the best
+   cost so far, shrinking with it; uniform for plain RRT*), ended at its first path or after
+   ``restart_iterations`` = 400 iterations. A path found is simplified (one round) and seeded into
+   the tree below when it is shorter. A restart iteration runs whenever the restarts have made
+   no more motion checks than the refinement, so each gets half of the planning work, however
+   long the budget (``restarts`` caps their number; None: no cap). Why: RRT*'s rewiring improves
+   the way around the obstacles its tree already goes, and reaches a different, shorter way only
+   late; a restart inside the ellipse finds one in a few dozen iterations when it exists (OMPL's
+   ``AnytimePathShortening`` alternates planners and shortcutting for the same reason).
+   Measured on the tuning sets ``generate(20, 3)``, ``generate(20, 13)`` and ``generate(20, 14)``
+   (docs/benchmarks.md, "Third pass"): six restarts run first, one after the other, used all of
+   the second on the hardest problems (a restart of 400 iterations that finds no path takes a
+   fifth of it there) and none of it later on the easy ones.
 4. **refinement**: an :class:`~.rrt_star.RRTStar` (``informed`` → the Informed RRT* preset of
    Gammell, Srinivasa & Barfoot, IROS 2014) whose tree is *seeded* with the simplified path: its
    vertices are inserted as a chain from the start, the last one a goal vertex, so c_best is the
@@ -82,8 +85,9 @@ class AnytimeSettings:
     #: shortened path into its tree, as long as the simplifier has made no more motion checks than
     #: the refinement (the balance of planning and shortening of OMPL's AnytimePathShortening)
     reshorten: bool = True
-    #: informed RRT-Connect searches after the first path (see the module docstring, step 3)
-    restarts: int = 6
+    #: most informed RRT-Connect searches after the first path (module docstring, step 3);
+    #: None: as many as fit in half of the planning work, 0: none
+    restarts: Optional[int] = None
     #: iterations after which a restart without a path gives up
     restart_iterations: int = 400
 
@@ -92,7 +96,7 @@ class AnytimeSettings:
             raise ValueError(f"expand_dist must be > 0, got {self.expand_dist}")
         if self.simplify_rounds < 1:
             raise ValueError("simplify_rounds must be >= 1")
-        if self.restarts < 0 or self.restart_iterations < 1:
+        if (self.restarts is not None and self.restarts < 0) or self.restart_iterations < 1:
             raise ValueError("restarts must be >= 0 and restart_iterations >= 1")
 
     def replace(self, **changes) -> "AnytimeSettings":
@@ -117,11 +121,13 @@ class AnytimeRRTStar(Planner):
         self.raw_path: Optional[np.ndarray] = None  # RRT-Connect's path, before simplification
         self.simplified_cost = math.inf
         self._termination: Optional[Termination] = None
-        #: motion checks of the refinement's iterations and of the shortening of its paths
+        #: motion checks of the planning after the first path (refinement and restarts), of the
+        #: restarts alone, and of the shortening of the refinement's paths
         self.refine_checks = 0
+        self.restart_checks = 0
         self.shorten_checks = 0
-        #: restarts run so far, the one running (None outside the RESTART phase), its iterations,
-        #: and how many restart paths were shorter than the tree's best and seeded into it
+        #: restarts started so far, the one running (None once ``restarts`` have run), its
+        #: iterations, and how many restart paths were shorter than the tree's best and seeded
         self.restarts_done = 0
         self.restart: Optional[RRTConnect] = None
         self._restart_iterations = 0
@@ -158,16 +164,26 @@ class AnytimeRRTStar(Planner):
     def iterate(self) -> None:
         if self.phase == CONNECT:
             self.connect.iterate()
-        elif self.phase == RESTART:
-            checks = self.primitives.motion_checks
-            self._restart_step()  # planning work, as the refinement's (the reshortening balance)
-            self.refine_checks += self.primitives.motion_checks - checks
+            return
+        checks = self.primitives.motion_checks
+        if self.phase == RESTART:
+            self._restart_step()
+            self.restart_checks += self.primitives.motion_checks - checks
         else:
             star = self._refinement()
-            checks = self.primitives.motion_checks
             star.iterate()
-            self.refine_checks += self.primitives.motion_checks - checks
             self.rewires = star.rewires
+        # planning work either way (the balance of the reshortening in update_best)
+        self.refine_checks += self.primitives.motion_checks - checks
+        self._take_turns()
+
+    def _take_turns(self) -> None:
+        """The next iteration's phase: a restart while the restarts have made no more motion
+        checks than the refinement (half of the planning work each), else the refinement."""
+        if self.restart is not None and self.restart_checks <= self.refine_checks - self.restart_checks:
+            self.phase = RESTART
+        else:
+            self.phase = REFINE
 
     def update_best(self) -> bool:
         if self.phase == CONNECT:
@@ -265,9 +281,11 @@ class AnytimeRRTStar(Planner):
 
     # -- phase 3: restarts ---------------------------------------------------------------------------
     def _next_restart(self) -> None:
-        """Start the next restart (RESTART phase), or go on with the refinement (REFINE)."""
-        if self.restarts_done >= self.settings.restarts:
-            self.restart, self.phase = None, REFINE
+        """Start the next restart, unless ``restarts`` have run; then choose whose turn it is."""
+        cap = self.settings.restarts
+        if cap is not None and self.restarts_done >= cap:
+            self.restart = None
+            self._take_turns()
             return
         self.restarts_done += 1
         rc = RRTConnect(self.problem, self.primitives,
@@ -278,7 +296,8 @@ class AnytimeRRTStar(Planner):
         rc.start_search()
         if self.informed is not None:
             rc.sampler = self.informed  # the ellipse of the best cost, shrinking with it
-        self.restart, self._restart_iterations, self.phase = rc, 0, RESTART
+        self.restart, self._restart_iterations = rc, 0
+        self._take_turns()
 
     def _restart_step(self) -> None:
         """One iteration of the running restart; at its path (or its limit) seed and go on."""
