@@ -22,9 +22,10 @@ grow one tree from the start: their first path comes late when the way to the go
    late; a restart inside the ellipse finds one in a few dozen iterations when it exists (OMPL's
    ``AnytimePathShortening`` alternates planners and shortcutting for the same reason).
    Measured on the tuning sets ``generate(20, 3)``, ``generate(20, 13)`` and ``generate(20, 14)``
-   (docs/benchmarks.md, "Third pass"): six restarts run first, one after the other, used all of
-   the second on the hardest problems (a restart of 400 iterations that finds no path takes a
-   fifth of it there) and none of it later on the easy ones.
+   (docs/benchmarks.md, "Third pass"): six restarts run first, one after the other, took the
+   whole second on the hardest problems (a restart of 400 iterations that finds no path took a
+   fifth of it there) and ended early on the easy ones; in turns, the median cost ratio to OMPL's
+   best stayed 0.974 and the problems above 1.02 went from 2 to 1 of 60.
 4. **refinement**: an :class:`~.rrt_star.RRTStar` (``informed`` → the Informed RRT* preset of
    Gammell, Srinivasa & Barfoot, IROS 2014) whose tree is *seeded* with the simplified path: its
    vertices are inserted as a chain from the start, the last one a goal vertex, so c_best is the
