@@ -239,6 +239,10 @@ class AnytimeRRTStar(Planner):
         stop = (lambda: termination()) if termination is not None else None
         return PathSimplifier(self.primitives, self.rng).simplify(path, rounds, stop)
 
+    def _member_index(self, member) -> int:
+        """Index in ``star.goals`` (the valid goal members) of a found path's goal member."""
+        return int(np.flatnonzero(self.goal_members == member)[0])
+
     def _seed(self, star: RRTStar, path: np.ndarray, k: int) -> None:
         """Insert path[1:] into the refinement's tree as a chain from its root; the last vertex (in
         the goal region, member k of ``star.goals``) becomes a goal vertex."""
@@ -272,13 +276,11 @@ class AnytimeRRTStar(Planner):
         star = cls(self.problem, self.primitives, self.settings.refine, rng=self.rng, expand_dist=self.expand_dist)
         star._use_goal_members(self.goal_members)
         star._inputs_checked = True
-        k = int(np.flatnonzero(self.goal_members == member)[0])  # the member's index in star.goals
-        self._seed(star, path, k)
+        self._seed(star, path, self._member_index(member))
         if star.settings.prune:
             star.prune()
         self.star = star
-        self.phase = REFINE
-        self._next_restart()
+        self._next_restart()  # and whose turn it is: a restart or the refinement
 
     # -- phase 3: restarts ---------------------------------------------------------------------------
     def _next_restart(self) -> None:
@@ -314,7 +316,7 @@ class AnytimeRRTStar(Planner):
                 path = self._simplify(path, 1)
             star = self._refinement()
             if path_cost(path, self.primitives.distance) < star.best_cost - 1e-12:
-                self._seed(star, path, int(np.flatnonzero(self.goal_members == member)[0]))
+                self._seed(star, path, self._member_index(member))
                 self.restart_paths_seeded += 1
         self._next_restart()
 
