@@ -102,15 +102,34 @@ def ros_context():
     rclpy.try_shutdown()
 
 
-def test_robot_geometry_follows_joint_states(ros_context, mcap_recorder):
-    """/robot_description is the URDF; link boxes sit where the lab's zero-configuration table
-    puts them, rotated about z by joint1."""
-    from robot_3r_description.model import load_robot
+def test_nodes_spin_on_the_events_executor_unless_told_otherwise(ros_context, monkeypatch):
+    from rclpy.executors import SingleThreadedExecutor
 
-    rec = mcap_recorder(["/robot_description", "/robot_link_markers"])
+    from robot_3r_description.node_main import EXECUTOR_ENV, single_threaded_executor
+
+    experimental = pytest.importorskip("rclpy.experimental")
+    monkeypatch.delenv(EXECUTOR_ENV, raising=False)
+    executor = single_threaded_executor()
+    # EventsExecutor is a factory function; what it returns is the C++ class of that name
+    assert type(executor).__name__ == "EventsExecutor" and hasattr(experimental, "EventsExecutor")
+    executor.shutdown()
+    monkeypatch.setenv(EXECUTOR_ENV, " Single_Threaded ")
+    executor = single_threaded_executor()
+    assert type(executor) is SingleThreadedExecutor
+    executor.shutdown()
+
+
+@pytest.mark.parametrize("executor", ["events", "single_threaded"])
+def test_robot_geometry_follows_joint_states(ros_context, mcap_recorder, executor):
+    """/robot_description is the URDF; link boxes sit where the lab's zero-configuration table
+    puts them, rotated about z by joint1. The same with either executor a node may spin on."""
+    from robot_3r_description.model import load_robot
+    from robot_3r_description.node_main import EXECUTOR_ENV
+
+    rec = mcap_recorder(["/robot_description", "/robot_link_markers"], name=f"geometry_{executor}")
     node = Node("geom_test_joint_states")
     pub = node.create_publisher(JointState, "/joint_states", 10)
-    with NodeProcess(["robot_geom_publisher"]) as geom:
+    with NodeProcess(["robot_geom_publisher"], env={EXECUTOR_ENV: executor}) as geom:
         geom.wait_for(r"Publishing robot geometry for robot_3r with 5 links: \['base_link', "
                       r"'link0', 'link1', 'link2', 'link3'\]", timeout=30)
         rec.wait_for_message("/robot_description")

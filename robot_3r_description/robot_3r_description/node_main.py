@@ -127,6 +127,37 @@ def init_ros(program: str, ros_args: Sequence[str], take_signals: bool = True):
     return stop
 
 
+#: ``ROBOT_3R_EXECUTOR=single_threaded`` makes :func:`single_threaded_executor` give rclpy's
+#: classic SingleThreadedExecutor even where the events executor exists.
+EXECUTOR_ENV = "ROBOT_3R_EXECUTOR"
+
+
+def single_threaded_executor():
+    """The executor of a node whose callbacks run one at a time (every robot_3r node but the
+    simulator, which needs parallel callbacks).
+
+    rclpy's events executor (``rclpy.experimental.EventsExecutor``, in Jazzy since rclpy 7.1.4)
+    where this rclpy has it, else ``rclpy.executors.SingleThreadedExecutor``; ``ROBOT_3R_EXECUTOR=
+    single_threaded`` chooses the latter. Both run callbacks in the spinning thread, in order.
+    Why: the classic executor rebuilds its wait set in Python on every wake-up, and the nodes
+    wake 100 times a second for ``/joint_states``. Measured on 2 cores (rclpy 7.1.6, Fast DDS),
+    CPU-s per 10 s: an empty 100 Hz timer 0.45 → 0.19; a 100 Hz subscriber 0.8 → 0.4;
+    ``via_point_trajectory`` while the arm moves 2.1 → 1.1 per 17 s, ``robot_3r_record`` 1.5 → 0.7.
+    """
+    import os
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    if os.environ.get(EXECUTOR_ENV, "").strip().lower() != "single_threaded":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:  # rclpy < 7.1.4
+            pass
+        else:
+            return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def spin_until(executor, stop, period: float = SPIN_PERIOD,
                done: Callable[[], bool] = lambda: False) -> None:
     """Spin ``executor`` until ``stop`` is set or ``done()`` (checked at least every ``period`` s).
@@ -187,12 +218,12 @@ def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.Argument
     signal or ``exit_status``), the node still on the executor, e.g. to take in what DDS has already
     delivered. ``before_destroy(node)``: runs before the executor is stopped, also after an error,
     e.g. to cancel a worker thread, end open goals whose callbacks wait for an outcome, close a file.
-    ``make_executor``: default a SingleThreadedExecutor. ``pass_stop``: call ``make_node(stop=Event)``
+    ``make_executor``: default :func:`single_threaded_executor`. ``pass_stop``: call ``make_node(stop=Event)``
     (a constructor that waits, e.g. for a child process, ends its wait on Ctrl+C).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
     ours, ros = split_ros_args(list(sys.argv[1:] if args is None else args))
     _, unknown = parser.parse_known_args(ours)  # --help: exit 0
@@ -202,7 +233,7 @@ def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.Argument
               f"--ros-args, e.g. {example})", file=sys.stderr)
         return EXIT_USAGE
     stop = init_ros(prog, ros)
-    executor = (make_executor or SingleThreadedExecutor)()
+    executor = (make_executor or single_threaded_executor)()
     node = None
     code: Optional[int] = None
     try:

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from robot_3r_description.node_main import (NodeArgumentParser, init_ros, run_node, spin_until,
-                                            split_ros_args, stop_executor)
+from robot_3r_description.node_main import (NodeArgumentParser, init_ros, run_node,
+                                            single_threaded_executor, spin_until, split_ros_args,
+                                            stop_executor)
 from robot_3r_description.parameters import ParamSpec
 
-__all__ = ["ParamDoc", "ParamSpec", "make_parser", "init_ros", "run_node", "spin_until",
-           "split_ros_args", "stop_executor"]
+__all__ = ["ParamDoc", "ParamSpec", "make_parser", "init_ros", "run_node", "single_threaded_executor",
+           "spin_until", "split_ros_args", "stop_executor"]
 
 #: a row of a parameter table (the simulator's name for it)
 ParamDoc = ParamSpec

@@ -66,7 +66,7 @@ import time
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -75,7 +75,7 @@ from robot_3r_description.processes import stop_process
 
 from . import conversions as conv
 from . import execution as ex
-from ._cli import init_ros, spin_until
+from ._cli import init_ros, single_threaded_executor, spin_until
 
 NODE_NAME = "joint_state_broadcaster"
 
@@ -305,7 +305,7 @@ def main(args=None) -> int:
         node = JointStateBroadcaster(config, report_fd)
         threading.Thread(target=_receive, args=(stream, node, stop), daemon=True,
                          name="robot_3r_sim plan receiver").start()
-        executor = SingleThreadedExecutor()
+        executor = single_threaded_executor()
         executor.add_node(node)
         spin_until(executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -31,14 +31,14 @@ import sys
 import threading
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
 from robot_3r_description.cli_types import OneLineArgumentParser, boolean as parse_bool
 from robot_3r_description.processes import stop_processes
 from robot_3r_description.startup import exit_now
 
-from .._cli import init_ros, spin_until, split_ros_args, stop_executor
+from .._cli import init_ros, single_threaded_executor, spin_until, split_ros_args, stop_executor
 
 ARGUMENTS = {  # name: (default, help) — the launch file's DeclareLaunchArgument set
     "launch_planning_nodes": (True, "start simple_obstacle_publisher and robot_geom_publisher"),
@@ -212,7 +212,7 @@ def main(args=None) -> int:
         sim_thread = threading.Thread(target=spin_until, args=(executor, stop), daemon=True)
         sim_thread.start()
         if others:
-            side_executor = SingleThreadedExecutor()
+            side_executor = single_threaded_executor()
             for node in others:
                 side_executor.add_node(node)
             spin_until(side_executor, stop)
