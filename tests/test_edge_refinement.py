@@ -25,8 +25,11 @@ def checker():
 
 
 def plain_edges_valid(checker, starts, ends, resolution):
-    """Edges checked only on their edge_configurations at `resolution` (no refinement)."""
-    return np.array([checker.valid(edge_configurations(a, b, resolution)).all() for a, b in zip(starts, ends)])
+    """Edges checked only on their edge_configurations at `resolution` (no refinement); all
+    edges' configurations in one batch, each edge valid if all of its own are."""
+    states = [edge_configurations(a, b, resolution) for a, b in zip(starts, ends)]
+    first = np.cumsum([0] + [len(s) for s in states[:-1]])
+    return np.logical_and.reduceat(checker.valid(np.concatenate(states)), first)
 
 
 def near_obstacle_edges(checker, rng, count):
