@@ -179,27 +179,71 @@ def _declared_parameters(node_name: str, timeout: float = 60.0) -> dict:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter_client import AsyncParameterClient
 
+    from robot_3r_planners.tools.param import answer_of
+
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node("test_cli_parameters", context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
 
-    def result(future, what):
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-        assert future.done(), f"no answer to {what} from /{node_name} within {timeout:.0f} s"
+    def result(send, what):
+        # asked again every 2 s: Fast DDS may drop the reply to a node's first requests
+        future = answer_of(send, lambda t: executor.spin_once(timeout_sec=t), timeout)
+        assert future is not None, f"no answer to {what} from /{node_name} within {timeout:.0f} s"
         return future.result()
 
     try:
         client = AsyncParameterClient(node, node_name)
         assert client.wait_for_services(timeout_sec=timeout), f"/{node_name} has no parameter services"
-        names = result(client.list_parameters(), "list_parameters").result.names
-        descriptors = result(client.describe_parameters(names), "describe_parameters").descriptors
+        names = result(client.list_parameters, "list_parameters").result.names
+        descriptors = result(lambda: client.describe_parameters(names), "describe_parameters").descriptors
         return {d.name: d for d in descriptors}
     finally:
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_a_request_without_an_answer_is_sent_again_until_the_timeout():
+    """robot_3r_param's answer_of: a lost reply (Fast DDS drops a node's first replies at times)
+    costs one resend period, not the whole timeout; an answer to any of the requests counts.
+    Real rclpy futures; the clock is advanced by the spin."""
+    from rclpy.task import Future
+
+    from robot_3r_planners.tools.param import answer_of
+
+    sent: list = []
+    clock = {"t": 0.0}
+
+    def send():
+        sent.append(Future())
+        return sent[-1]
+
+    def spin_once(answer_to=None, at=0.0):
+        def spin(timeout):
+            assert 0.0 < timeout <= 0.1 + 1e-12
+            clock["t"] += timeout
+            if answer_to is not None and clock["t"] >= at and len(sent) > answer_to:
+                sent[answer_to].set_result(f"reply {answer_to}")
+        return spin
+
+    def ask(spin, timeout, period):
+        sent.clear()
+        clock["t"] = 0.0
+        return answer_of(send, spin, timeout, period, clock=lambda: clock["t"])
+
+    # the first reply is lost, the second comes: two requests, the second's answer, at 2 s
+    future = ask(spin_once(answer_to=1), timeout=60.0, period=2.0)
+    assert len(sent) == 2 and future is sent[1] and future.result() == "reply 1"
+    assert clock["t"] == pytest.approx(2.1)
+    # the first one's reply comes late, at 5 s, after two resends: it is the answer
+    future = ask(spin_once(answer_to=0, at=5.0), timeout=60.0, period=2.0)
+    assert future is sent[0] and len(sent) == 3
+    # nothing ever comes: None at the timeout, one request per period; period = timeout: one
+    assert ask(spin_once(), timeout=7.0, period=2.0) is None
+    assert len(sent) == 4 and clock["t"] == pytest.approx(7.0)
+    assert ask(spin_once(), timeout=3.0, period=3.0) is None and len(sent) == 1
 
 
 @pytest.mark.parametrize("name", sorted(NODE_NAMES))

@@ -28,6 +28,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from robot_3r_description.model import load_robot  # noqa: E402
 from robot_3r_sim import conversions as conv  # noqa: E402
 from robot_3r_sim import execution as ex  # noqa: E402
+from robot_3r_planners.tools.param import answer_of  # noqa: E402
 from robot_3r_sim import joint_state_clock as jsc  # noqa: E402
 from rosutil import KILLABLE_ENV, NodeProcess  # noqa: E402
 
@@ -220,8 +221,10 @@ def _get_parameters(node: Node, service: str, names: list[str]) -> list:
     client = node.create_client(GetParameters, service)
     try:
         assert client.wait_for_service(timeout_sec=30), service
-        future = client.call_async(GetParameters.Request(names=names))
-        rclpy.spin_until_future_complete(node, future, timeout_sec=30)
+        # asked again every 2 s: Fast DDS may drop the reply to a node's first requests
+        future = answer_of(lambda: client.call_async(GetParameters.Request(names=names)),
+                           lambda t: rclpy.spin_once(node, timeout_sec=t), 30.0)
+        assert future is not None, f"no answer from {service} within 30 s"
         return future.result().values
     finally:
         node.destroy_client(client)

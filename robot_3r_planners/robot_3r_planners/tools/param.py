@@ -19,7 +19,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from typing import Sequence
+import time
+from typing import Any, Callable, Sequence
 
 import yaml
 
@@ -116,6 +117,37 @@ def _python_value(value_msg):
     return value
 
 
+#: s after which a request that is safe to repeat and has no answer yet is sent again
+RESEND_PERIOD = 2.0
+
+
+def answer_of(send: Callable[[], Any], spin_once: Callable[[float], None], timeout: float,
+              period: float = RESEND_PERIOD, clock: Callable[[], float] = time.monotonic):
+    """The first future from ``send()`` to complete within ``timeout`` s (None if none did),
+    calling ``send()`` again every ``period`` s while none has; ``spin_once(t)`` spins for ≤ t s.
+
+    Why again: Fast DDS can drop the reply to a request that comes right after the client
+    discovered the service. The server waits for its reply writer to match the client's reply
+    reader only as long as the writer may block (100 ms), then logs "failed to send response ...
+    client will not receive response" and the client waits forever (ros2/rmw_fastrtps#842; seen
+    once in this project's test runs, from a planner node that had just started). Only for requests that may be
+    repeated: list, get and describe are; set is sent once.
+    """
+    deadline = clock() + timeout
+    futures: list = []
+    while True:
+        futures.append(send())
+        again = min(deadline, clock() + period)
+        while True:
+            done = next((f for f in futures if f.done()), None)
+            now = clock()
+            if done is not None or now >= again:
+                break
+            spin_once(min(0.1, again - now))
+        if done is not None or now >= deadline:
+            return done
+
+
 class ParamTool:
     """One short-lived hidden node with a parameter client for the remote node."""
 
@@ -137,9 +169,11 @@ class ParamTool:
     def close(self) -> None:
         self.node.destroy_node()
 
-    def _wait(self, future, what: str):
-        self._rclpy.spin_until_future_complete(self.node, future, timeout_sec=self.timeout)
-        if not future.done():
+    def _wait(self, send, what: str, resend: bool = True):
+        """The answer to ``send()``; a read-only request (``resend``) is sent again while none came."""
+        future = answer_of(send, lambda t: self._rclpy.spin_once(self.node, timeout_sec=t), self.timeout,
+                           RESEND_PERIOD if resend else self.timeout)
+        if future is None:
             raise ToolError(f"timed out after {self.timeout:g} s waiting for {what} from "
                             f"{self.remote}")
         if future.exception() is not None:
@@ -152,7 +186,7 @@ class ParamTool:
                             f"{self.timeout:g} s; is it running on this ROS_DOMAIN_ID?)")
 
     def names(self) -> list[str]:
-        return sorted(self._wait(self.client.list_parameters(), "the parameter list").result.names)
+        return sorted(self._wait(self.client.list_parameters, "the parameter list").result.names)
 
     def _require(self, names: Sequence[str]) -> None:
         declared = set(self.names())
@@ -162,12 +196,12 @@ class ParamTool:
 
     def values(self, names: Sequence[str]) -> list:
         self._require(names)
-        response = self._wait(self.client.get_parameters(list(names)), "parameter values")
+        response = self._wait(lambda: self.client.get_parameters(list(names)), "parameter values")
         return list(response.values)
 
     def describe(self, names: Sequence[str]) -> list:
         self._require(names)
-        response = self._wait(self.client.describe_parameters(list(names)),
+        response = self._wait(lambda: self.client.describe_parameters(list(names)),
                               "parameter descriptions")
         return list(response.descriptors)
 
@@ -176,7 +210,8 @@ class ParamTool:
         from rclpy.parameter import get_parameter_value
         self._require([name])
         message = ParameterMsg(name=name, value=get_parameter_value(text))
-        response = self._wait(self.client.set_parameters([message]), "the set result")
+        response = self._wait(lambda: self.client.set_parameters([message]), "the set result",
+                              resend=False)
         return response.results[0]
 
 
