@@ -83,6 +83,7 @@ def main(args=None) -> int:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
+    from .._cli import spin_until, stop_executor
     from ..conversions import duration_to_ns, time_to_ns, trajectory_to_msg
 
     exe = os.path.join(os.path.dirname(sys.executable), "robot_3r_sim")
@@ -117,7 +118,8 @@ def main(args=None) -> int:
                           "/threedofbot_joint_trajectory_controller/follow_joint_trajectory")
     executor = MultiThreadedExecutor(num_threads=3)
     executor.add_node(node)
-    spin = threading.Thread(target=executor.spin, daemon=True)
+    stop = threading.Event()
+    spin = threading.Thread(target=spin_until, args=(executor, stop), daemon=True)
     spin.start()
     try:
         # Started inside the try, so that the finally below stops it whenever Ctrl+C comes.
@@ -188,11 +190,17 @@ def main(args=None) -> int:
             print(f"robot_3r_bringup, SIGINT -> exited (target < 2000 ms): {_percentiles(stops)}")
         return 0
     finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+        # The simulator first: it is a process of its own, and nothing below may keep it running.
+        # Then the spin thread out of its spin before the executor shuts down and the node goes
+        # (shutting down under a running spin aborted the process: "terminate called without an
+        # active exception", seen once on SIGTERM).
         if sim is not None:
             stop_process(sim, ((signal.SIGINT, 5.0), (signal.SIGKILL, 5.0)))
+        stop.set()
+        spin.join(timeout=2.0)
+        stop_executor(executor, [node])
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 if __name__ == "__main__":
