@@ -24,16 +24,14 @@ import warnings
 from pathlib import Path
 from typing import Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")  # headless, as MPLBACKEND=Agg does for a subprocess
-
-import matplotlib.pyplot as plt
 import numpy as np
 
 
 def run_script(script: Path, args: Sequence[str], cwd) -> subprocess.CompletedProcess:
     """Run ``script`` with ``args`` in ``cwd``; returncode, stdout and stderr as ``subprocess.run``."""
+    import matplotlib  # here, not at import: only the workers that run scripts pay for it
+
+    matplotlib.use("Agg")  # headless, as MPLBACKEND=Agg does for a subprocess
     argv = [str(script), *map(str, args)]
     out, err = io.StringIO(), io.StringIO()
     saved_argv, saved_path, saved_cwd, saved_stdin = sys.argv, list(sys.path), os.getcwd(), sys.stdin
@@ -67,5 +65,6 @@ def run_script(script: Path, args: Sequence[str], cwd) -> subprocess.CompletedPr
         sys.path[:] = saved_path
         os.chdir(saved_cwd)
         np.set_printoptions(**saved_print)
-        plt.close("all")
+        if "matplotlib.pyplot" in sys.modules:  # the script drew
+            sys.modules["matplotlib.pyplot"].close("all")
     return subprocess.CompletedProcess(argv, code, out.getvalue(), err.getvalue())

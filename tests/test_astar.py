@@ -5,8 +5,6 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import shortest_path
 
 from robot_3r_planners.core.astar import (
     astar,
@@ -45,6 +43,9 @@ def _dijkstra_cost(grid, start, goal, diagonal=False, wrap=False):
             rows.append(index[tuple(cell)])
             cols.append(index[tuple(target)])
             weights.append(cost)
+    from scipy.sparse import coo_matrix  # here: only the worker that runs this file pays the import
+    from scipy.sparse.csgraph import shortest_path
+
     graph = coo_matrix((weights, (rows, cols)), shape=(grid.size, grid.size)).tocsr()
     distances = shortest_path(graph, method="D", directed=True, indices=[index[start]])
     return float(distances[0, index[goal]])

@@ -5,8 +5,6 @@ import math
 import fcl
 import numpy as np
 import pytest
-from scipy.optimize import minimize
-from scipy.spatial.transform import Rotation
 
 from robot_3r_description.model import load_robot
 from robot_3r_description.scene import Box, Scene, load_scene
@@ -22,6 +20,8 @@ LAB_COLLIDING_GOAL = [1.38, 1.91, 0.51]
 def random_box_pairs(rng, count, spread=0.6):
     """Random box pairs, a third of them with parallel axes (the fcl #508 trouble case) and thin
     beams like the arm's links among them."""
+    from scipy.spatial.transform import Rotation  # here: only this file's worker pays the import
+
     ca = rng.uniform(-spread, spread, (count, 3))
     cb = rng.uniform(-spread, spread, (count, 3))
     ra = Rotation.random(count, random_state=int(rng.integers(1 << 31))).as_matrix()
@@ -42,6 +42,8 @@ def reference_distance(ca, ra, ha, cb, rb, hb, rng):
     with scipy's SLSQP (analytic gradient 2 Jᵀr, J = [Ra diag(ha), -Rb diag(hb)]) from two starts.
     The problem is convex and every point found is feasible, so the best value is an upper bound
     on the distance that converges to it."""
+    from scipy.optimize import minimize
+
     jac = np.hstack([ra * ha, -rb * hb])
 
     def residual(x):

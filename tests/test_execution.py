@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy.interpolate import BPoly
 
 from robot_3r_description.model import load_robot
 from robot_3r_sim import execution as ex
@@ -121,6 +120,8 @@ def test_point_zero_may_be_at_time_zero_and_joints_are_resorted(limits):
 # ------------------------------------------------------------------------------------------
 def reference(times, positions, velocities=None, accelerations=None):
     """scipy piecewise polynomial matching the given derivatives at each point, per joint."""
+    from scipy.interpolate import BPoly  # here: only this file's worker pays the import
+
     columns = [positions] + [d for d in (velocities, accelerations) if d is not None]
     stacked = np.stack(columns, axis=-1)  # (K, n, derivatives)
     return [BPoly.from_derivatives(times, stacked[:, j, :]) for j in range(stacked.shape[1])]
@@ -427,7 +428,7 @@ def test_long_trajectory_across_chunks_matches_scipy(limits):
         i = int(np.searchsorted(times, t, side="right")) - 1
         d = expected_degrees[i]
         cols = [q[i:i + 2]] + ([v[i:i + 2]] if d > 1 else []) + ([a[i:i + 2]] if d == 5 else [])
-        ref = [BPoly.from_derivatives(times[i:i + 2], np.stack(cols, -1)[:, j, :]) for j in range(3)]
+        ref = reference(times[i:i + 2], *cols)
         sample = plan.sample(float(t))
         np.testing.assert_allclose(sample.positions, [r(t) for r in ref], atol=1e-12)
         np.testing.assert_allclose(sample.velocities, [r(t, 1) for r in ref], atol=1e-9)

@@ -7,7 +7,6 @@ import sys
 
 import numpy as np
 import pytest
-import yourdfpy
 
 from robot_3r_description import resources
 from robot_3r_description.model import JOINT_NAMES, RobotModelError, load_robot
@@ -21,6 +20,8 @@ def robot():
 @pytest.fixture(scope="module")
 def reference_urdf(robot):
     """yourdfpy's own scene graph, the independent FK reference."""
+    import yourdfpy  # here: only this file's worker pays its import (trimesh, SciPy)
+
     return yourdfpy.URDF.load(str(robot.urdf_path), build_scene_graph=True, load_meshes=False)
 
 

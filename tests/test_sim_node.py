@@ -14,7 +14,6 @@ import time
 
 import numpy as np
 import pytest
-from scipy.interpolate import BPoly
 
 rclpy = pytest.importorskip("rclpy")
 FollowJointTrajectory = pytest.importorskip("control_msgs.action").FollowJointTrajectory
@@ -138,6 +137,8 @@ def current_q(client) -> np.ndarray:
 
 def expected_spline(times, positions, velocities=None, accelerations=None):
     """scipy piecewise polynomials (one per joint) through the given derivatives."""
+    from scipy.interpolate import BPoly  # here: only this file's worker pays the import
+
     cols = [np.asarray(positions, float)] + [np.asarray(d, float) for d in (velocities, accelerations)
                                             if d is not None]
     stacked = np.stack(cols, axis=-1)
