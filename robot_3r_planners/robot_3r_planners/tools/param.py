@@ -10,6 +10,9 @@ node, and prints what ``ros2 param`` prints::
       Description: Maximum distance (in radians) between nodes in the RRT* tree.
     ...
 
+``list``, ``get``, ``describe`` and ``dump`` ask again every 2 s while no answer came (Fast DDS can
+drop the reply to a node's first requests, see :func:`answer_of`); ``set`` asks once.
+
 Exit codes: 0 success, 1 node not found / parameter not declared / set refused / timeout,
 2 bad command line, 130 Ctrl+C, 141 output cut off by a closed pipe (``robot_3r_param list /n | head``).
 """
