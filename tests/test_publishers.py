@@ -119,6 +119,21 @@ def test_nodes_spin_on_the_events_executor_unless_told_otherwise(ros_context, mo
     executor.shutdown()
 
 
+def test_a_node_with_stderr_closed_still_runs_and_stops_with_status_0():
+    """rclpy's events executor enables faulthandler, which raises without a stderr (``2>&-``):
+    the node then spins on the classic executor instead of exiting 1 without a word."""
+    import shlex
+    import signal
+
+    from rosutil import executable
+
+    command = f"exec 2>&-; exec {shlex.quote(executable('simple_obstacle_publisher'))}"
+    with NodeProcess(["bash", "-c", command], env={"RCUTILS_LOGGING_USE_STDOUT": "1"}) as pub:
+        pub.wait_for(r"Published 2 obstacle markers", timeout=30)
+        pub.proc.send_signal(signal.SIGINT)
+        assert pub.wait_exit(timeout=15) == 0, pub.output
+
+
 @pytest.mark.parametrize("executor", ["events", "single_threaded"])
 def test_robot_geometry_follows_joint_states(ros_context, mcap_recorder, executor):
     """/robot_description is the URDF; link boxes sit where the lab's zero-configuration table

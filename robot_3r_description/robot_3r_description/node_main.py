@@ -154,7 +154,10 @@ def single_threaded_executor():
         except ImportError:  # rclpy < 7.1.4
             pass
         else:
-            return EventsExecutor()
+            try:
+                return EventsExecutor()
+            except RuntimeError:  # it enables faulthandler, which needs a stderr: none when closed (2>&-)
+                pass
     return SingleThreadedExecutor()
 
 

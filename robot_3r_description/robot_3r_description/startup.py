@@ -94,7 +94,8 @@ def exit_now(status: int) -> None:
     skipping interpreter finalization (which can block for seconds on leftover DDS objects)."""
     for stream in (sys.stdout, sys.stderr):
         try:
-            stream.flush()
+            if stream is not None:  # None: started with that descriptor closed (2>&-)
+                stream.flush()
         except (OSError, ValueError):  # closed pipe, closed file
             pass
     os._exit(status)
