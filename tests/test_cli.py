@@ -179,7 +179,7 @@ def _declared_parameters(node_name: str, timeout: float = 60.0) -> dict:
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter_client import AsyncParameterClient
 
-    from robot_3r_planners.tools.param import answer_of
+    from robot_3r_description.node_main import answer_of
 
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -206,12 +206,12 @@ def _declared_parameters(node_name: str, timeout: float = 60.0) -> dict:
 
 
 def test_a_request_without_an_answer_is_sent_again_until_the_timeout():
-    """robot_3r_param's answer_of: a lost reply (Fast DDS drops a node's first replies at times)
-    costs one resend period, not the whole timeout; an answer to any of the requests counts.
-    Real rclpy futures; the clock is advanced by the spin."""
+    """node_main.answer_of (robot_3r_param's requests): a lost reply (Fast DDS drops a node's
+    first replies at times) costs one resend period, not the whole timeout; an answer to any of
+    the requests counts. Real rclpy futures; the clock is advanced by the spin."""
     from rclpy.task import Future
 
-    from robot_3r_planners.tools.param import answer_of
+    from robot_3r_description.node_main import answer_of
 
     sent: list = []
     clock = {"t": 0.0}

@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from robot_3r_description.model import load_robot  # noqa: E402
 from robot_3r_sim import conversions as conv  # noqa: E402
 from robot_3r_sim import execution as ex  # noqa: E402
-from robot_3r_planners.tools.param import answer_of  # noqa: E402
+from robot_3r_description.node_main import answer_of  # noqa: E402
 from robot_3r_sim import joint_state_clock as jsc  # noqa: E402
 from rosutil import KILLABLE_ENV, NodeProcess  # noqa: E402
 

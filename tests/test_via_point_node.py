@@ -1,4 +1,5 @@
 """The via_point_trajectory node against the real simulator, over real DDS."""
+import contextlib
 import re
 import threading
 
@@ -37,6 +38,20 @@ def sim(*params):
     for p in params:
         argv += ["-p", p]
     return NodeProcess(argv)
+
+
+@contextlib.contextmanager
+def scene_then_sim(obstacle_params, *via_params):
+    """(simulator, via node): the obstacle publisher and the via node first, the simulator once
+    the node has the scene. The node waits 2 s for obstacles only from its first joint state on
+    (the lab's behaviour), and discovery on a busy machine once took longer than that."""
+    argv = ["simple_obstacle_publisher"]
+    for p in obstacle_params:
+        argv += (["--ros-args"] if len(argv) == 1 else []) + ["-p", p]
+    with NodeProcess(argv) as _obstacles, via_node(*via_params) as node:
+        node.wait_for(r"Received \d+ obstacles on /obstacle_markers", timeout=60)
+        with sim() as simulator:
+            yield simulator, node
 
 
 @pytest.fixture
@@ -169,8 +184,8 @@ def test_preempted_goal_is_an_aborted_execution_exit_1(ros_node):
 def test_planned_path_from_the_sampling_planner_topic(ros_node):
     waypoints = [[0.0, 0.0, 0.0], [0.2, 0.3, 0.1], [0.4, 0.5, 0.3], [0.5, 0.6, 0.4]]
     keep = publish_path(ros_node, "/smpb_planner/jsp_path", waypoints)
-    with sim() as _simulator, NodeProcess(["simple_obstacle_publisher"]) as _obstacles, \
-            via_node("via_points_source:=planner", "planner_path_topic:=smpb_planner/jsp_path") as node:
+    with scene_then_sim((), "via_points_source:=planner", "planner_path_topic:=smpb_planner/jsp_path") \
+            as (_simulator, node):
         node.wait_for(r"Received a planned path with 4 waypoints", timeout=30)
         # 10 + 2·9 points; rest-to-rest cubics keep to the planned straight edges.
         node.wait_for(r"Sending 28-point VIA trajectory to controller", timeout=30)
@@ -187,8 +202,7 @@ def test_planned_path_from_the_sampling_planner_topic(ros_node):
 
 
 def test_dense_scene_warns_about_the_post_at_0_054_m():
-    with sim() as _simulator, NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p", "is_dense:=true"]) \
-            as _obstacles, via_node(FAST) as node:
+    with scene_then_sim(["is_dense:=true"], FAST) as (_simulator, node):
         warning = node.wait_for(r"\[WARN\].*Minimum obstacle clearance along the trajectory: ([0-9.]+) m "
                                 r"\(link3 to obstacle 2.*closer than the planners' 0\.100 m clearance", timeout=40)
         assert float(warning.group(1)) == pytest.approx(0.054, abs=0.0005)
@@ -198,8 +212,7 @@ def test_dense_scene_warns_about_the_post_at_0_054_m():
 
 def test_colliding_planned_path_is_not_sent(ros_node):
     keep = publish_path(ros_node, "/inf_smpb_planner/jsp_path", [[0.0, 0.0, 0.0], [0.2, 1.2, 0.0]])
-    with sim() as simulator, NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p", "is_dense:=true"]) \
-            as _obstacles, via_node("via_points_source:=planner") as node:
+    with scene_then_sim(["is_dense:=true"], "via_points_source:=planner") as (simulator, node):
         node.wait_for(r"The trajectory collides at t = .*link3 is 0\.\d+ m inside obstacle 2", timeout=40)
         node.wait_for(r"Not sending a trajectory that collides with an obstacle", timeout=5)
         assert node.wait_exit(timeout=15) == 1
@@ -305,8 +318,8 @@ CARTESIAN_TARGET = "cartesian_target:=[0.4, 0.3, 1.5]"
 
 
 def test_cartesian_line_timed_by_toppra_reaches_the_goal_on_the_line():
-    with sim() as simulator, NodeProcess(["simple_obstacle_publisher"]) as _obstacles, \
-            via_node("via_points_source:=cartesian", CARTESIAN_TARGET, "time_parameterization:=toppra") as node:
+    with scene_then_sim((), "via_points_source:=cartesian", CARTESIAN_TARGET, "time_parameterization:=toppra") \
+            as (simulator, node):
         line = node.wait_for(r"Cartesian path to \[0\.4000, 0\.3000, 1\.5000\] \((\d+) steps of 0\.01 m on "
                              r"shoulder_left/elbow_up\): fraction 1\.000$", timeout=60)
         assert int(line.group(1)) == 72
@@ -333,14 +346,14 @@ def test_cartesian_line_timed_by_toppra_reaches_the_goal_on_the_line():
                                  r"at sample 29 of 72 .*link3 is 0\.003 m inside obstacle 5; not sending a partial path"),
 ])
 def test_a_cartesian_line_that_cannot_be_followed_is_one_line_and_exit_1(target, scene, message, tmp_path):
-    publisher = ["simple_obstacle_publisher"]
+    params = []
     if scene == "block":
         path = tmp_path / "block.yaml"
         path.write_text("name: block\nboxes:\n  - id: 5\n    center: [0.2, 0.2, 1.78]\n"
                         "    size: [0.06, 0.06, 0.06]\n")
-        publisher += ["--ros-args", "-p", f"scene_file:={path}"]
-    with sim() as simulator, NodeProcess(publisher) as _obstacles, \
-            via_node("via_points_source:=cartesian", f"cartesian_target:={target}") as node:
+        params = [f"scene_file:={path}"]
+    with scene_then_sim(params, "via_points_source:=cartesian", f"cartesian_target:={target}") \
+            as (simulator, node):
         node.wait_for(r"\[ERROR\].*" + message, timeout=60)
         assert node.wait_exit(timeout=15) == 1
         assert "Sending" not in node.output and "Received new action goal" not in simulator.output

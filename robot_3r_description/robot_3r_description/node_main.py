@@ -178,6 +178,37 @@ def spin_until(executor, stop, period: float = SPIN_PERIOD,
             raise
 
 
+#: s after which a request that is safe to repeat and has no answer yet is sent again
+RESEND_PERIOD = 2.0
+
+
+def answer_of(send: Callable[[], Any], spin_once: Callable[[float], None], timeout: float,
+              period: float = RESEND_PERIOD, clock: Callable[[], float] = time.monotonic):
+    """The first future from ``send()`` to complete within ``timeout`` s (None if none did),
+    calling ``send()`` again every ``period`` s while none has; ``spin_once(t)`` spins for ≤ t s.
+
+    Why again: Fast DDS can drop the reply to a request that comes right after the client
+    discovered the service. The server waits for its reply writer to match the client's reply
+    reader only as long as the writer may block (100 ms), then logs "failed to send response ...
+    client will not receive response" and the client waits forever (ros2/rmw_fastrtps#842; seen
+    once in this project's test runs, from a planner node that had just started). Only for
+    requests that may be repeated: robot_3r_param's list, get and describe; set is sent once.
+    """
+    deadline = clock() + timeout
+    futures: list = []
+    while True:
+        futures.append(send())
+        again = min(deadline, clock() + period)
+        while True:
+            done = next((f for f in futures if f.done()), None)
+            now = clock()
+            if done is not None or now >= again:
+                break
+            spin_once(min(0.1, again - now))
+        if done is not None or now >= deadline:
+            return done
+
+
 def stop_executor(executor, nodes, timeout: float = 1.0) -> None:
     """Detach ``nodes`` from ``executor`` and let callbacks in flight finish (≤ ``timeout`` s)
     before the caller destroys the nodes; otherwise a worker thread may touch a destroyed node.

@@ -11,7 +11,8 @@ node, and prints what ``ros2 param`` prints::
     ...
 
 ``list``, ``get``, ``describe`` and ``dump`` ask again every 2 s while no answer came (Fast DDS can
-drop the reply to a node's first requests, see :func:`answer_of`); ``set`` asks once.
+drop the reply to a node's first requests, see :func:`robot_3r_description.node_main.answer_of`);
+``set`` asks once.
 
 Exit codes: 0 success, 1 node not found / parameter not declared / set refused / timeout,
 2 bad command line, 130 Ctrl+C, 141 output cut off by a closed pipe (``robot_3r_param list /n | head``).
@@ -22,13 +23,12 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
-from typing import Any, Callable, Sequence
+from typing import Sequence
 
 import yaml
 
 from robot_3r_description.cli_types import OneLineArgumentParser, positive_float
-from robot_3r_description.node_main import init_ros, split_ros_args
+from robot_3r_description.node_main import RESEND_PERIOD, answer_of, init_ros, split_ros_args
 
 EXAMPLES = """\
 examples:
@@ -118,37 +118,6 @@ def _python_value(value_msg):
     if not isinstance(value, (bool, int, float, str)) and value is not None:
         value = list(value)
     return value
-
-
-#: s after which a request that is safe to repeat and has no answer yet is sent again
-RESEND_PERIOD = 2.0
-
-
-def answer_of(send: Callable[[], Any], spin_once: Callable[[float], None], timeout: float,
-              period: float = RESEND_PERIOD, clock: Callable[[], float] = time.monotonic):
-    """The first future from ``send()`` to complete within ``timeout`` s (None if none did),
-    calling ``send()`` again every ``period`` s while none has; ``spin_once(t)`` spins for ≤ t s.
-
-    Why again: Fast DDS can drop the reply to a request that comes right after the client
-    discovered the service. The server waits for its reply writer to match the client's reply
-    reader only as long as the writer may block (100 ms), then logs "failed to send response ...
-    client will not receive response" and the client waits forever (ros2/rmw_fastrtps#842; seen
-    once in this project's test runs, from a planner node that had just started). Only for requests that may be
-    repeated: list, get and describe are; set is sent once.
-    """
-    deadline = clock() + timeout
-    futures: list = []
-    while True:
-        futures.append(send())
-        again = min(deadline, clock() + period)
-        while True:
-            done = next((f for f in futures if f.done()), None)
-            now = clock()
-            if done is not None or now >= again:
-                break
-            spin_once(min(0.1, again - now))
-        if done is not None or now >= deadline:
-            return done
 
 
 class ParamTool:
