@@ -350,3 +350,28 @@ def test_concept_script_into_a_closed_pipe_ends_quietly():
     assert result.stdout.startswith("Sampled config: ["), result.stdout
     assert _status(result) == 141, result.stdout
     assert "Traceback" not in result.stderr and "BrokenPipeError" not in result.stderr, result.stderr
+
+
+# --- the guard's other start-up setting: one BLAS thread per process ------------------------------
+
+@pytest.mark.parametrize("setting, expected", [(None, "1"), ("2", "2")], ids=["unset", "user_value"])
+def test_a_guarded_program_gets_one_math_thread_unless_the_environment_names_a_number(setting, expected):
+    """Every console script imports the guard first; NumPy, imported by the program after it, then
+    starts no OpenBLAS thread of its own (only the main thread runs) unless the user said so."""
+    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    program = ("import os, sys\n"
+               "from robot_3r_description import startup\n"
+               "def main():\n"
+               "    import numpy\n"
+               f"    print(*[os.environ.get(n) for n in {names}], len(os.listdir('/proc/self/task')))\n"
+               "sys.exit(startup.run_main(lambda: main))\n")
+    env = {k: v for k, v in os.environ.items() if k not in names}
+    if setting is not None:
+        env.update(dict.fromkeys(names, setting))
+    result = subprocess.run([sys.executable, "-c", program], env=env, capture_output=True, text=True,
+                            timeout=60, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    *values, threads = result.stdout.split()
+    assert values == [expected] * 3
+    if setting is None:
+        assert threads == "1"

@@ -79,6 +79,7 @@ def test_goal_position_and_goal_point(stack, client_factory, mcap_recorder, tmp_
     rec = mcap_recorder(["/joint_states", "/obstacle_markers", "/tool_goal_marker", PATH_TOPIC])
     client = client_factory({PATH_TOPIC: JointTrajectory, "/tool_goal_marker": MarkerArray})
     stack(dense=True)
+    rec.wait_for_message("/joint_states", timeout=60)  # the recording has the arm from here on
     node = stack.planner(f"goal_position:={TARGET}", "use_goal_biased_sampling:=true")
     found = node.wait_for(r"Goal position \[0\.5 0\.  1\.2\] m \(frame world\): 4 IK branch\(es\) "
                           r"found: shoulder_left/elbow_up \[", timeout=90)
@@ -189,6 +190,7 @@ def test_render_draws_the_recorded_cartesian_line(stack, mcap_recorder, tmp_path
 
     rec = mcap_recorder(["/joint_states", "/obstacle_markers", "/via_point_markers"])
     stack(dense=False)
+    rec.wait_for_message("/joint_states", timeout=60)
     target = [0.4, 0.3, 1.5]
     with NodeProcess(["via_point_trajectory", "--ros-args", "-p", "via_points_source:=cartesian",
                       "-p", f"cartesian_target:={target}", "-p", "time_parameterization:=toppra"]) as via:

@@ -36,6 +36,14 @@ ignored", e.g. in multiprocessing's pool) is raised again. Programs that took ov
 the interpreter's own start-up (before this module runs, the first few tens of ms) is handled by
 Python itself.
 
+One math thread per process: the guard sets ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS`` and
+``MKL_NUM_THREADS`` to 1 where the environment does not name a number already (a user's setting
+stays), see :func:`one_math_thread`. NumPy's OpenBLAS otherwise starts a thread per core when it is
+imported; the nodes' arrays (3 × 3 to N × 3) are far too small to gain from them, several nodes run
+side by side and the benchmark pool has a process per core. Measured on 2 cores: ``import numpy``
+0.24 → 0.13 CPU-s, a node's start and stop about 0.1 CPU-s less, one thread instead of two (with
+more cores, more threads saved). Child processes (bringup's nodes, the pool's workers) inherit it.
+
 Output into a closed pipe (``robot_3r_param list /node | head -1``) ends quietly with status 141,
 128 + SIGPIPE, what a shell reports for a C program killed by SIGPIPE (``yes | head -1``).
 
@@ -59,6 +67,20 @@ import signal
 import sys
 import threading
 import time
+
+#: the thread-count variables of the BLAS/OpenMP libraries a NumPy wheel may be built with
+MATH_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_math_thread() -> None:
+    """One BLAS/OpenMP thread for this process and its children unless the environment already
+    names a number (an explicit setting, even an empty one, is the user's). Read once, when the
+    library is loaded: call it before NumPy is imported (the guard does, at its own import)."""
+    for name in MATH_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+
+
+one_math_thread()
 
 #: typing's flag without importing typing: the guard imports only what it needs before the program
 TYPE_CHECKING = False

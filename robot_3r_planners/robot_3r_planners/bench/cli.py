@@ -15,6 +15,7 @@ import os
 import sys
 import time
 
+from robot_3r_description import startup
 from robot_3r_description.cli_types import checked
 
 EPILOG = """modes:
@@ -186,9 +187,9 @@ def _cores() -> int:
 
 
 def main(argv=None) -> int:
-    # one numpy/BLAS thread per process (set before numpy is imported): the pool uses the cores
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
+    # one numpy/BLAS thread per process (before numpy is imported; robot_3r_bench's guard has done
+    # it already, an in-process caller may not have): the pool uses the cores
+    startup.one_math_thread()
     parser = make_parser()
     args = parser.parse_args(argv)
     if args.seed is not None and args.generate is None:

@@ -516,9 +516,8 @@ def run_task(task: Task, setup: Optional[BenchSetup] = None) -> dict:
 def _worker_init() -> None:
     # Ctrl-C is the parent's business (it terminates the pool): no traceback from every worker
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    # one numpy thread per worker: the pool already uses every core
-    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[name] = "1"
+    # (one numpy thread per worker comes from the parent: a forked worker has its parent's NumPy,
+    # loaded under startup.one_math_thread's setting; setting it here would be too late)
 
 
 def _worker(task: Task) -> dict:
