@@ -352,6 +352,80 @@ def test_concept_script_into_a_closed_pipe_ends_quietly():
     assert "Traceback" not in result.stderr and "BrokenPipeError" not in result.stderr, result.stderr
 
 
+# --- a signal the kernel hands to a thread other than the main thread ---------------------------
+# A process-directed signal goes to any thread that does not block it, and Python runs its handler
+# in the main thread only: a main thread blocked in a wait without a timeout never sees it.
+
+TGKILL = 234  # the x86-64 syscall number: a signal to one thread of another process
+
+
+def _threads_taking(pid: int, sig: int) -> list[int]:
+    """The threads of ``pid`` other than its main thread that do not block ``sig``."""
+    found = []
+    for tid in sorted(int(t) for t in os.listdir(f"/proc/{pid}/task")):
+        with open(f"/proc/{pid}/task/{tid}/status") as f:
+            blocked = next(int(line.split()[1], 16) for line in f if line.startswith("SigBlk:"))
+        if tid != pid and not blocked & (1 << (sig - 1)):
+            found.append(tid)
+    return found
+
+
+def _main_thread_waits(pid: int, settle: float, timeout: float = 30.0) -> None:
+    """Return once the main thread of ``pid`` has slept in a futex wait for ``settle`` s on end (a
+    signal that comes while it still runs Python is handled there, whatever thread took it)."""
+    deadline = time.monotonic() + timeout
+    since = None
+    while time.monotonic() < deadline:
+        with open(f"/proc/{pid}/task/{pid}/wchan") as f:
+            waiting = "futex" in f.read()
+        now = time.monotonic()
+        since = (since or now) if waiting else None
+        if since is not None and now - since >= settle:
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"the main thread of {pid} never settled in a wait")
+
+
+def _signal_every_other_thread(proc: NodeProcess, settle: float, sig: int = signal.SIGINT) -> None:
+    import ctypes
+
+    _main_thread_waits(proc.proc.pid, settle)
+    threads = _threads_taking(proc.proc.pid, sig)
+    assert threads, f"every other thread blocks {sig}"
+    libc = ctypes.CDLL(None, use_errno=True)
+    for tid in threads:  # whichever of them the kernel would choose: none is the main thread
+        libc.syscall(TGKILL, proc.proc.pid, tid, sig)
+
+
+needs_x86_64 = pytest.mark.skipif(os.uname().machine != "x86_64",
+                                  reason="tgkill's syscall number here is the x86-64 one")
+
+
+@needs_x86_64
+def test_bringup_stops_when_another_thread_takes_the_ctrl_c():
+    """--launch_planning_nodes false: the main thread only waits for the stop (it waited without a
+    timeout, and then never stopped: test_bringup's rare "did not exit within 10 s")."""
+    with NodeProcess(["robot_3r_bringup", "--launch_planning_nodes", "false"]) as proc:
+        proc.wait_for(r"^robot_3r_bringup: running ", timeout=30)
+        _signal_every_other_thread(proc, settle=0.5)
+        assert proc.wait_exit(timeout=10) == 0, proc.output
+        proc.wait_for(r"^robot_3r_bringup: stopped", timeout=5)
+
+
+@needs_x86_64
+def test_bench_stops_when_one_of_its_pool_threads_takes_the_ctrl_c(tmp_path):
+    """The main thread waits for the pool's records: one 60 s run (dense G1: RRT* refines until the
+    time limit), interrupted at once. It used to run on until the record came."""
+    argv = ["robot_3r_bench", "--problems", "dense_g1", "--planners", "ours.RRTstar", "--budgets", "60",
+            "--seeds", "1", "--jobs", "1", "--no-progress", "--no-plots", "--out", str(tmp_path)]
+    with NodeProcess(argv) as proc:
+        proc.wait_for(r"^robot_3r_bench: \d+ runs", timeout=60)
+        _signal_every_other_thread(proc, settle=0.05)  # its waits are 0.1 s long
+        assert proc.wait_exit(timeout=10) == 130, proc.output
+    assert "robot_3r_bench: interrupted; 0 finished runs are in" in proc.output
+    assert "Traceback" not in proc.output
+
+
 # --- the guard's other start-up setting: one BLAS thread per process ------------------------------
 
 @pytest.mark.parametrize("setting, expected", [(None, "1"), ("2", "2")], ids=["unset", "user_value"])

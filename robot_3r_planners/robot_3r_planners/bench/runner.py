@@ -553,6 +553,10 @@ class ProgressBar:
         self.stream.flush()
 
 
+#: s between two looks of the main thread while it waits for the pool's next record
+RESULT_POLL_PERIOD = 0.1
+
+
 def run_tasks(tasks: Sequence[Task], jobs: int, on_record: Callable[[dict], None], progress: bool = True) -> None:
     """Run the tasks on ``jobs`` worker processes (fork, one task per process); records as they finish."""
     bar = ProgressBar(len(tasks)) if progress else None
@@ -561,7 +565,17 @@ def run_tasks(tasks: Sequence[Task], jobs: int, on_record: Callable[[dict], None
     context = multiprocessing.get_context("fork")
     pool = context.Pool(processes=max(1, jobs), initializer=_worker_init, maxtasksperchild=1)
     try:
-        for record in pool.imap_unordered(_worker, ordered):
+        results = pool.imap_unordered(_worker, ordered)
+        while True:
+            # Bounded waits: Python runs a Ctrl+C's handler in the main thread only, and a
+            # signal the kernel gives one of the pool's threads would otherwise wait for the
+            # next record (a long run) before the main thread sees it.
+            try:
+                record = results.next(timeout=RESULT_POLL_PERIOD)
+            except multiprocessing.TimeoutError:
+                continue
+            except StopIteration:
+                break
             on_record(record)
             if bar is not None:
                 bar.update(f"({record['problem']} {record['planner']})")

@@ -36,6 +36,7 @@ from rclpy.parameter import Parameter
 
 from robot_3r_description.cli_types import OneLineArgumentParser, boolean as parse_bool
 from robot_3r_description.processes import stop_processes
+from robot_3r_description.node_main import SPIN_PERIOD
 from robot_3r_description.startup import exit_now
 
 from .._cli import init_ros, single_threaded_executor, spin_until, split_ros_args, stop_executor
@@ -217,7 +218,11 @@ def main(args=None) -> int:
                 side_executor.add_node(node)
             spin_until(side_executor, stop)
         else:
-            stop.wait()
+            # Bounded waits: the main thread looks up now and then, so that a signal the kernel
+            # handed to another thread still gets its Python handler run (which only the main
+            # thread does, and not while it is blocked in a wait without a timeout).
+            while not stop.wait(SPIN_PERIOD):
+                pass
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (SimConfigError, SceneError) as exc:
