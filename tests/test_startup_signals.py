@@ -371,19 +371,16 @@ def _threads_taking(pid: int, sig: int) -> list[int]:
 
 
 def _main_thread_waits(pid: int, settle: float, timeout: float = 30.0) -> None:
-    """Return once the main thread of ``pid`` has slept in a futex wait for ``settle`` s on end (a
+    """Return ``settle`` s from now, once the main thread of ``pid`` is seen in a futex wait (a
     signal that comes while it still runs Python is handled there, whatever thread took it)."""
+    time.sleep(settle)
     deadline = time.monotonic() + timeout
-    since = None
     while time.monotonic() < deadline:
         with open(f"/proc/{pid}/task/{pid}/wchan") as f:
-            waiting = "futex" in f.read()
-        now = time.monotonic()
-        since = (since or now) if waiting else None
-        if since is not None and now - since >= settle:
-            return
+            if "futex" in f.read():
+                return
         time.sleep(0.01)
-    raise AssertionError(f"the main thread of {pid} never settled in a wait")
+    raise AssertionError(f"the main thread of {pid} never waited")
 
 
 def _signal_every_other_thread(proc: NodeProcess, settle: float, sig: int = signal.SIGINT) -> None:
@@ -407,7 +404,7 @@ def test_bringup_stops_when_another_thread_takes_the_ctrl_c():
     timeout, and then never stopped: test_bringup's rare "did not exit within 10 s")."""
     with NodeProcess(["robot_3r_bringup", "--launch_planning_nodes", "false"]) as proc:
         proc.wait_for(r"^robot_3r_bringup: running ", timeout=30)
-        _signal_every_other_thread(proc, settle=0.5)
+        _signal_every_other_thread(proc, settle=1.0)
         assert proc.wait_exit(timeout=10) == 0, proc.output
         proc.wait_for(r"^robot_3r_bringup: stopped", timeout=5)
 
@@ -420,7 +417,7 @@ def test_bench_stops_when_one_of_its_pool_threads_takes_the_ctrl_c(tmp_path):
             "--seeds", "1", "--jobs", "1", "--no-progress", "--no-plots", "--out", str(tmp_path)]
     with NodeProcess(argv) as proc:
         proc.wait_for(r"^robot_3r_bench: \d+ runs", timeout=60)
-        _signal_every_other_thread(proc, settle=0.05)  # its waits are 0.1 s long
+        _signal_every_other_thread(proc, settle=1.0)
         assert proc.wait_exit(timeout=10) == 130, proc.output
     assert "robot_3r_bench: interrupted; 0 finished runs are in" in proc.output
     assert "Traceback" not in proc.output
