@@ -56,15 +56,20 @@ class Outcome:
     output: str = ""
 
 
-def _guard_installed(pid: int) -> bool:
+def _signal_mask(status_path: str, field: str) -> int:
+    """A signal mask (``SigCgt``, ``SigBlk`` ...) from a /proc status file; 0 when it is gone."""
     try:
-        with open(f"/proc/{pid}/status") as f:
+        with open(status_path) as f:
             for line in f:
-                if line.startswith("SigCgt:"):
-                    return bool(int(line.split()[1], 16) & SIGTERM_BIT)
+                if line.startswith(field + ":"):
+                    return int(line.split()[1], 16)
     except OSError:
         pass
-    return False
+    return 0
+
+
+def _guard_installed(pid: int) -> bool:
+    return bool(_signal_mask(f"/proc/{pid}/status", "SigCgt") & SIGTERM_BIT)
 
 
 def _session(sid: int) -> list[str]:
@@ -361,13 +366,8 @@ TGKILL = 234  # the x86-64 syscall number: a signal to one thread of another pro
 
 def _threads_taking(pid: int, sig: int) -> list[int]:
     """The threads of ``pid`` other than its main thread that do not block ``sig``."""
-    found = []
-    for tid in sorted(int(t) for t in os.listdir(f"/proc/{pid}/task")):
-        with open(f"/proc/{pid}/task/{tid}/status") as f:
-            blocked = next(int(line.split()[1], 16) for line in f if line.startswith("SigBlk:"))
-        if tid != pid and not blocked & (1 << (sig - 1)):
-            found.append(tid)
-    return found
+    return [tid for tid in sorted(int(t) for t in os.listdir(f"/proc/{pid}/task"))
+            if tid != pid and not _signal_mask(f"/proc/{pid}/task/{tid}/status", "SigBlk") & (1 << (sig - 1))]
 
 
 def _main_thread_waits(pid: int, settle: float, timeout: float = 30.0) -> None:
@@ -429,7 +429,8 @@ def test_bench_stops_when_one_of_its_pool_threads_takes_the_ctrl_c(tmp_path):
 def test_a_guarded_program_gets_one_math_thread_unless_the_environment_names_a_number(setting, expected):
     """Every console script imports the guard first; NumPy, imported by the program after it, then
     starts no OpenBLAS thread of its own (only the main thread runs) unless the user said so."""
-    names = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    from robot_3r_description.startup import MATH_THREAD_VARIABLES as names
+
     program = ("import os, sys\n"
                "from robot_3r_description import startup\n"
                "def main():\n"

@@ -28,7 +28,10 @@ from robot_3r_description.cli_types import OneLineArgumentParser
 from robot_3r_description.parameters import ParamSpec, parameter_help
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
-SPIN_PERIOD = 0.1  # s between two looks at the stop Event
+#: s between two looks at the stop Event. A main thread never waits longer at a time: Python runs
+#: signal handlers in the main thread only, and a Ctrl+C that the kernel hands to another thread
+#: would go unseen while the main thread waits without a timeout.
+SPIN_PERIOD = 0.1
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:

@@ -42,6 +42,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from robot_3r_description.node_main import SPIN_PERIOD
 from robot_3r_description.safe_yaml import InputFileError, brief, load_yaml_file
 
 from .records import OMPL_STATUS, default_family, make_record, recheck_path
@@ -553,10 +554,6 @@ class ProgressBar:
         self.stream.flush()
 
 
-#: s between two looks of the main thread while it waits for the pool's next record
-RESULT_POLL_PERIOD = 0.1
-
-
 def run_tasks(tasks: Sequence[Task], jobs: int, on_record: Callable[[dict], None], progress: bool = True) -> None:
     """Run the tasks on ``jobs`` worker processes (fork, one task per process); records as they finish."""
     bar = ProgressBar(len(tasks)) if progress else None
@@ -567,11 +564,8 @@ def run_tasks(tasks: Sequence[Task], jobs: int, on_record: Callable[[dict], None
     try:
         results = pool.imap_unordered(_worker, ordered)
         while True:
-            # Bounded waits: Python runs a Ctrl+C's handler in the main thread only, and a
-            # signal the kernel gives one of the pool's threads would otherwise wait for the
-            # next record (a long run) before the main thread sees it.
-            try:
-                record = results.next(timeout=RESULT_POLL_PERIOD)
+            try:  # bounded waits, so that a Ctrl+C one of the pool's threads took is seen
+                record = results.next(timeout=SPIN_PERIOD)
             except multiprocessing.TimeoutError:
                 continue
             except StopIteration:

@@ -218,10 +218,7 @@ def main(args=None) -> int:
                 side_executor.add_node(node)
             spin_until(side_executor, stop)
         else:
-            # Bounded waits: the main thread looks up now and then, so that a signal the kernel
-            # handed to another thread still gets its Python handler run (which only the main
-            # thread does, and not while it is blocked in a wait without a timeout).
-            while not stop.wait(SPIN_PERIOD):
+            while not stop.wait(SPIN_PERIOD):  # bounded: see SPIN_PERIOD
                 pass
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
