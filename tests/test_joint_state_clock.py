@@ -133,13 +133,16 @@ def test_child_publishes_exactly_the_plan_it_is_sent(ros):
         takeup = ros.get_clock().now().nanoseconds + jsc.lead_ns(300)
         plan = plan_of(300, takeup)
         jsc.write_frame(proc.stdin.fileno(), (1, (takeup, plan, ex.hold([0.0, 0.0, 0.0]))))
-        stamp, seq = 0, 0
-        applied_at = {}  # the child's reports: stamp -> number of the last plan applied by then
-        deadline = time.monotonic() + 30
-        while seq < 1 or stamp < takeup + conv.NS // 2:
-            assert time.monotonic() < deadline, "the child never reported the plan published"
-            stamp, seq = map(int, proc.stdout.readline().split())
-            applied_at[stamp] = seq
+        # As the simulator does when a goal ends: ask for the report of a publish 0.5 s into the
+        # plan; the child answers with one line, at its first publish that meets the request.
+        jsc.write_frame(proc.stdin.fileno(), jsc.ReportRequest(takeup + conv.NS // 2, 1))
+        report = [None]
+        reader = threading.Thread(target=lambda: report.__setitem__(0, proc.stdout.readline()))
+        reader.start()
+        reader.join(30)
+        assert report[0], "the child never reported the plan published"
+        stamp, seq = map(int, report[0].split())
+        assert seq == 1 and stamp >= takeup + conv.NS // 2
         end = time.monotonic() + 30
         while time.monotonic() < end:
             rclpy.spin_once(ros, timeout_sec=0.05)
@@ -152,13 +155,14 @@ def test_child_publishes_exactly_the_plan_it_is_sent(ros):
             os.killpg(proc.pid, signal.SIGKILL)
         ros.destroy_subscription(sub)
     on_plan = 0
-    for msg in states:
+    for msg in sorted(states, key=lambda m: conv.time_to_ns(m.header.stamp)):
         t = conv.time_to_ns(msg.header.stamp)
-        # A machine stalled for longer than the lead delivers the plan after its take-up: the
-        # stamps published before it arrived (reported with plan 0) hold, as the module says.
-        # Every stamp published once it arrived is the plan's exact sample.
-        if t >= takeup and applied_at.get(t) != 0:
-            expected = plan.sample_at(t)
+        expected = plan.sample_at(t)
+        # Every stamp before the take-up holds, and every stamp from the plan's arrival on is
+        # the plan's exact sample. A machine stalled for longer than the lead delivers the plan
+        # after its take-up: the stamps published before it arrived still hold, as the module
+        # says, but never one after the first sample of the plan.
+        if t >= takeup and (on_plan or list(msg.position) != [0.0, 0.0, 0.0]):
             assert list(msg.position) == expected.positions.tolist()
             assert list(msg.velocity) == expected.velocities.tolist()
             on_plan += 1

@@ -45,6 +45,7 @@ __all__ = [
     "point_box_distance",
     "segment_segment_distance",
     "separated_distance",
+    "edge_distance",
     "vertex_distance",
     "signed_distance",
     "obb_aabb_max_gap",
@@ -158,6 +159,38 @@ def segment_segment_distance(p1, d1, p2, d2) -> np.ndarray:
     return np.sqrt(np.einsum("...i,...i->...", diff, diff))
 
 
+def _edge_pair_distances(pa, da, pb, db) -> np.ndarray:
+    """:func:`segment_segment_distance` of every edge of A (..., m, 3) against every edge of B
+    (..., n, 3): (..., m, n).
+
+    The same formulas, with every dot product of an A edge and a B edge written as one matrix
+    product of the edge arrays (r = pa - pb is never formed), and the squared distance expanded:
+    ‖r + s d1 - t d2‖² = r·r + s² a + t² e + 2 s c - 2 t f - 2 s t b. About twice as fast on the
+    12 x 12 pairs of a box pair; callers pass coordinates centred near the boxes, so the expansion
+    loses no digits that matter (squared distances carry ~1e-16 m² of rounding).
+    """
+    def dots(x, y):  # (..., m, 3) · (..., n, 3) -> (..., m, n)
+        return np.matmul(x, np.swapaxes(y, -1, -2))
+
+    a = np.einsum("...i,...i->...", da, da)[..., :, None]
+    e = np.einsum("...i,...i->...", db, db)[..., None, :]
+    b = dots(da, db)
+    c = np.einsum("...i,...i->...", da, pa)[..., :, None] - dots(da, pb)  # d1·r
+    f = dots(pa, db) - np.einsum("...i,...i->...", db, pb)[..., None, :]  # d2·r
+    rr = (np.einsum("...i,...i->...", pa, pa)[..., :, None]
+          + np.einsum("...i,...i->...", pb, pb)[..., None, :] - 2.0 * dots(pa, pb))
+    denom = a * e - b * b
+    parallel = denom <= 1e-12 * a * e
+    s = np.where(parallel, 0.0, np.clip((b * f - c * e) / np.where(parallel, 1.0, denom), 0.0, 1.0))
+    t = (b * s + f) / e
+    below, above = t < 0.0, t > 1.0
+    t = np.clip(t, 0.0, 1.0)
+    s = np.where(below, np.clip(-c / a, 0.0, 1.0), s)
+    s = np.where(above, np.clip((b - c) / a, 0.0, 1.0), s)
+    squared = rr + s * (s * a + 2.0 * c) - t * (2.0 * f - t * e) - 2.0 * s * t * b
+    return np.sqrt(np.maximum(squared, 0.0))
+
+
 def vertex_distance(ca, Ra, ha, cb, Rb, hb) -> np.ndarray:
     """min over the 16 vertex-to-box distances, (P,): an upper bound on the box distance."""
     va = box_vertices(ca, Ra, ha)
@@ -175,12 +208,17 @@ def separated_distance(ca, Ra, ha, cb, Rb, hb) -> np.ndarray:
     For overlapping boxes the value is meaningless (some feature distance can still be > 0);
     use :func:`signed_distance`.
     """
-    best = vertex_distance(ca, Ra, ha, cb, Rb, hb)
-    sa, da = box_edges(ca, Ra, ha)  # (P, 12, 3)
-    sb, db = box_edges(cb, Rb, hb)
-    edge = segment_segment_distance(sa[..., :, None, :], da[..., :, None, :],
-                                    sb[..., None, :, :], db[..., None, :, :])  # (P, 12, 12)
-    return np.minimum(best, edge.min(axis=(-1, -2)))
+    return np.minimum(vertex_distance(ca, Ra, ha, cb, Rb, hb), edge_distance(ca, Ra, ha, cb, Rb, hb))
+
+
+def edge_distance(ca, Ra, ha, cb, Rb, hb) -> np.ndarray:
+    """min over the 12 x 12 edge-edge distances, (P,): an upper bound on the box distance, and
+    with :func:`vertex_distance` the exact distance of disjoint boxes."""
+    # Coordinates relative to A's centre: small numbers for the expanded squares.
+    ca, cb = np.asarray(ca, float), np.asarray(cb, float)
+    sa, da = box_edges(np.zeros_like(ca), Ra, ha)  # (P, 12, 3)
+    sb, db = box_edges(cb - ca, Rb, hb)
+    return _edge_pair_distances(sa, da, sb, db).min(axis=(-1, -2))  # (P, 12, 12) -> (P,)
 
 
 def signed_distance(ca, Ra, ha, cb, Rb, hb) -> np.ndarray:

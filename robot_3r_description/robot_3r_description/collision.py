@@ -265,7 +265,7 @@ class ArmCollisionChecker:
                 centres[rows, ib], rots[rows, ib], self._half[ib])
 
     @staticmethod
-    def _decide(ok, ok_hi, rows, m, m_hi, boxes, sat_fn, vertex_fn, exact_fn) -> None:
+    def _decide(ok, ok_hi, rows, m, m_hi, boxes, sat_fn, vertex_fn, edge_fn) -> None:
         """Stages 2-3 for undecided (row, pair) combinations at two margins m ≤ m_hi.
 
         Invalid at margin m means d < m for the signed distance d; a collision clears ok[row], a
@@ -288,10 +288,13 @@ class ArmCollisionChecker:
         open_ = ok[rows] & ((~hit & (sat < m)) | ((upper >= m_hi) & ok_hi[rows]))
         if not np.any(open_):
             return
+        # Stage 3, the exact distance of disjoint boxes: min(vertex distance, edge distance).
+        # The vertex distance is `upper`, and on every open row it is >= m (else the row is
+        # invalid already) and >= m_hi where ok_hi is still undecided: only the edges are left.
         rows, m, m_hi = rows[open_], m[open_], m_hi[open_]
-        exact = exact_fn(*(x[open_] for x in boxes))
-        ok[rows[exact < m]] = False
-        ok_hi[rows[exact < m_hi]] = False
+        edges = edge_fn(*(x[open_] for x in boxes))
+        ok[rows[edges < m]] = False
+        ok_hi[rows[edges < m_hi]] = False
 
     def _valid_chunk(self, qs: np.ndarray, margins=None, margins_hi=None):
         """Validity of in-limit configurations qs (n, 3): the three-stage test described above.
@@ -346,7 +349,7 @@ class ArmCollisionChecker:
                 boxes = tuple(x[keep] for x in boxes)
             if rows.size:
                 self._decide(ok, ok_hi, rows, margin[pairs], fast_hi[pairs], boxes,
-                             boxdist.obb_aabb_max_gap, boxdist.obb_aabb_vertex_distance, self._aabb_exact)
+                             boxdist.obb_aabb_max_gap, boxdist.obb_aabb_vertex_distance, self._aabb_edges)
         if self._general.size and np.any(ok):
             centres, rots = self._box_frames(qs)
             k = self._general.size
@@ -356,15 +359,15 @@ class ArmCollisionChecker:
             rows, pairs = rows[keep], pairs[keep]
             boxes = self._pair_arrays(centres, rots, rows, pairs)
             self._decide(ok, ok_hi, rows, all_margin[pairs], all_hi[pairs], boxes, boxdist.sat_max_gap,
-                         boxdist.vertex_distance, boxdist.separated_distance)
+                         boxdist.vertex_distance, boxdist.edge_distance)
         if margins_hi is None:
             return ok
         ok_hi &= ok
         return ok, ok_hi
 
     @staticmethod
-    def _aabb_exact(ca, ra, ha, cb, hb) -> np.ndarray:
-        return boxdist.separated_distance(ca, ra, ha, cb, np.eye(3), hb)
+    def _aabb_edges(ca, ra, ha, cb, hb) -> np.ndarray:
+        return boxdist.edge_distance(ca, ra, ha, cb, np.eye(3), hb)
 
     # ------------------------------------------------------------------ public API
     @staticmethod

@@ -22,10 +22,13 @@ second order in the delay, and a hold comes after samples at most that delay's t
 The child logs at debug level how long before (negative) or after its effective time each plan
 arrived, and no result is handed over before the child has applied the change (see below).
 
-The child reports back on its stdout, one line per publish: the stamp and the last sequence
-number applied. The simulator hands a goal's result over only once the child has published the
-state it reports on (a client that gets the result and then reads ``/joint_states`` sees it),
-and it logs "robot_3r_sim ready" once the child publishes.
+The child reports back on its stdout when asked: the simulator hands a goal's result over only
+once the child has published the state it reports on (a client that gets the result and then
+reads ``/joint_states`` sees it), so with the decision it sends a :class:`ReportRequest` (that
+stamp, that plan number), and the child writes one line, the stamp and the number of the last
+plan applied, at its first publish that meets it. It also writes "ready" at its first publish,
+and the simulator logs "robot_3r_sim ready" then. A line per publish instead woke both processes
+100 times a second for nothing: about 0.02 CPU-s per second of the simulator's life (2 cores).
 
 Threads of the child: the executor's (the timer, which publishes) and a receiver that reads and
 unpickles the simulator's messages and swaps the plan under a lock, so the publishing thread
@@ -63,6 +66,7 @@ import subprocess
 import sys
 import threading
 import time
+from typing import NamedTuple
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -97,6 +101,15 @@ _CLOSE = object()
 #: same state at every stamp
 TAKEUP_LEAD_NS = 20_000_000
 LEAD_NS_PER_POINT = 1_000
+
+
+class ReportRequest(NamedTuple):
+    """The simulator's request to the child: report the first publish stamped >= ``stamp_ns``
+    made once the plan numbered ``seq`` (or a later one) is applied (a goal's result waits
+    for it)."""
+
+    stamp_ns: int
+    seq: int
 
 
 def lead_ns(points: int) -> int:
@@ -197,6 +210,7 @@ class JointStateBroadcaster(Node):
         self._report_fd = report_fd
         self._lock = threading.Lock()  # the timeline: extended by the receiver, read by the update
         self._seq, self._timeline = 0, Timeline(config["state"])
+        self._requests: list[ReportRequest] = []  # reports the simulator waits for
         self._reported_ready = False
         self.get_logger().set_level(config["log_level"])
         # Reliable QoS keeps `depth` samples for a subscriber that falls behind (a recorder on a
@@ -209,8 +223,12 @@ class JointStateBroadcaster(Node):
             self._ready()
 
     def apply(self, message) -> None:
-        """A change of plan from the simulator: (sequence number, (effective time, plan or None,
-        held state))."""
+        """A message from the simulator: a :class:`ReportRequest`, or a change of plan
+        (sequence number, (effective time, plan or None, held state))."""
+        if isinstance(message, ReportRequest):
+            with self._lock:
+                self._requests.append(message)
+            return
         seq, change = message
         with self._lock:
             self._seq = seq
@@ -220,13 +238,15 @@ class JointStateBroadcaster(Node):
             self.get_logger().debug(f"plan {seq} applied {late * 1e-6:.1f} ms after its "
                                     f"take-up ({len(change[1].trajectory.times)} points)")
 
-    def _report(self, text: str) -> None:
+    def _report(self, text: str) -> bool:
+        """Write one line to the simulator; False if it could not be written now."""
         try:
             os.write(self._report_fd, text.encode() + b"\n")
-        except BlockingIOError:  # the simulator has not read for many seconds: skip one report
-            pass
+        except BlockingIOError:  # the simulator has not read for many seconds: try again later
+            return False
         except OSError:  # the simulator is gone; the end of stdin ends this process
             pass
+        return True
 
     def _ready(self) -> None:
         self._reported_ready = True
@@ -240,6 +260,7 @@ class JointStateBroadcaster(Node):
             missed = self._missed_samples(now)
             state = self._timeline.state_at(now)
             self._timeline.forget_before(now)
+            met = [r for r in self._requests if now >= r.stamp_ns and seq >= r.seq]
         for sample in missed:
             self._pub.publish(sample)
         if missed:  # the stall itself, which these samples hide in the stamps
@@ -250,7 +271,9 @@ class JointStateBroadcaster(Node):
         self._last_stamp_ns = now
         if not self._reported_ready:
             self._ready()
-        self._report(f"{now} {seq}")
+        if met and self._report(f"{now} {seq}"):  # one line answers every request it meets
+            with self._lock:
+                self._requests = [r for r in self._requests if r not in met]
 
     def _missed_samples(self, now: int) -> list:
         """JointStates for the update ticks a busy machine made this timer miss (lock held).
@@ -378,7 +401,7 @@ class BroadcasterProcess:
             fcntl.fcntl(self.proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, PIPE_SIZE)
         except (OSError, AttributeError):  # a smaller pipe only means more write calls
             pass
-        self.published = (-1, -1)  # (stamp ns, sequence number) of the child's last publish
+        self.published = (-1, -1)  # (stamp ns, plan number) of the child's last report
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._expected_end = threading.Event()
         self._ready = threading.Event()  # the child publishes
@@ -401,6 +424,11 @@ class BroadcasterProcess:
     def send(self, seq: int, change: tuple) -> None:
         """Queue a change of plan (:class:`Timeline`) for the child (O(1); the update calls it)."""
         self._queue.put((seq, change))
+
+    def request_report(self, stamp_ns: int, seq: int) -> None:
+        """Ask the child to report (``published``) once it has published a state stamped
+        >= ``stamp_ns`` from plan ``seq`` or a later one (O(1), like :meth:`send`)."""
+        self._queue.put(ReportRequest(stamp_ns, seq))
 
     def _send_loop(self) -> None:
         fd = self.proc.stdin.fileno()

@@ -423,6 +423,7 @@ class KinematicArmSim(Node):
             goal.done.set()
         else:
             self._releases.append((goal, stamp_ns, self._seq))
+            self._broadcaster.request_report(stamp_ns, self._seq)
 
     def _release_results(self) -> None:
         """Hand over the results whose state the broadcaster has published (lock held): a client
