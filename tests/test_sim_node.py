@@ -146,8 +146,14 @@ def expected_spline(times, positions, velocities=None, accelerations=None):
 
 
 def assert_follows(states, start_ns, times, splines, hold_before, final):
-    """Every recorded state matches the spline at its stamp (≤ 1e-6 rad), holds outside."""
-    checked = 0
+    """Every recorded state matches the spline at its stamp (≤ 1e-6 rad), holds outside.
+
+    The one exception is the documented one (robot_3r_sim.joint_state_clock): on a machine that
+    stalls the broadcaster child for longer than the take-up lead, the plan reaches it after its
+    take-up, and the samples it stamped in between are still the exact hold. Never after the
+    child's first sample of the plan.
+    """
+    checked, arrived = 0, False
     for js in states:
         stamp = time_to_ns(js.header.stamp)
         t = (stamp - start_ns) * 1e-9
@@ -157,7 +163,10 @@ def assert_follows(states, start_ns, times, splines, hold_before, final):
         elif t >= times[-1]:
             np.testing.assert_allclose(q, final, atol=1e-9)
             np.testing.assert_allclose(js.velocity, 0.0, atol=1e-12)
+        elif not arrived and np.array_equal(q, hold_before) and not np.any(js.velocity):
+            continue  # the plan had not reached the child yet
         else:
+            arrived = True
             expected = np.array([s(t) for s in splines])
             assert np.max(np.abs(q - expected)) <= 1e-6, (t, q, expected)
             velocity = np.array([s(t, 1) for s in splines])
