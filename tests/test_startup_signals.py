@@ -447,3 +447,36 @@ def test_a_guarded_program_gets_one_math_thread_unless_the_environment_names_a_n
     assert values == [expected] * 3
     if setting is None:
         assert threads == "1"
+
+
+# --- a Ctrl+C that a library turns into an error of its own ---------------------------------------
+
+def test_ctrl_c_inside_rclpy_deserialisation_exits_130_without_a_traceback():
+    """A SIGINT while rclpy's C++ bindings build a message (its Python setters run) raises the
+    KeyboardInterrupt in there, and pybind11 reports it as "TypeError: Unable to convert function
+    return value ..." (robot_3r_render exited 1 with that traceback when interrupted while it
+    decoded a recording). Nearly all of this program's time is spent in that conversion."""
+    program = ("import sys\n"
+               "from robot_3r_description import startup\n"
+               "def main():\n"
+               "    from rclpy.serialization import deserialize_message, serialize_message\n"
+               "    from visualization_msgs.msg import Marker, MarkerArray\n"
+               "    data = serialize_message(MarkerArray(markers=[Marker(id=i) for i in range(200)]))\n"
+               "    print('decoding', flush=True)\n"
+               "    while True:\n"
+               "        deserialize_message(data, MarkerArray)\n"
+               "sys.exit(startup.run_main(lambda: main))\n")
+    for _ in range(3):
+        proc = subprocess.Popen([sys.executable, "-c", program], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, cwd=ROOT)
+        try:
+            assert proc.stdout.readline() == "decoding\n"
+            time.sleep(0.2)
+            proc.send_signal(signal.SIGINT)
+            _, err = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        assert proc.returncode == 130, err
+        assert "Traceback" not in err, err

@@ -9,7 +9,8 @@ scripts point at it and it
 1. installs SIGINT/SIGTERM handlers, *then* imports the real module. A signal during the import
    ends the process at once (nothing is open yet): exit status 0 for a ROS node, 130 for a tool;
 2. runs the module's ``main()``. A signal now raises ``KeyboardInterrupt`` in the main thread, the
-   program's usual Ctrl+C path; if it escapes ``main`` the guard turns it into the same status.
+   program's usual Ctrl+C path; if it escapes ``main`` the guard turns it into the same status,
+   also when a library reports it as an error of its own (see :func:`_interrupted_by`).
    Not while a module is being imported, though: libraries such as trimesh wrap their optional
    imports in ``except BaseException``, which swallowed the Ctrl+C (the stack then started
    anyway). A signal during an import ends the process at once if it has no child processes
@@ -273,6 +274,25 @@ def _status(code) -> int:
     return 1
 
 
+def _interrupted_by(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised from, or while handling, a KeyboardInterrupt.
+
+    Why: a Ctrl+C that lands while rclpy's C++ bindings build a Python object (the message that
+    ``deserialize_message`` returns runs the message class's Python setters) raises the
+    KeyboardInterrupt in there, and pybind11 reports it as ``TypeError: Unable to convert
+    function return value to a Python type!`` with the interrupt as its context. robot_3r_render
+    printed that traceback and exited 1 when interrupted while it decoded a recording.
+    """
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return True
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return False
+
+
 def run(module: str, interrupted: int, node: bool = False) -> int:
     """Run ``module.main()`` under the guard (see the module docstring); the exit status.
     ``node``: a ROS node, which a signal before its rclpy context exists ends at once."""
@@ -295,6 +315,10 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
         status = _status(main())
     except KeyboardInterrupt:  # a signal (or the program's own KeyboardInterrupt) escaped main
         status = interrupted
+    except Exception as exc:
+        if not _interrupted_by(exc):
+            raise
+        status = interrupted  # a library turned the KeyboardInterrupt into an error of its own
     except SystemExit as exc:  # argparse's --help and usage errors, sys.exit() inside main
         status = _status(exc.code)
     except BrokenPipeError:
