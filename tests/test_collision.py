@@ -89,6 +89,26 @@ def test_distance_bounds_and_specialisations_agree():
     np.testing.assert_allclose(boxdist.obb_aabb_vertex_distance(ca, ra, ha, cb, hb), vert, atol=1e-12)
 
 
+def test_edge_distance_is_the_least_of_the_144_segment_distances():
+    """edge_distance (matrix products, expanded squares) against segment_segment_distance of every
+    edge pair written out (Ericson's formula on the differences), parallel edges included; the
+    exact stage of the checker uses only the first, and the vertex bound it already has."""
+    rng = np.random.default_rng(9)
+    ca, ra, ha, cb, rb, hb = random_box_pairs(rng, 2000)
+    ca, cb = ca + 3.0, cb + 3.0  # away from the origin: the centring is what keeps the digits
+    for rot_b in (rb, np.broadcast_to(np.eye(3), ra.shape)):
+        sa, da = boxdist.box_edges(ca, ra, ha)
+        sb, db = boxdist.box_edges(cb, rot_b, hb)
+        pairs = boxdist.segment_segment_distance(sa[:, :, None], da[:, :, None], sb[:, None], db[:, None])
+        np.testing.assert_allclose(boxdist.edge_distance(ca, ra, ha, cb, rot_b, hb),
+                                   pairs.min(axis=(1, 2)), rtol=0, atol=1e-12)
+        apart = boxdist.sat_max_gap(ca, ra, ha, cb, rot_b, hb) > 0
+        np.testing.assert_allclose(
+            boxdist.separated_distance(ca[apart], ra[apart], ha[apart], cb[apart], rot_b[apart], hb[apart]),
+            np.minimum(boxdist.vertex_distance(ca, ra, ha, cb, rot_b, hb), pairs.min(axis=(1, 2)))[apart],
+            rtol=0, atol=1e-12)
+
+
 def test_overlap_and_penetration_depth_agree_with_fcl():
     """fcl.collide decides overlap exactly as the separating-axis test does. fcl's box-box contact
     (ODE's dBoxBox) reports the depth along the axis it picks, preferring face normals over edge

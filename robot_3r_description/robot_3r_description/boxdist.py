@@ -159,6 +159,10 @@ def segment_segment_distance(p1, d1, p2, d2) -> np.ndarray:
     return np.sqrt(np.einsum("...i,...i->...", diff, diff))
 
 
+#: m: edge pairs closer than this get their distance from the difference vector (see below)
+NEAR_M = 1e-3
+
+
 def _edge_pair_distances(pa, da, pb, db) -> np.ndarray:
     """:func:`segment_segment_distance` of every edge of A (..., m, 3) against every edge of B
     (..., n, 3): (..., m, n).
@@ -166,8 +170,9 @@ def _edge_pair_distances(pa, da, pb, db) -> np.ndarray:
     The same formulas, with every dot product of an A edge and a B edge written as one matrix
     product of the edge arrays (r = pa - pb is never formed), and the squared distance expanded:
     ‖r + s d1 - t d2‖² = r·r + s² a + t² e + 2 s c - 2 t f - 2 s t b. About twice as fast on the
-    12 x 12 pairs of a box pair; callers pass coordinates centred near the boxes, so the expansion
-    loses no digits that matter (squared distances carry ~1e-16 m² of rounding).
+    12 x 12 pairs of a box pair. Callers pass coordinates centred near the boxes, and pairs
+    closer than NEAR_M are recomputed from their difference vector, so no digits that matter
+    are lost.
     """
     def dots(x, y):  # (..., m, 3) · (..., n, 3) -> (..., m, n)
         return np.matmul(x, np.swapaxes(y, -1, -2))
@@ -188,6 +193,17 @@ def _edge_pair_distances(pa, da, pb, db) -> np.ndarray:
     s = np.where(below, np.clip(-c / a, 0.0, 1.0), s)
     s = np.where(above, np.clip((b - c) / a, 0.0, 1.0), s)
     squared = rr + s * (s * a + 2.0 * c) - t * (2.0 * f - t * e) - 2.0 * s * t * b
+    # The expansion's rounding is absolute (~1e-16 m² for coordinates of a metre), so it is
+    # relatively large for near contacts: under NEAR_M the distance comes from the difference
+    # vector itself, as in segment_segment_distance (a few pairs, where the margins decide).
+    near = np.nonzero(squared < NEAR_M * NEAR_M)
+    if near[0].size:
+        shape = squared.shape + (3,)
+        diff = (np.broadcast_to(pa[..., :, None, :], shape)[near]
+                - np.broadcast_to(pb[..., None, :, :], shape)[near]
+                + s[near][:, None] * np.broadcast_to(da[..., :, None, :], shape)[near]
+                - t[near][:, None] * np.broadcast_to(db[..., None, :, :], shape)[near])
+        squared[near] = np.einsum("ki,ki->k", diff, diff)
     return np.sqrt(np.maximum(squared, 0.0))
 
 

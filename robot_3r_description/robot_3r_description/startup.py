@@ -315,14 +315,14 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
         status = _status(main())
     except KeyboardInterrupt:  # a signal (or the program's own KeyboardInterrupt) escaped main
         status = interrupted
-    except Exception as exc:
-        if not _interrupted_by(exc):
-            raise
-        status = interrupted  # a library turned the KeyboardInterrupt into an error of its own
     except SystemExit as exc:  # argparse's --help and usage errors, sys.exit() inside main
         status = _status(exc.code)
     except BrokenPipeError:
         status = EXIT_BROKEN_PIPE
+    except Exception as exc:
+        if not _interrupted_by(exc):
+            raise
+        status = interrupted  # a library turned the KeyboardInterrupt into an error of its own
     finally:
         _state.update({"phase": _DONE, "status": status})
         _install(_on_signal)  # the program may have installed its own handlers
