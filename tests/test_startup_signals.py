@@ -409,15 +409,17 @@ def test_bringup_stops_when_another_thread_takes_the_ctrl_c():
         proc.wait_for(r"^robot_3r_bringup: stopped", timeout=5)
 
 
-@needs_x86_64
-def test_bench_stops_when_one_of_its_pool_threads_takes_the_ctrl_c(tmp_path):
-    """The main thread waits for the pool's records: one 60 s run (dense G1: RRT* refines until the
-    time limit), interrupted at once. It used to run on until the record came."""
+def test_bench_waits_for_its_workers_in_the_only_thread_that_takes_the_ctrl_c(tmp_path):
+    """The main thread waits for the workers' records: one 60 s run (dense G1: RRT* refines until
+    the time limit), interrupted at once. With multiprocessing.Pool a pool thread could take the
+    signal, and the bench ran on until the record came; now no other thread exists to take it."""
     argv = ["robot_3r_bench", "--problems", "dense_g1", "--planners", "ours.RRTstar", "--budgets", "60",
             "--seeds", "1", "--jobs", "1", "--no-progress", "--no-plots", "--out", str(tmp_path)]
     with NodeProcess(argv) as proc:
         proc.wait_for(r"^robot_3r_bench: \d+ runs", timeout=60)
-        _signal_every_other_thread(proc, settle=1.0)
+        time.sleep(1.0)  # the run is under way in its worker
+        assert _threads_taking(proc.proc.pid, signal.SIGINT) == []
+        proc.proc.send_signal(signal.SIGINT)
         assert proc.wait_exit(timeout=10) == 130, proc.output
     assert "robot_3r_bench: interrupted; 0 finished runs are in" in proc.output
     assert "Traceback" not in proc.output

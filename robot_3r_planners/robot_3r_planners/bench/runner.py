@@ -17,7 +17,7 @@ Problems are YAML files (``problems/*.yaml`` ship with the package; ``--problem 
     family: dense                  # optional; default: the name up to its first "_" (summary's per-family table)
     settings: {rrt_star: {...}, rrt: {...}, prm: {...}}   # optional settings of our planners
 
-Every worker process runs one task and exits (``maxtasksperchild=1``): OMPL's random seed can only
+Every run is a worker process of its own, forked for it (:func:`run_tasks`): OMPL's random seed can only
 be set before its generator is first used in a process, so a fresh process per run is what makes
 ``ompl.util.RNG.setSeed`` effective per run. Problems are built once in the parent; the forked
 workers inherit them (no per-run rebuild of the collision checker). ``bench/cluster.py`` runs the
@@ -29,6 +29,7 @@ import dataclasses
 import importlib.util
 import math
 import multiprocessing
+import multiprocessing.connection
 import os
 import platform
 import resource
@@ -392,7 +393,7 @@ class Task:
     max_iterations: Optional[int] = field(default=None, compare=False)
 
 
-#: problem name → setup, filled in the parent before the pool forks (workers inherit it)
+#: problem name → setup, filled in the parent before the workers fork (they inherit it)
 _SETUPS: Dict[str, BenchSetup] = {}
 
 
@@ -554,31 +555,58 @@ class ProgressBar:
         self.stream.flush()
 
 
+def _run_in_child(task: Task, connection) -> None:
+    """A forked worker's whole life: one run, its record back to the parent."""
+    _worker_init()
+    connection.send(_worker(task))
+    connection.close()
+
+
 def run_tasks(tasks: Sequence[Task], jobs: int, on_record: Callable[[dict], None], progress: bool = True) -> None:
-    """Run the tasks on ``jobs`` worker processes (fork, one task per process); records as they finish."""
+    """Run the tasks on ``jobs`` worker processes (fork, one task per process); records as they finish.
+
+    Each run is a process of its own, forked from this one and ended when it has sent its record,
+    rather than a multiprocessing.Pool with maxtasksperchild=1: Pool.terminate() can deadlock when
+    a fresh worker waits on the empty task queue while holding its read lock (CPython issues
+    #73945 and #78178), and a Ctrl+C then left the bench running (seen once: still there 60 s after
+    the signal). Here an interrupt kills the running workers and waits for them, nothing else.
+    """
     bar = ProgressBar(len(tasks)) if progress else None
     # longest budgets first keeps both cores busy until the end
-    ordered = sorted(tasks, key=lambda t: -t.time_limit)
+    waiting = sorted(tasks, key=lambda t: -t.time_limit)[::-1]  # popped from the end
     context = multiprocessing.get_context("fork")
-    pool = context.Pool(processes=max(1, jobs), initializer=_worker_init, maxtasksperchild=1)
+    running: dict = {}  # the parent's end of each worker's pipe -> (worker, task)
     try:
-        results = pool.imap_unordered(_worker, ordered)
-        while True:
-            try:  # bounded waits, so that a Ctrl+C one of the pool's threads took is seen
-                record = results.next(timeout=SPIN_PERIOD)
-            except multiprocessing.TimeoutError:
-                continue
-            except StopIteration:
-                break
-            on_record(record)
-            if bar is not None:
-                bar.update(f"({record['problem']} {record['planner']})")
-        pool.close()
+        while waiting or running:
+            while waiting and len(running) < max(1, jobs):
+                task = waiting.pop()
+                receive, send = context.Pipe(duplex=False)
+                worker = context.Process(target=_run_in_child, args=(task, send), daemon=True)
+                worker.start()
+                send.close()  # the child's end: a worker that dies gives EOF
+                running[receive] = (worker, task)
+            # bounded waits, so that a Ctrl+C one of this process's threads took is seen
+            for receive in multiprocessing.connection.wait(list(running), timeout=SPIN_PERIOD):
+                worker, task = running.pop(receive)
+                try:
+                    record = receive.recv()
+                except EOFError:
+                    record = None
+                receive.close()
+                worker.join()
+                if record is None:  # the run's process died before its record (a crash in C)
+                    print(f"robot_3r_bench: the run of {task.planner} on {task.problem} (seed {task.seed}) "
+                          f"ended with exit status {worker.exitcode} and no record", file=sys.stderr)
+                    continue
+                on_record(record)
+                if bar is not None:
+                    bar.update(f"({record['problem']} {record['planner']})")
     except BaseException:
-        pool.terminate()
+        for worker, _ in running.values():
+            worker.kill()
+        for worker, _ in running.values():
+            worker.join()
         raise
-    finally:
-        pool.join()
 
 
 def checking_speed(setup: BenchSetup, edges: int = 400, edge_length: float = 0.5, seed: int = 0) -> dict:
