@@ -297,3 +297,20 @@ def test_iteration_limit_makes_records_independent_of_the_pool(tmp_path):
         for name in ("path", "best_cost", "iterations", "solved", "graph_states", "status"):
             assert record[name] == two[key][name], (key, name)
     assert all(one[("ours.PRMstar", s)]["graph_states"] > 2 for s in (0, 1))  # it did grow its roadmap
+
+
+def test_a_worker_that_dies_without_a_record_is_one_line_and_the_sweep_goes_on(monkeypatch, capsys):
+    """run_tasks forks a process per run: one that dies before it sends its record (as a crash in
+    C would) is reported on stderr with its exit status, and the other runs' records still come."""
+    def worker(task):
+        if task.seed == 1:
+            os._exit(3)  # the forked child ends here, without a record
+        return {"problem": task.problem, "planner": task.planner, "seed": task.seed}
+
+    monkeypatch.setattr(runner, "_worker", worker)  # the forked children inherit it
+    tasks = [runner.Task("p", "ours.RRT", 0.1, seed) for seed in range(4)]
+    records = []
+    runner.run_tasks(tasks, jobs=2, on_record=records.append, progress=False)
+    assert sorted(r["seed"] for r in records) == [0, 2, 3]
+    assert capsys.readouterr().err.splitlines() == [
+        "robot_3r_bench: the run of ours.RRT on p (seed 1) ended with exit status 3 and no record"]
