@@ -133,6 +133,21 @@ def point_box_distance(p, c, R, h) -> np.ndarray:
     return np.sqrt(np.einsum("...i,...i->...", gap, gap))
 
 
+def _closest_parameters(a, b, c, e, f) -> tuple[np.ndarray, np.ndarray]:
+    """(s, t) of the closest points of two segments from their dot products (see
+    :func:`segment_segment_distance`): s clamped to [0, 1], the best t for it, clamped, and the
+    best s again where t had to be clamped."""
+    denom = a * e - b * b
+    parallel = denom <= 1e-12 * a * e
+    s = np.where(parallel, 0.0, np.clip((b * f - c * e) / np.where(parallel, 1.0, denom), 0.0, 1.0))
+    t = (b * s + f) / e
+    below, above = t < 0.0, t > 1.0
+    t = np.clip(t, 0.0, 1.0)
+    s = np.where(below, np.clip(-c / a, 0.0, 1.0), s)
+    s = np.where(above, np.clip((b - c) / a, 0.0, 1.0), s)
+    return s, t
+
+
 def segment_segment_distance(p1, d1, p2, d2) -> np.ndarray:
     """Distance between segments p1 + s·d1 and p2 + t·d2 (s, t ∈ [0, 1]), vectorised.
 
@@ -147,14 +162,7 @@ def segment_segment_distance(p1, d1, p2, d2) -> np.ndarray:
     b = np.einsum("...i,...i->...", d1, d2)
     c = np.einsum("...i,...i->...", d1, r)
     f = np.einsum("...i,...i->...", d2, r)
-    denom = a * e - b * b
-    parallel = denom <= 1e-12 * a * e
-    s = np.where(parallel, 0.0, np.clip((b * f - c * e) / np.where(parallel, 1.0, denom), 0.0, 1.0))
-    t = (b * s + f) / e
-    below, above = t < 0.0, t > 1.0
-    t = np.clip(t, 0.0, 1.0)
-    s = np.where(below, np.clip(-c / a, 0.0, 1.0), s)
-    s = np.where(above, np.clip((b - c) / a, 0.0, 1.0), s)
+    s, t = _closest_parameters(a, b, c, e, f)
     diff = r + s[..., None] * d1 - t[..., None] * d2
     return np.sqrt(np.einsum("...i,...i->...", diff, diff))
 
@@ -184,14 +192,7 @@ def _edge_pair_distances(pa, da, pb, db) -> np.ndarray:
     f = dots(pa, db) - np.einsum("...i,...i->...", db, pb)[..., None, :]  # d2·r
     rr = (np.einsum("...i,...i->...", pa, pa)[..., :, None]
           + np.einsum("...i,...i->...", pb, pb)[..., None, :] - 2.0 * dots(pa, pb))
-    denom = a * e - b * b
-    parallel = denom <= 1e-12 * a * e
-    s = np.where(parallel, 0.0, np.clip((b * f - c * e) / np.where(parallel, 1.0, denom), 0.0, 1.0))
-    t = (b * s + f) / e
-    below, above = t < 0.0, t > 1.0
-    t = np.clip(t, 0.0, 1.0)
-    s = np.where(below, np.clip(-c / a, 0.0, 1.0), s)
-    s = np.where(above, np.clip((b - c) / a, 0.0, 1.0), s)
+    s, t = _closest_parameters(a, b, c, e, f)
     squared = rr + s * (s * a + 2.0 * c) - t * (2.0 * f - t * e) - 2.0 * s * t * b
     # The expansion's rounding is absolute (~1e-16 m² for coordinates of a metre), so it is
     # relatively large for near contacts: under NEAR_M the distance comes from the difference
