@@ -320,8 +320,8 @@ def test_every_console_script_starts_behind_the_guard_with_the_same_target_both_
             imported |= {alias.name.split(".")[0] for alias in n.names}
         elif isinstance(n, ast.ImportFrom):
             imported.add(n.module.split(".")[0])
-    assert imported <= {"__future__", "atexit", "importlib", "os", "select", "signal", "sys", "threading",
-                        "time"}
+    assert imported <= {"__future__", "atexit", "gc", "importlib", "os", "select", "signal", "sys",
+                        "threading", "time"}
 
 
 def test_control_msgs_subset_is_hidden_from_colcon():

@@ -451,6 +451,32 @@ def test_a_guarded_program_gets_one_math_thread_unless_the_environment_names_a_n
         assert threads == "1"
 
 
+@pytest.mark.parametrize("program_disables", [False, True], ids=["default", "program_turned_it_off"])
+def test_the_import_phase_runs_without_the_cyclic_collector_and_its_objects_are_frozen(program_disables):
+    """The guard imports the program with the collector off, freezes what the import made, and
+    switches it on again for main(); a program that switched it off itself keeps it off."""
+    program = ("import gc, sys\n"
+               "from robot_3r_description import startup\n"
+               f"if {program_disables}:\n"
+               "    gc.disable()\n"
+               "during = []\n"
+               "gc.callbacks.append(lambda phase, info: during.append(phase))\n"
+               "def load():\n"
+               "    import numpy, json, email.mime.text  # modules that make many objects\n"
+               "    print('import', gc.isenabled(), len(during), flush=True)\n"
+               "    return main\n"
+               "def main():\n"
+               "    print('main', gc.isenabled(), gc.get_freeze_count() > 10000, flush=True)\n"
+               "sys.exit(startup.run_main(load))\n")
+    result = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
+                            timeout=60, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    if program_disables:
+        assert result.stdout.split("\n")[:2] == ["import False 0", "main False False"]
+    else:  # no automatic collection ran while the modules were imported
+        assert result.stdout.split("\n")[:2] == ["import False 0", "main True True"]
+
+
 # --- a Ctrl+C that a library turns into an error of its own ---------------------------------------
 
 def test_ctrl_c_inside_rclpy_deserialisation_exits_130_without_a_traceback():

@@ -45,6 +45,16 @@ side by side and the benchmark pool has a process per core. Measured on 2 cores:
 0.24 → 0.13 CPU-s, a node's start and stop about 0.1 CPU-s less, one thread instead of two (with
 more cores, more threads saved). Child processes (bringup's nodes, the pool's workers) inherit it.
 
+No cyclic garbage collection while the program's module is imported (:func:`_import_phase`): the
+collector is switched off for the import phase and then ``gc.freeze()`` moves everything the imports
+made (modules, classes, functions: long-lived, never garbage) into the permanent generation before
+it is switched on again. Otherwise each of the 80-100 automatic collections of a start-up scanned
+all of those objects again. Measured per process with ``gc.callbacks`` (time inside the collector,
+start to Ctrl+C): robot_3r_sim 35 → 4 ms and its joint_state_broadcaster child 35 → 4 ms,
+simple_obstacle_publisher 21 → 4 ms, via_point_trajectory 19 → 3 ms, sampling_based_planner
+18 → 1 ms; the later collections of a running node skip the frozen objects too. A program that
+switched the collector off itself (``gc.disable()`` before the guard ran) keeps it off.
+
 Output into a closed pipe (``robot_3r_param list /node | head -1``) ends quietly with status 141,
 128 + SIGPIPE, what a shell reports for a C program killed by SIGPIPE (``yes | head -1``).
 
@@ -61,6 +71,7 @@ and imports no robot_3r package by name: the module to run comes from the entry 
 from __future__ import annotations
 
 import atexit
+import gc
 import importlib
 import os
 import select
@@ -293,6 +304,18 @@ def _interrupted_by(exc: BaseException) -> bool:
     return False
 
 
+def _import_phase(load_main):
+    """``load_main()`` with the cyclic collector off, then its objects frozen (module docstring)."""
+    if not gc.isenabled():  # the program's own choice
+        return load_main()
+    gc.disable()
+    try:
+        return load_main()
+    finally:
+        gc.freeze()  # what the imports made is never garbage: later collections skip it
+        gc.enable()
+
+
 def run(module: str, interrupted: int, node: bool = False) -> int:
     """Run ``module.main()`` under the guard (see the module docstring); the exit status.
     ``node``: a ROS node, which a signal before its rclpy context exists ends at once."""
@@ -310,7 +333,7 @@ def run_main(load_main, interrupted: int = EXIT_INTERRUPTED_TOOL, node: bool = F
     sys.unraisablehook = _on_unraisable
     status = interrupted
     try:
-        main = load_main()
+        main = _import_phase(load_main)
         _state["phase"] = _RUNNING
         status = _status(main())
     except KeyboardInterrupt:  # a signal (or the program's own KeyboardInterrupt) escaped main
