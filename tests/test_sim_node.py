@@ -359,9 +359,10 @@ def test_cancel_stops_and_holds(client):
             trigger.append(item.feedback)
             moving.set()
 
-    # 3 s for 0.6 rad: the cancel lands part-way even when a busy machine delays it by a second
-    handle = client.send(stamped(q0, [0, 0.6, 0], dt=3.0), feedback=on_feedback)
-    assert handle.accepted and moving.wait(10)
+    # 10 s for 0.6 rad: the cancel lands part-way even when a busy machine delays it by seconds
+    # (with 3 s, a host that lost 88 s of 517 to steal once delayed it past the goal's end)
+    handle = client.send(stamped(q0, [0, 0.6, 0], dt=10.0), feedback=on_feedback)
+    assert handle.accepted and moving.wait(30)
     cancel = wait(handle.cancel_goal_async())
     assert len(cancel.goals_canceling) == 1
     result = result_of(handle)
