@@ -20,8 +20,13 @@ processes on a loaded 2-core machine (a parallel test run) starve any process of
 then for tens of milliseconds, which says nothing about the simulator. So each test first
 records a control window of the same simulator left alone for :data:`CONTROL_S` seconds; under
 fault at most 1 % of the intervals may exceed ``max(30 ms, 3 × the control's largest gap)``
-(on a quiet machine the 30 ms target itself), and no gap may reach :data:`STALL_MS`, the same
-for both tests now. The largest receive gap must stay ≤ 1 s. The figures (both windows, the
+(on a quiet machine the 30 ms target itself), and no gap may reach :data:`STALL_MS` (the same
+for both tests) plus the longest stall of the machine itself in the same window. A
+:class:`StallProbe` measures that: a process of its own that only sleeps 5 ms at a time and notes
+how much later than asked it woke. Why: in suite runs on a host that took 14-92 s of CPU time away
+from this VM ("steal"), the child's timer stalled 280-420 ms while the goal came in, and in one
+of them an idle recorder stalled 340 ms in the control window; the probe saw 18 ms (burst) and
+46 ms (huge goal) on a quiet host. The largest receive gap must stay ≤ 1 s. The figures (both windows, the
 number of gaps over 30 ms and over the bound, the load average, how late the child had the huge
 plan) go to ``artifacts/sim_faults.json`` and the test output.
 
@@ -38,6 +43,8 @@ from __future__ import annotations
 import json
 import os
 import re
+import subprocess
+import sys
 import threading
 import time
 
@@ -67,6 +74,7 @@ CONTROL_S = 3.0
 MAX_RECEIVE_GAP_MS = 1000.0
 STALL_MS = 250.0  # 5 x the worst gap seen under load 16; before issue 13: 1 s gaps in a burst,
                   # 4.7-7.3 s at a huge goal's take-up, then 50-250 ms from its deserialisation
+PROBE_PERIOD_S = 0.005  # the stall probe's sleep (see StallProbe)
 PLAN_LATE_MS = 2000.0  # a stall: the huge plan reaches the child ~85 ms before its take-up
 RARE = 0.01            # at most 1 % of the intervals above the noise bound
 BURST = 100
@@ -160,6 +168,56 @@ def load_figure() -> float:
     return round(os.getloadavg()[0], 2)
 
 
+class StallProbe:
+    """The machine's own longest stall (ms) while it runs: a bare Python process (``-S``: no
+    site, no imports but its own) that sleeps :data:`PROBE_PERIOD_S` at a time until its stdin
+    closes and then prints how much later than asked it woke up at worst. Nothing of the
+    simulator's reaches it, so what it saw is the host's doing."""
+
+    PROGRAM = ("import select, sys, time\n"
+               f"period = {PROBE_PERIOD_S}\n"
+               "worst, last = 0.0, time.monotonic()\n"
+               "while not select.select([sys.stdin], [], [], period)[0]:\n"
+               "    now = time.monotonic()\n"
+               "    worst, last = max(worst, now - last - period), now\n"
+               "print(round(worst * 1e3, 2))\n")
+
+    def __init__(self):
+        self.proc = subprocess.Popen([sys.executable, "-S", "-c", self.PROGRAM], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+
+    def stop(self) -> float:
+        """End the probe; its worst oversleep in ms."""
+        out, _ = self.proc.communicate(timeout=30)
+        return float(out)
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+@pytest.fixture
+def stall_probe():
+    """Start a :class:`StallProbe` (``stall_probe()``); whatever is left running is killed after
+    the test."""
+    probes: list[StallProbe] = []
+
+    def start() -> StallProbe:
+        probes.append(StallProbe())
+        return probes[-1]
+
+    yield start
+    for probe in probes:
+        probe.close()
+
+
+def stall_bound(f: dict) -> float:
+    """No update gap may reach this: :data:`STALL_MS` plus the machine's own longest stall in
+    the same window (module docstring)."""
+    return STALL_MS + f["machine_stall_ms"]
+
+
 def huge_trajectory(points: int, q0):
     """``points`` points 10 ms apart with positions and velocities (cubic Hermite segments):
     a slow sine around the current position (≤ 0.04 rad/s), at rest at the end."""
@@ -208,7 +266,8 @@ def figures(name: str, recorded, control, window, lines=(), **extra) -> dict:
 
 
 @pytest.mark.slow
-def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim, mcap_recorder):
+def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim, mcap_recorder,
+                                                                       stall_probe):
     """A 100 000-point goal (positions and velocities, 1000 s): accepted (in seconds, not a
     minute), executed (feedback follows the trajectory), canceled; /joint_states keep their rate
     from before the goal is sent to the end of the cancel."""
@@ -217,6 +276,7 @@ def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim
     control = control_window(client)
     msg = huge_trajectory(100_000, [0.0, 0.0, 0.0])
     mark = len(sim.lines)
+    probe = stall_probe()
     window_start = client.node.get_clock().now().nanoseconds
     sent = time.monotonic()
     feedback = []
@@ -243,18 +303,19 @@ def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim
     assert len(cancel.goals_canceling) == 1
     assert wait(handle.get_result_async()).status == GoalStatus.STATUS_CANCELED
     window_end = client.node.get_clock().now().nanoseconds
+    machine_stall = probe.stop()
     time.sleep(0.3)  # let the last samples of the window reach the recorder
     recorded = rec.stop()["/joint_states"]
     late = sim.wait_for(r"plan \d+ applied (-?[\d.]+) ms after its take-up \(100000 points\)",
                         timeout=30, start=mark)
     f = figures("huge_goal", recorded, control, (window_start, window_end), sim.lines[mark:],
-                points=100_000,
+                points=100_000, machine_stall_ms=machine_stall,
                 accept_s=round(accept_s, 3), plan_late_ms=float(late.group(1)))
     assert "Accepted new action goal" in "\n".join(sim.lines[mark:])
     # No stall (before issue 13: 4.7-7.3 s at take-up, 0.3-0.5 s full garbage collections, then
     # 50-250 ms while rclpy deserialised the request in the publishing process), and the gaps
     # over the noise bound stay rare: the same bounds as for the burst of small goals.
-    assert f["max_update_gap_ms"] <= STALL_MS, f
+    assert f["max_update_gap_ms"] <= stall_bound(f), f
     assert f["gaps_over_bound"] <= RARE * f["samples"], f
     assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
     assert f["plan_late_ms"] <= PLAN_LATE_MS, f  # (< 0: before its take-up, samples exact)
@@ -262,7 +323,8 @@ def test_huge_goal_is_accepted_fast_and_joint_states_keep_their_rate(client, sim
 
 
 @pytest.mark.slow
-def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim, mcap_recorder):
+def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim, mcap_recorder,
+                                                                     stall_probe):
     """100 goals at once, every fifth one invalid (NaN): every goal gets an answer, the valid
     ones preempt one another (only one goal is ever active: each accepted goal is aborted as
     preempted or, the last one, succeeds), and the update timer keeps its rate. Each goal takes
@@ -278,6 +340,7 @@ def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim
             target[1] = float("nan")
         goals.append(FollowJointTrajectory.Goal(
             trajectory=trajectory_to_msg(JOINTS, [4.0], [target], [[0.0, 0.0, 0.0]])))
+    probe = stall_probe()
     window_start = client.node.get_clock().now().nanoseconds
     futures = [client.action.send_goal_async(goal) for goal in goals]
     handles = [wait(f, timeout=120) for f in futures]
@@ -285,10 +348,11 @@ def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim
     rejected = len(handles) - len(accepted)
     results = [wait(h.get_result_async(), timeout=120) for h in accepted]
     window_end = client.node.get_clock().now().nanoseconds
+    machine_stall = probe.stop()
     time.sleep(0.3)
     recorded = rec.stop()["/joint_states"]
     f = figures("burst", recorded, control, (window_start, window_end), sim.lines[mark:],
-                goals=BURST,
+                goals=BURST, machine_stall_ms=machine_stall,
                 answered=len(handles), accepted=len(accepted), rejected=rejected)
     assert len(handles) == BURST
     assert rejected == BURST // 5 and len(accepted) == BURST - BURST // 5
@@ -305,7 +369,7 @@ def test_burst_of_goals_is_answered_and_joint_states_keep_their_rate(client, sim
                if "Rejected goal: Non-finite position nan of joint joint2" in line]
     assert len(reasons) == rejected
     # Before issue 13: 1 s gaps, and 11 of 100 goals answered within 90 s.
-    assert f["max_update_gap_ms"] <= STALL_MS, f
+    assert f["max_update_gap_ms"] <= stall_bound(f), f
     assert f["gaps_over_bound"] <= RARE * f["samples"], f
     assert f["max_receive_gap_ms"] <= MAX_RECEIVE_GAP_MS, f
 
