@@ -47,6 +47,12 @@ class Client:
         self.states: list[JointState] = []
         self._cond = threading.Condition()
         self.node.create_subscription(JointState, "/joint_states", self._on_state, 50)
+        # The action's feedback topic itself, deep: rclpy's ActionClient drops the feedback it has
+        # not yet handed to the goal's callback once the result is in (it forgets the callback),
+        # so on a starved test process the callback may see only a few of the messages sent.
+        self.feedback: list = []
+        self.node.create_subscription(FollowJointTrajectory.Impl.FeedbackMessage,
+                                      ACTION + "/_action/feedback", self._on_feedback, 200)
         self.topic = self.node.create_publisher(
             JointTrajectory, "/threedofbot_joint_trajectory_controller/joint_trajectory", 10)
         self.executor = MultiThreadedExecutor(num_threads=3)
@@ -61,6 +67,23 @@ class Client:
         with self._cond:
             self.states.append(msg)
             self._cond.notify_all()
+
+    def _on_feedback(self, msg):
+        with self._cond:
+            self.feedback.append(msg)
+            self._cond.notify_all()
+
+    def feedback_of(self, handle, count: int, timeout=10.0) -> list:
+        """The feedback messages of a goal (``handle``) on the action's topic, once at least
+        ``count`` have arrived."""
+        uuid = bytes(handle.goal_id.uuid)
+
+        def mine():
+            return [m for m in self.feedback if bytes(m.goal_id.uuid) == uuid]
+
+        with self._cond:
+            self._cond.wait_for(lambda: len(mine()) >= count, timeout)
+            return mine()
 
     def latest(self, timeout=10.0) -> JointState:
         """The arm's current state: the first joint state stamped from now on (a backlog of older
@@ -216,14 +239,13 @@ def test_quintic_blend_from_current_state_and_feedback(client, mcap_recorder):
     positions = [q0 + [-0.2, 0.1, 0.1], q0 + [-0.3, 0.3, 0.0]]
     velocities = [[-0.3, 0.3, 0.0], [0, 0, 0]]
     accelerations = [[0.1, 0.0, -0.2], [0, 0, 0]]
-    feedback = []
-    handle = client.send(trajectory_to_msg(JOINTS, times, positions, velocities, accelerations),
-                         feedback=feedback.append)
+    handle = client.send(trajectory_to_msg(JOINTS, times, positions, velocities, accelerations))
     assert handle.accepted
     result = result_of(handle)
     assert result.status == GoalStatus.STATUS_SUCCEEDED
     client.wait_states(3)
     recorded = [m.msg for m in rec.stop()["/joint_states"]]
+    feedback = client.feedback_of(handle, 5)
     assert len(feedback) >= 5  # 20 Hz over ~1 s
     fb = feedback[0].feedback
     assert list(fb.joint_names) == JOINTS
@@ -329,7 +351,9 @@ def test_peak_exactly_at_the_velocity_limit_is_accepted(client):
 def test_preemption_aborts_the_running_goal(client, sim):
     q0 = current_q(client)
     first_feedback = threading.Event()
-    first = client.send(stamped(q0, [0.5, 0, 0], dt=1.5),
+    # 10 s: still running when the second goal comes, also after a stall of seconds (a host
+    # that steals much CPU time; with 1.5 s the first goal could end before it)
+    first = client.send(stamped(q0, [0.5, 0, 0], dt=10.0),
                         feedback=lambda _: first_feedback.set())
     assert first.accepted
     assert first_feedback.wait(10)
