@@ -21,12 +21,11 @@ FollowJointTrajectory = pytest.importorskip("control_msgs.action").FollowJointTr
 from action_msgs.msg import GoalStatus  # noqa: E402
 from control_msgs.msg import JointTolerance  # noqa: E402
 from robot_3r_sim.action_client import SafeActionClient as ActionClient  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
-from robot_3r_sim._cli import spin_until, stop_executor  # noqa: E402
+from robot_3r_sim._cli import single_threaded_executor, spin_until, stop_executor  # noqa: E402
 from robot_3r_description.ros_conversions.time import duration_to_ns, ns_to_time, time_to_ns  # noqa: E402
 from robot_3r_description.ros_conversions.trajectory import trajectory_to_msg  # noqa: E402
 from rosutil import NodeProcess, run  # noqa: E402
@@ -55,7 +54,12 @@ class Client:
                                       ACTION + "/_action/feedback", self._on_feedback, 200)
         self.topic = self.node.create_publisher(
             JointTrajectory, "/threedofbot_joint_trajectory_controller/joint_trajectory", 10)
-        self.executor = MultiThreadedExecutor(num_threads=3)
+        # The nodes' own executor (rclpy's events executor), not a MultiThreadedExecutor: with
+        # 100 /joint_states a second, rclpy 7's MultiThreadedExecutor spins its wait loop while a
+        # pool thread takes each message and kept a core busy for the module's whole life
+        # (6.5-8.9 CPU-s per 10 s, against 0.3 here); every callback here is short, so one
+        # thread serves them all.
+        self.executor = single_threaded_executor()
         self.executor.add_node(self.node)
         # spin_until / stop_executor (the product's own teardown order): stop the spin thread,
         # then shut the executor down, so that no queued handler meets a destroyed guard condition
@@ -97,14 +101,25 @@ class Client:
         before an action result may still be arriving after it.
         """
         after = self.now_ns()
+        found: list[JointState] = []
 
-        def fresh():
-            return [js for js in self.states
-                    if js.header.stamp.sec * 1_000_000_000 + js.header.stamp.nanosec >= after]
+        def enough() -> bool:
+            # Only what arrived since the last look: the list holds every state of the module's
+            # life (100 per second), and this runs at each arrival (a scan of all of them made
+            # the wait cost more CPU the longer the module ran, most on a slow host).
+            nonlocal index
+            for js in self.states[index:]:
+                if js.header.stamp.sec * 1_000_000_000 + js.header.stamp.nanosec >= after:
+                    found.append(js)
+            index = len(self.states)
+            return len(found) >= count
 
         with self._cond:
-            assert self._cond.wait_for(lambda: len(fresh()) >= count, timeout)
-            return fresh()[:count]
+            # One publisher stamps at publish time, so a state stamped from now on cannot be
+            # far back in the list; the last second's are looked at all the same.
+            index = max(0, len(self.states) - 100)
+            assert self._cond.wait_for(enough, timeout)
+            return found[:count]
 
     def now_ns(self) -> int:
         return self.node.get_clock().now().nanoseconds

@@ -79,11 +79,10 @@ def main(args=None) -> int:
     import rclpy
     from control_msgs.action import FollowJointTrajectory
     from ..action_client import SafeActionClient as ActionClient
-    from rclpy.executors import MultiThreadedExecutor
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from .._cli import spin_until, stop_executor
+    from .._cli import single_threaded_executor, spin_until, stop_executor
     from ..conversions import duration_to_ns, time_to_ns, trajectory_to_msg
 
     exe = os.path.join(os.path.dirname(sys.executable), "robot_3r_sim")
@@ -116,7 +115,11 @@ def main(args=None) -> int:
     node.create_subscription(JointState, "/joint_states", on_state, 100)
     client = ActionClient(node, FollowJointTrajectory,
                           "/threedofbot_joint_trajectory_controller/follow_joint_trajectory")
-    executor = MultiThreadedExecutor(num_threads=3)
+    # The nodes' executor (rclpy's events executor). rclpy 7's MultiThreadedExecutor spins its
+    # wait loop while a pool thread takes each message: with 100 /joint_states a second it kept
+    # a core busy and fell behind, so the client dropped a quarter of the samples (a "0.77" rate)
+    # and added ~100 ms to every action reply; that measured this client, not the simulator.
+    executor = single_threaded_executor()
     executor.add_node(node)
     stop = threading.Event()
     spin = threading.Thread(target=spin_until, args=(executor, stop), daemon=True)
