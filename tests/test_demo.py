@@ -5,6 +5,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from robot_3r_description.collision import ArmCollisionChecker
+from robot_3r_description.model import load_robot
+from robot_3r_description.scene import Scene
 from robot_3r_sim.tools import render
 from rosutil import run
 
@@ -60,6 +63,19 @@ def test_demo_plans_executes_records_and_draws(repo_root, tmp_path):
     assert segment_lengths.sum() == pytest.approx(cost, abs=1e-3)
     np.testing.assert_allclose(recording.end, [1.5093, 0.6072, 1.4052], atol=1e-6)  # arm_ready
     assert len(recording.obstacles) == 2
+    # Executed through every waypoint and clear of the posts (the sparse scene's plan-to-execution
+    # run; test_end_to_end runs the dense one): rest-to-rest segments stop at each waypoint, and
+    # every recorded state keeps the planners' 0.1 m clearance.
+    q = recording.joint_positions
+    assert q.shape[0] > 100
+    np.testing.assert_allclose(q[-1], recording.planned_path[-1], atol=1e-6, rtol=0)
+    robot = load_robot()
+    executed, targets = robot.tool_positions(q), robot.tool_positions(recording.planned_path)
+    misses = np.linalg.norm(executed[None, :, :] - targets[:, None, :], axis=2).min(axis=1)
+    assert misses.max() <= 0.002, f"waypoint {int(misses.argmax())} missed by {misses.max():.4f} m"
+    checker = ArmCollisionChecker(Scene("recorded", recording.obstacles), robot, clearance=0.1)
+    valid = checker.valid(q)
+    assert valid.all(), checker.why_invalid(q[int(np.argmin(valid))])
     assert Image.open(tmp_path / "demo.gif").n_frames == 20
     # the timings come with the machine they were measured on
     assert re.search(r"machine: +\d+ CPUs, 1-min load average [0-9.]+ before the run, [0-9.]+ after", out)

@@ -72,7 +72,9 @@ def check_execution(messages, via_points, clearance=CLEARANCE):
     return scene
 
 
-@pytest.mark.parametrize("dense, goal", [(False, None), (True, DENSE_GOAL)], ids=["sparse", "dense"])
+# The dense scene only: scripts/demo runs the same chain in the sparse scene, and test_demo checks
+# its recording alike (waypoints, clearance).
+@pytest.mark.parametrize("dense, goal", [(True, DENSE_GOAL)], ids=["dense"])
 def test_informed_plan_is_executed_through_every_waypoint(mcap_recorder, dense, goal):
     rec = mcap_recorder()
     with bringup("--is_dense", "true" if dense else "false") as _stack:

@@ -21,7 +21,7 @@ then for tens of milliseconds, which says nothing about the simulator. So each t
 records a control window of the same simulator left alone for :data:`CONTROL_S` seconds; under
 fault at most 1 % of the intervals may exceed ``max(30 ms, 3 × the control's largest gap)``
 (on a quiet machine the 30 ms target itself), and no gap may reach :data:`STALL_MS` (the same
-for both tests) plus the longest stall of the machine itself in the same window. A
+for both tests) plus three times the longest stall of the machine itself in the same window. A
 :class:`StallProbe` measures that: a process of its own that only sleeps 5 ms at a time and notes
 how much later than asked it woke. Why: in suite runs on a host that took 14-92 s of CPU time away
 from this VM ("steal"), the child's timer stalled 280-420 ms while the goal came in, and in one
@@ -213,9 +213,15 @@ def stall_probe():
 
 
 def stall_bound(f: dict) -> float:
-    """No update gap may reach this: :data:`STALL_MS` plus the machine's own longest stall in
-    the same window (module docstring)."""
-    return STALL_MS + f["machine_stall_ms"]
+    """No update gap may reach this: :data:`STALL_MS` plus :data:`NOISE_FACTOR` times the
+    machine's own longest stall in the same window (module docstring).
+
+    Times three, like the stamp bound: the probe only sleeps, and a sleeper is the first task a
+    crowded scheduler wakes; the child has just worked (it read the 22 MB plan) and waits its
+    turn behind the runnable ones. A suite run on a host that stole 98 s saw the probe stall
+    89 ms and the child's timer 416 ms (load 10.8 on 2 cores, the goal taken in 8.5 s).
+    """
+    return STALL_MS + NOISE_FACTOR * f["machine_stall_ms"]
 
 
 def huge_trajectory(points: int, q0):
