@@ -285,7 +285,9 @@ def _other_cases(tmp_path):
         # line; Ctrl+C while the planner plans is test_planner_nodes' business
         ("scripts/demo", ["--out", str(tmp_path / "demo"), "--no-animation"], {130},
          r"^\[demo\] scene "),
-        ("scripts/bench_sim", ["--duration", "5", "--goals", "1"], {130}, None),
+        # this worker's ROS domain: bench_sim's own default (1 + pid % 100) may be another worker's
+        ("scripts/bench_sim", ["--duration", "5", "--goals", "1", "--domain-id",
+                               os.environ["ROS_DOMAIN_ID"]], {130}, None),
     ]
 
 
