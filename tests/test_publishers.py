@@ -119,6 +119,33 @@ def test_nodes_spin_on_the_events_executor_unless_told_otherwise(ros_context, mo
     executor.shutdown()
 
 
+def test_no_module_that_subscribes_to_joint_states_builds_a_multithreaded_executor():
+    """rclpy 7's MultiThreadedExecutor spins its wait loop while a pool thread takes each message:
+    at the 100 Hz of /joint_states it kept a core busy and fell behind (bench_sim's client lost a
+    quarter of the samples). Read from the source: a module that creates a JointState
+    subscription never constructs one (the simulator, which has none, keeps its own)."""
+    import ast
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    offenders, subscribers = [], 0
+    for path in sorted(root.glob("robot_3r_*/robot_3r_*/**/*.py")):
+        calls = [node for node in ast.walk(ast.parse(path.read_text())) if isinstance(node, ast.Call)]
+
+        def named(call, name):
+            f = call.func
+            return (isinstance(f, ast.Attribute) and f.attr == name) or \
+                (isinstance(f, ast.Name) and f.id == name)
+
+        subscribes = any(named(c, "create_subscription") and c.args and isinstance(c.args[0], ast.Name)
+                         and c.args[0].id == "JointState" for c in calls)
+        subscribers += subscribes
+        if subscribes and any(named(c, "MultiThreadedExecutor") for c in calls):
+            offenders.append(str(path.relative_to(root)))
+    assert subscribers >= 3  # robot_geom_publisher, via_point_node, bench_sim at least: the scan sees them
+    assert not offenders, offenders
+
+
 def test_a_node_with_stderr_closed_still_runs_and_stops_with_status_0():
     """rclpy's events executor enables faulthandler, which raises without a stderr (``2>&-``):
     the node then spins on the classic executor instead of exiting 1 without a word."""
