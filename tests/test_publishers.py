@@ -127,16 +127,14 @@ def test_no_module_that_subscribes_to_joint_states_builds_a_multithreaded_execut
     import ast
     import pathlib
 
+    def named(call, name):  # name(...) or anything.name(...)
+        f = call.func
+        return (isinstance(f, ast.Attribute) and f.attr == name) or (isinstance(f, ast.Name) and f.id == name)
+
     root = pathlib.Path(__file__).resolve().parent.parent
     offenders, subscribers = [], 0
     for path in sorted(root.glob("robot_3r_*/robot_3r_*/**/*.py")):
         calls = [node for node in ast.walk(ast.parse(path.read_text())) if isinstance(node, ast.Call)]
-
-        def named(call, name):
-            f = call.func
-            return (isinstance(f, ast.Attribute) and f.attr == name) or \
-                (isinstance(f, ast.Name) and f.id == name)
-
         subscribes = any(named(c, "create_subscription") and c.args and isinstance(c.args[0], ast.Name)
                          and c.args[0].id == "JointState" for c in calls)
         subscribers += subscribes
