@@ -80,28 +80,98 @@ def listener():
         item.close()
 
 
+class _World:
+    """The simulator and the obstacle publisher of one test module, kept running between its
+    tests while they ask for the same ones.
+
+    Why: a simulator (with its broadcaster child) costs about 1.5 CPU-s to start and the obstacle
+    publisher 0.5, and the planner tests only read them (/joint_states and the latched markers;
+    no planner test moves the arm), so a fresh pair per test bought nothing but start-ups. A
+    test that asks for another one (a dense scene, another initial state, no simulator) stops
+    the running one first: one domain never has two of either.
+    """
+
+    def __init__(self):
+        self.sim: NodeProcess | None = None
+        self.sim_key: tuple | None = None
+        self.obstacles: NodeProcess | None = None
+        self.dense: bool | None = None
+
+    @staticmethod
+    def _alive(proc: NodeProcess | None) -> bool:
+        return proc is not None and proc.proc.poll() is None
+
+    def start_sim(self, initial) -> NodeProcess:
+        key = None if initial is None else tuple(map(float, initial))
+        if self._alive(self.sim) and self.sim_key == key:
+            return self.sim
+        self.stop_sim()
+        argv = ["robot_3r_sim"]
+        if key is not None:
+            argv += ["--ros-args", "-p", f"initial_positions:={list(key)}"]
+        self.sim, self.sim_key = NodeProcess(argv), key
+        self.sim.wait_for(r"robot_3r_sim ready", timeout=60)
+        return self.sim
+
+    def start_obstacles(self, dense: bool) -> NodeProcess:
+        if self._alive(self.obstacles) and self.dense == dense:
+            return self.obstacles
+        self.stop_obstacles()
+        self.obstacles = NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p",
+                                      f"is_dense:={'true' if dense else 'false'}"])
+        self.dense = dense
+        self.obstacles.wait_for(r"Published \d+ obstacle markers", timeout=60)
+        return self.obstacles
+
+    def stop_sim(self) -> None:
+        if self.sim is not None:
+            self.sim.stop()
+        self.sim = self.sim_key = None
+
+    def stop_obstacles(self) -> None:
+        if self.obstacles is not None:
+            self.obstacles.stop()
+        self.obstacles = self.dense = None
+
+    def close(self) -> None:
+        self.stop_obstacles()
+        self.stop_sim()
+
+
+_WORLDS: dict[str, _World] = {}  # module name -> its running world
+
+
+@pytest.fixture(scope="module")
+def _module_world(request):
+    running = _WORLDS[request.module.__name__] = _World()
+    yield running
+    running.close()
+    del _WORLDS[request.module.__name__]
+
+
+@pytest.fixture(autouse=True)
+def _no_world_unless_asked(request):
+    """A test that does not ask for ``world`` runs without the module's world (it may start a
+    simulator or an obstacle publisher of its own)."""
+    if "world" not in request.fixturenames and request.module.__name__ in _WORLDS:
+        _WORLDS[request.module.__name__].close()
+
+
 @pytest.fixture
-def world():
-    """The simulator (joint state 0, 0, 0) and the sparse obstacle set, both running."""
-    procs = []
+def world(_module_world):
+    """``world(dense=False, sim=True, initial=None)``: the simulator (joint state 0, 0, 0, or
+    ``initial``) and the sparse (or dense) obstacle set, both running; ``sim=False``: no
+    simulator. Returns (simulator or False, obstacle publisher). Kept for the module's next
+    test that asks for the same (see _World)."""
 
     def start(dense: bool = False, sim: bool = True, initial=None):
         if sim:
-            argv = ["robot_3r_sim"]
-            if initial is not None:
-                argv += ["--ros-args", "-p", f"initial_positions:={list(map(float, initial))}"]
-            sim = NodeProcess(argv)
-            procs.append(sim)
-            sim.wait_for(r"robot_3r_sim ready", timeout=60)
-        obstacles = NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p",
-                                 f"is_dense:={'true' if dense else 'false'}"])
-        procs.append(obstacles)
-        obstacles.wait_for(r"Published \d+ obstacle markers", timeout=60)
-        return sim, obstacles
+            sim = _module_world.start_sim(initial)
+        else:
+            _module_world.stop_sim()
+        return sim, _module_world.start_obstacles(dense)
 
     yield start
-    for proc in reversed(procs):
-        proc.stop()
 
 
 def planner(executable: str, *params: str) -> NodeProcess:

@@ -60,22 +60,26 @@ def _interrupt(case) -> tuple:
 
 @pytest.mark.slow
 def test_ctrl_c_at_random_moments_of_planning_exits_0_without_traceback(world):
-    """20 Ctrl+C at seeded random moments: during a long search (most), while the node is built
-    or waits for its inputs, and between the informed node's short attempts."""
+    """12 Ctrl+C at seeded random moments, for both planner nodes: during a long search (six,
+    one in each quarter second of its first 1.5 s), while the node is built or waits for its
+    inputs (two), and inside, between or after the informed node's short attempts (four).
+
+    Stratified, not 20 uniform moments as before: a search is the same loop at every moment, so
+    a second signal into the same quarter second adds a process start (about 1 CPU-s with its
+    search) and no new code path."""
     world()
     rng = random.Random(16)
-    cases = []
-    for k in range(20):
-        executable = ("sampling_based_planner", "informed_rrts_planner")[k % 2]
-        if k % 5 == 4:  # short rounds: inside, between or after the informed node's attempts
-            # (goal bias: each finds its path, so no node exits by itself before the signal)
-            params = (GOAL_ARG, "rrts_max_iter:=150", "use_goal_biased_sampling:=True")
-            after = r"Planning attempt 1/"
-        elif k % 5 == 3:  # the node is still being built, or waits for its inputs
-            params, after = (GOAL_ARG,) + ENDLESS, r"Initializing"
-        else:
-            params, after = (GOAL_ARG,) + ENDLESS, r"Planning attempt 1/"
-        cases.append((executable, params, after, rng.uniform(0.0, 1.5)))
+    names = ("sampling_based_planner", "informed_rrts_planner")
+    searching = [rng.uniform(0.25 * i, 0.25 * (i + 1)) for i in range(6)]
+    rng.shuffle(searching)
+    cases = [(names[k % 2], (GOAL_ARG,) + ENDLESS, r"Planning attempt 1/", t)
+             for k, t in enumerate(searching)]
+    # the node is still being built, or waits for its inputs
+    cases += [(name, (GOAL_ARG,) + ENDLESS, r"Initializing", rng.uniform(0.0, 1.5))
+              for name in names]
+    # short rounds (goal bias: each finds its path, so no node exits by itself before the signal)
+    cases += [(name, (GOAL_ARG, "rrts_max_iter:=150", "use_goal_biased_sampling:=True"),
+               r"Planning attempt 1/", rng.uniform(0.0, 1.5)) for name in names * 2]
     with ThreadPoolExecutor(max_workers=4) as pool:  # four at a time: the box has two cores
         results = list(pool.map(_interrupt, cases))
     for output, code, took, _ in results:
@@ -85,7 +89,7 @@ def test_ctrl_c_at_random_moments_of_planning_exits_0_without_traceback(world):
     took = sorted(r[2] for r in results)
     print(f"\nCtrl+C to exit: median {took[len(took) // 2]:.2f} s, max {took[-1]:.2f} s over "
           f"{len(took)} runs, {sum(r[3] for r in results)} of them during a search")
-    assert sum(r[3] for r in results) >= 10  # most signals hit a running search
+    assert sum(r[3] for r in results) >= 6  # at least the six long searches were hit running
 
 
 # ------------------------------------------------------------------------------ responsive

@@ -218,26 +218,30 @@ def _exe(name: str) -> list[str]:
         else [executable(name)]
 
 
-# --- robot_3r_bringup: 20 SIGINT moments in 0-3 s, SIGTERM, and during the shutdown ---------------
+# --- robot_3r_bringup: 12 SIGINT moments in 0-3 s, SIGTERM, and during the shutdown ---------------
 
 @pytest.mark.slow
 def test_bringup_stops_cleanly_whenever_ctrl_c_comes():
+    """0 and 0.05 s after the guard, then one seeded moment in each 0.3 s of the first 3 s
+    (stratified: 20 uniform moments before put several into the same phase of the start-up, each
+    a whole stack started for no new code path), SIGTERM twice, and after "running": SIGTERM and
+    a second Ctrl+C while the first one's shutdown runs (twice)."""
     rng = random.Random(SEED)
     bringup = _exe("robot_3r_bringup")
-    moments = [0.0, 0.05] + sorted(round(rng.uniform(0.0, 3.0), 2) for _ in range(18))
+    moments = [0.0, 0.05] + [round(rng.uniform(0.3 * i, 0.3 * (i + 1)), 2) for i in range(10)]
     cases = [dict(name="robot_3r_bringup", argv=bringup, delay=t) for t in moments]
     cases += [dict(name="robot_3r_bringup", argv=bringup, delay=round(rng.uniform(0.0, 3.0), 2),
-                   sig=signal.SIGTERM) for _ in range(3)]
+                   sig=signal.SIGTERM) for _ in range(2)]
     ready = r"^robot_3r_bringup: running "
     cases += [dict(name="robot_3r_bringup", argv=bringup, delay=0.0, sig=signal.SIGTERM,
                    after_line=ready)]
     # a second Ctrl+C while the first one's shutdown runs (a terminal and `ros2 launch` both send one)
     cases += [dict(name="robot_3r_bringup", argv=bringup, delay=round(rng.uniform(0.0, 0.5), 2),
-                   after_line=ready, again_after=round(rng.uniform(0.0, 0.3), 2)) for _ in range(3)]
+                   after_line=ready, again_after=round(rng.uniform(0.0, 0.3), 2)) for _ in range(2)]
     outcomes = run_cases(cases, {"robot_3r_bringup": {0}})
     assert sum(not o.exited_before_signal for o in outcomes) == len(cases)
     # The signals that came after start-up really stopped a running stack.
-    assert all("robot_3r_bringup: stopped" in o.output for o in outcomes[-4:])
+    assert all("robot_3r_bringup: stopped" in o.output for o in outcomes[-3:])
 
 
 # --- every other executable: a few moments each, 0.05 s among them --------------------------------
