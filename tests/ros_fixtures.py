@@ -159,19 +159,25 @@ def _no_world_unless_asked(request):
 
 @pytest.fixture
 def world(_module_world):
-    """``world(dense=False, sim=True, initial=None)``: the simulator (joint state 0, 0, 0, or
-    ``initial``) and the sparse (or dense) obstacle set, both running; ``sim=False``: no
-    simulator. Returns (simulator or False, obstacle publisher). Kept for the module's next
-    test that asks for the same (see _World)."""
+    """``world(dense=False, sim=True, initial=None, moves_arm=False)``: the simulator (joint state
+    0, 0, 0, or ``initial``) and the sparse (or dense) obstacle set, both running; ``sim=False``:
+    no simulator. Returns (simulator or False, obstacle publisher). Kept for the module's next
+    test that asks for the same (see _World), except a simulator whose arm the test moves
+    (``moves_arm=True``): the next test gets a new one, with the arm where it starts."""
+    moved = []
 
-    def start(dense: bool = False, sim: bool = True, initial=None):
+    def start(dense: bool = False, sim: bool = True, initial=None, moves_arm: bool = False):
         if sim:
             sim = _module_world.start_sim(initial)
+            if moves_arm:
+                moved.append(sim)
         else:
             _module_world.stop_sim()
         return sim, _module_world.start_obstacles(dense)
 
     yield start
+    if moved:
+        _module_world.stop_sim()
 
 
 def planner(executable: str, *params: str) -> NodeProcess:

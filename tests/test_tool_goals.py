@@ -19,6 +19,7 @@ from geometry_msgs.msg import PointStamped  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
+from ros_fixtures import planner  # noqa: E402
 from rosutil import NodeProcess, run  # noqa: E402
 from test_live_scene import client_factory  # noqa: E402,F401  (fixture)
 
@@ -49,26 +50,20 @@ def assert_reaches(path: np.ndarray, target, branch: str, scene) -> None:
 
 
 @pytest.fixture
-def stack():
+def stack(world):
+    """``stack(dense, moves_arm=False)``: the running world (ros_fixtures.world);
+    ``stack.planner(*params)``: a sampling_based_planner with those parameters, stopped after the
+    test."""
     procs = []
 
-    def start(dense: bool):
-        sim = NodeProcess(["robot_3r_sim"])
-        procs.append(sim)
-        sim.wait_for(r"robot_3r_sim ready", timeout=60)
-        obstacles = NodeProcess(["simple_obstacle_publisher", "--ros-args", "-p",
-                                 f"is_dense:={'true' if dense else 'false'}"])
-        procs.append(obstacles)
-        obstacles.wait_for(r"Published \d+ obstacle markers", timeout=60)
+    def start(dense: bool, moves_arm: bool = False):
+        world(dense=dense, moves_arm=moves_arm)
 
-    def planner(*params: str) -> NodeProcess:
-        argv = ["sampling_based_planner", "--ros-args"]
-        for item in params:
-            argv += ["-p", item]
-        procs.append(NodeProcess(argv))
+    def sampling_planner(*params: str) -> NodeProcess:
+        procs.append(planner("sampling_based_planner", *params))
         return procs[-1]
 
-    start.planner = planner
+    start.planner = sampling_planner
     yield start
     for proc in reversed(procs):
         proc.stop()
@@ -189,7 +184,7 @@ def test_render_draws_the_recorded_cartesian_line(stack, mcap_recorder, tmp_path
     from robot_3r_sim.tools.render import load_recording, render_png
 
     rec = mcap_recorder(["/joint_states", "/obstacle_markers", "/via_point_markers"])
-    stack(dense=False)
+    stack(dense=False, moves_arm=True)
     rec.wait_for_message("/joint_states", timeout=60)
     target = [0.4, 0.3, 1.5]
     with NodeProcess(["via_point_trajectory", "--ros-args", "-p", "via_points_source:=cartesian",
