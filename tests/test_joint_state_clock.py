@@ -310,3 +310,49 @@ def test_simulator_stops_at_once_while_its_broadcaster_starts(sig, delay):
         assert not _alive(child), "the broadcaster outlived its simulator"
     assert took < 8.0, took  # test_startup_signals' bound (target: under 2 s)
     assert not any(word in sim.output for word in BAD_OUTPUT), sim.output
+
+
+@pytest.mark.parametrize("start, env", [
+    ("fork", {}),
+    ("fork", {"OPENBLAS_NUM_THREADS": "2"}),  # OpenBLAS's own threads: it handles the fork
+    ("exec", {jsc.START_ENV: "exec"}),
+])
+def test_simulator_forks_its_broadcaster_unless_told_to_exec(ros, start, env):
+    """robot_3r_sim forks its broadcaster before rclpy.init (jsc.fork_ahead): one child, named
+    joint_state_bro, the simulator's own command line. ROBOT_3R_BROADCASTER_START=exec starts it
+    as ``python -m robot_3r_sim.joint_state_clock`` instead. Either child publishes the
+    simulator's /joint_states (here remapped) at its rate, and ends with a Ctrl+C to the
+    simulator."""
+    topic = f"/start_{start}_{len(env)}_states"
+    states = []
+    sub = ros.create_subscription(JointState, topic, states.append, 100)
+    with NodeProcess(["robot_3r_sim", "--ros-args", "-r", f"__node:=start_{start}_sim",
+                      "-p", f"action_name:=/start_{start}_test/follow_joint_trajectory",
+                      "-r", f"/joint_states:={topic}"], env=env) as sim:
+        sim.wait_for("robot_3r_sim ready", timeout=60)
+        (child,) = _children(sim.proc.pid)
+        with open(f"/proc/{child}/comm") as f:
+            comm = f.read().strip()
+        with open(f"/proc/{child}/cmdline", "rb") as f:
+            cmdline = f.read().split(b"\0")
+        with open(f"/proc/{sim.proc.pid}/cmdline", "rb") as f:
+            own = f.read().split(b"\0")
+        if start == "fork":
+            assert comm == "joint_state_bro" and cmdline == own, (comm, cmdline)
+        else:
+            assert cmdline[1:3] == [b"-m", b"robot_3r_sim.joint_state_clock"], cmdline
+        deadline = time.monotonic() + 30
+        while len(states) < 30:
+            assert time.monotonic() < deadline, f"no {topic}"
+            rclpy.spin_once(ros, timeout_sec=0.05)
+        stamps = np.array([conv.time_to_ns(m.header.stamp) for m in states])
+        assert np.all(np.diff(stamps) > 0)
+        assert 5e6 < np.median(np.diff(stamps)) < 20e6  # 10 ms ticks (generous: a loaded box)
+        sim.proc.send_signal(signal.SIGINT)
+        assert sim.wait_exit(30) == 0, sim.output
+        deadline = time.monotonic() + 10
+        while _alive(child) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _alive(child), "the broadcaster outlived its simulator"
+    assert not any(word in sim.output for word in BAD_OUTPUT), sim.output
+    ros.destroy_subscription(sub)

@@ -242,7 +242,8 @@ def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.Argument
              before_destroy: Callable[[Any], None] = lambda node: None,
              after_spin: Callable[[Any, Any], None] = lambda node, executor: None,
              failures: tuple = (),
-             make_executor: Optional[Callable[[], Any]] = None, pass_stop: bool = False) -> int:
+             make_executor: Optional[Callable[[], Any]] = None, pass_stop: bool = False,
+             before_init: Callable[[], Any] = lambda: None) -> int:
     """Run ``make_node()`` until Ctrl+C, SIGTERM or ``exit_status(node)`` is not None; the exit status.
 
     ``args``: the command line after the program name (default ``sys.argv[1:]``).
@@ -257,6 +258,8 @@ def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.Argument
     e.g. to cancel a worker thread, end open goals whose callbacks wait for an outcome, close a file.
     ``make_executor``: default :func:`single_threaded_executor`. ``pass_stop``: call ``make_node(stop=Event)``
     (a constructor that waits, e.g. for a child process, ends its wait on Ctrl+C).
+    ``before_init()``: runs once the command line is accepted, just before ``rclpy.init`` (the
+    simulator forks its broadcaster child there, while the process has one Python thread).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -269,6 +272,7 @@ def run_node(prog: str, make_node: Callable[..., Any], parser: argparse.Argument
         print(f"{prog}: error: unrecognized arguments: {' '.join(unknown)} (parameters go after "
               f"--ros-args, e.g. {example})", file=sys.stderr)
         return EXIT_USAGE
+    before_init()
     stop = init_ros(prog, ros)
     executor = (make_executor or single_threaded_executor)()
     node = None

@@ -30,6 +30,11 @@ plan applied, at its first publish that meets it. It also writes "ready" at its 
 and the simulator logs "robot_3r_sim ready" then. A line per publish instead woke both processes
 100 times a second for nothing: about 0.02 CPU-s per second of the simulator's life (2 cores).
 
+How it starts: forked by ``robot_3r_sim`` and ``robot_3r_bringup`` before ``rclpy.init``
+(:func:`fork_ahead`), so that it shares their imports; started as ``python -m
+robot_3r_sim.joint_state_clock`` where a fork is not safe (a simulator built in a process whose
+rclpy already runs, e.g. a test's) or ``ROBOT_3R_BROADCASTER_START=exec`` asks for it.
+
 Threads of the child: the executor's (the timer, which publishes) and a receiver that reads and
 unpickles the simulator's messages and swaps the plan under a lock, so the publishing thread
 never waits on the pipe. The child ends when the simulator goes away: end of its stdin, and on
@@ -385,6 +390,144 @@ def child_config(node: Node, *, publish_rate: float, joint_states_depth: int, jo
                 joints=list(joints), state=state)
 
 
+def _spawn() -> subprocess.Popen:
+    """The child as a new interpreter: ``python -m robot_3r_sim.joint_state_clock``."""
+    return subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, env=_child_environment())
+
+
+class _ForkedChild:
+    """What :class:`BroadcasterProcess` and ``stop_process`` use of a ``subprocess.Popen``, for
+    the child that :func:`fork_ahead` made: pid, stdin, stdout, poll, wait, send_signal."""
+
+    def __init__(self, pid: int, stdin_fd: int, stdout_fd: int):
+        self.pid, self.returncode = pid, None
+        self.stdin = os.fdopen(stdin_fd, "wb", buffering=0)
+        self.stdout = os.fdopen(stdout_fd, "rb")
+        self._lock = threading.Lock()  # one waitpid at a time (the watcher and close may both ask)
+
+    def poll(self) -> int | None:
+        with self._lock:
+            if self.returncode is None:
+                try:
+                    pid, status = os.waitpid(self.pid, os.WNOHANG)
+                except ChildProcessError:  # reaped elsewhere (a SIGCHLD handler): it is gone
+                    self.returncode = 0
+                else:
+                    if pid == self.pid:
+                        self.returncode = os.waitstatus_to_exitcode(status)
+            return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while (code := self.poll()) is None:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise subprocess.TimeoutExpired(f"{__name__} (pid {self.pid})", timeout or 0.0)
+            time.sleep(0.005)
+        return code
+
+    def send_signal(self, sig: int) -> None:
+        if self.poll() is None:
+            try:
+                os.kill(self.pid, sig)
+            except ProcessLookupError:
+                pass
+
+
+_spare: _ForkedChild | None = None  # the child fork_ahead made, until a simulator takes it
+
+#: ``ROBOT_3R_BROADCASTER_START=exec``: :func:`fork_ahead` does nothing, the simulator starts its
+#: child as a new interpreter (``python -m robot_3r_sim.joint_state_clock``)
+START_ENV = "ROBOT_3R_BROADCASTER_START"
+
+
+def fork_ahead() -> bool:
+    """Start the next simulator's broadcaster child now, by ``os.fork``; False if it may not.
+
+    ``robot_3r_sim`` and ``robot_3r_bringup`` call it once their modules are imported, before
+    ``rclpy.init``. The child then shares what the parent has imported (numpy, rclpy, the
+    messages) instead of importing it all again in a new interpreter: measured on 2 cores,
+    about 0.35 CPU-s and 0.3 s less per simulator start.
+
+    When it may: no Python thread but the main one and no rclpy context yet (a context starts
+    DDS threads that hold locks; a fork copies a lock held by another thread as held forever).
+    Native threads that some libraries start on import are no obstacle: OpenBLAS (a user's
+    ``OPENBLAS_NUM_THREADS`` > 1) stops and restarts its pool around a fork itself, and the two
+    listener threads that LTTng-UST (rclpy's tracing, loaded with ``import rclpy``) starts wait
+    for a session daemon without holding a lock; the child has neither, and is not traced.
+    Otherwise (and with ``ROBOT_3R_BROADCASTER_START=exec``, or without ``os.fork``) the
+    simulator starts the child with ``python -m`` as before.
+
+    The child is the same program either way, :func:`main`: the parent-death signal set, SIGINT
+    and SIGTERM ending it with status 0 and no output at any moment, the configuration read
+    from its stdin, the end of stdin ending it (also if no simulator ever takes it).
+    """
+    global _spare
+    if (_spare is not None or not hasattr(os, "fork") or threading.active_count() != 1
+            or rclpy.ok() or os.environ.get(START_ENV, "").strip().lower() == "exec"):
+        return False
+    to_child_r, to_child_w = os.pipe()
+    from_child_r, from_child_w = os.pipe()
+    parent = os.getpid()
+    for stream in (sys.stdout, sys.stderr):  # nothing buffered may be written twice
+        try:
+            stream.flush()
+        except (OSError, ValueError, AttributeError):
+            pass
+    # Signals wait until each side knows which one it is: a KeyboardInterrupt raised in the
+    # child before it is inside _forked_child_main would run the parent's code on in the child.
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        pid = os.fork()
+        if pid == 0:  # never returns
+            _forked_child_main(parent, held, (to_child_r, from_child_w), (to_child_w, from_child_r))
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+    os.close(to_child_r)
+    os.close(from_child_w)
+    _spare = _ForkedChild(pid, to_child_w, from_child_r)
+    return True
+
+
+def _forked_child_main(parent: int, mask, ours: tuple[int, int], theirs: tuple[int, int]) -> None:
+    """The forked child's whole life: its pipes as stdin and stdout, :func:`main`, ``os._exit``
+    (the parent's atexit handlers and buffers are not the child's to run or flush)."""
+    code = 1
+    try:
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG, as in the exec'd child
+            libc.prctl(15, b"joint_state_bro", 0, 0, 0)  # PR_SET_NAME: what ps and top show
+        except (OSError, AttributeError):
+            pass
+        for fd in theirs:
+            os.close(fd)
+        os.dup2(ours[0], 0)
+        os.dup2(ours[1], 1)
+        for fd in ours:
+            os.close(fd)
+        if os.getppid() != parent:  # the parent ended before the death signal was set
+            code = 0
+        else:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a signal that came meanwhile: now
+            code = main([])
+    except KeyboardInterrupt:  # Ctrl+C or SIGTERM before main took them over: a quiet 0
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    except BaseException:  # a crash is printed as the interpreter would, then status 1
+        import traceback
+
+        traceback.print_exc()
+    finally:
+        try:
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+
 class BroadcasterProcess:
     """The simulator's handle on its joint_state_broadcaster child (see the module docstring).
 
@@ -393,10 +536,10 @@ class BroadcasterProcess:
     """
 
     def __init__(self):
-        # Started first of all, so that its start-up (Python, rclpy) overlaps the simulator's.
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", __name__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-            env=_child_environment())
+        global _spare
+        # The child fork_ahead made, else a new interpreter, started first of all so that its
+        # start-up (Python, rclpy) overlaps the simulator's.
+        self.proc, _spare = (_spare, None) if _spare is not None else (_spawn(), None)
         try:
             fcntl.fcntl(self.proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, PIPE_SIZE)
         except (OSError, AttributeError):  # a smaller pipe only means more write calls

@@ -614,6 +614,7 @@ def main(args=None) -> int:
     return run_node("robot_3r_sim", KinematicArmSim, build_parser(), args=args, user_errors=(SimConfigError,),
                     pass_stop=True,  # the constructor's wait for its broadcaster child ends on Ctrl+C
                     make_executor=lambda: MultiThreadedExecutor(num_threads=4),
+                    before_init=jsc.fork_ahead,  # its broadcaster child, by fork while it may
                     before_destroy=lambda node: node.end_goals())  # waiting execute callbacks return
 
 

@@ -172,8 +172,10 @@ def main(args=None) -> int:
             return 2
     from robot_3r_description.nodes.obstacle_publisher import ObstaclePublisher
     from robot_3r_description.nodes.robot_geom_publisher import RobotGeomPublisher
+    from .. import joint_state_clock
     from ..sim_node import KinematicArmSim, SimConfigError
 
+    joint_state_clock.fork_ahead()  # the simulator's broadcaster child, while it may (see there)
     stop = init_ros("robot_3r_bringup", ros)
     nodes = []
     children = _Children()
