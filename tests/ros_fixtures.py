@@ -138,23 +138,19 @@ class _World:
         self.stop_sim()
 
 
-_WORLDS: dict[str, _World] = {}  # module name -> its running world
-
-
 @pytest.fixture(scope="module")
-def _module_world(request):
-    running = _WORLDS[request.module.__name__] = _World()
+def _module_world():
+    running = _World()  # starts nothing until a test asks
     yield running
     running.close()
-    del _WORLDS[request.module.__name__]
 
 
 @pytest.fixture(autouse=True)
-def _no_world_unless_asked(request):
+def _no_world_unless_asked(request, _module_world):
     """A test that does not ask for ``world`` runs without the module's world (it may start a
     simulator or an obstacle publisher of its own)."""
-    if "world" not in request.fixturenames and request.module.__name__ in _WORLDS:
-        _WORLDS[request.module.__name__].close()
+    if "world" not in request.fixturenames:
+        _module_world.close()
 
 
 @pytest.fixture

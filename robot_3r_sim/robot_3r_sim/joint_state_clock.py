@@ -539,7 +539,8 @@ class BroadcasterProcess:
         global _spare
         # The child fork_ahead made, else a new interpreter, started first of all so that its
         # start-up (Python, rclpy) overlaps the simulator's.
-        self.proc, _spare = (_spare, None) if _spare is not None else (_spawn(), None)
+        self.proc = _spare if _spare is not None else _spawn()
+        _spare = None
         try:
             fcntl.fcntl(self.proc.stdin.fileno(), fcntl.F_SETPIPE_SZ, PIPE_SIZE)
         except (OSError, AttributeError):  # a smaller pipe only means more write calls
