@@ -17,6 +17,7 @@ import threading
 import time
 from typing import Iterable, Sequence
 
+import forkserver
 from robot_3r_description.processes import stop_process
 
 LADDER_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
@@ -39,9 +40,14 @@ def executable(name: str) -> str:
 
 
 class NodeProcess:
-    """One running node (or any command) with captured, line-buffered output."""
+    """One running node (or any command) with captured, line-buffered output.
 
-    def __init__(self, argv: Sequence[str], env: dict | None = None, cwd: str | None = None):
+    A console script starts from this worker's fork server (forkserver.py: the same program with
+    numpy, rclpy and the messages already imported); ``fresh=True`` execs it, for a test of the
+    start-up itself or one that compares two processes' results."""
+
+    def __init__(self, argv: Sequence[str], env: dict | None = None, cwd: str | None = None,
+                 fresh: bool = False):
         cmd = list(argv)
         if not os.path.isabs(cmd[0]) and os.sep not in cmd[0]:
             cmd[0] = executable(cmd[0])
@@ -52,9 +58,7 @@ class NodeProcess:
         self.argv = cmd
         self.lines: list[str] = []
         self._cond = threading.Condition()
-        self.proc = subprocess.Popen(
-            cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-            env=full_env, cwd=cwd, text=True, bufsize=1, start_new_session=True)
+        self.proc = _start(cmd, full_env, cwd, fresh, merge_stderr=True)
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
 
@@ -123,9 +127,36 @@ class NodeProcess:
         self.stop()
 
 
+def _start(cmd: list, env: dict, cwd, fresh: bool, merge_stderr: bool):
+    """A running ``cmd`` with its output on pipes (text): from the fork server when it can be,
+    else ``subprocess.Popen``; either way in a session of its own."""
+    if not fresh:
+        out_r, out_w = os.pipe()
+        err_r, err_w = (None, out_w) if merge_stderr else os.pipe()
+        try:
+            with open(os.devnull, "rb") as devnull:
+                proc = forkserver.popen(cmd, env, cwd, devnull.fileno(), out_w, err_w)
+        finally:
+            os.close(out_w)
+            if err_r is not None:
+                os.close(err_w)
+        if proc is not None:
+            # text as Popen(text=True) reads it: the locale's encoding, universal newlines
+            proc.stdout = open(out_r)
+            proc.stderr = None if err_r is None else open(err_r)
+            return proc
+        os.close(out_r)
+        if err_r is not None:
+            os.close(err_r)
+    return subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT if merge_stderr else subprocess.PIPE,
+        stdin=subprocess.DEVNULL, env=env, cwd=cwd, text=True, bufsize=1, start_new_session=True)
+
+
 def run(argv: Sequence[str], timeout: float = 120.0, env: dict | None = None,
-        cwd: str | None = None) -> subprocess.CompletedProcess:
-    """Run a command to completion with the test environment; output captured as text."""
+        cwd: str | None = None, fresh: bool = False) -> subprocess.CompletedProcess:
+    """Run a command to completion with the test environment; output captured as text.
+    A console script starts from the fork server unless ``fresh`` (see :class:`NodeProcess`)."""
     cmd = list(argv)
     if not os.path.isabs(cmd[0]) and os.sep not in cmd[0] and cmd[0] != sys.executable:
         try:
@@ -135,5 +166,31 @@ def run(argv: Sequence[str], timeout: float = 120.0, env: dict | None = None,
     full_env = dict(os.environ)
     if env:
         full_env.update(env)
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=full_env,
-                          cwd=cwd, stdin=subprocess.DEVNULL)
+    proc = _start(cmd, full_env, cwd, fresh, merge_stderr=False)
+    try:
+        out, err = _communicate(proc, timeout)
+    except subprocess.TimeoutExpired:
+        stop_process(proc, ((signal.SIGKILL, 5.0),), group=True)
+        raise
+    finally:
+        for pipe in (proc.stdout, proc.stderr):
+            pipe.close()
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+def _communicate(proc, timeout: float) -> tuple[str, str]:
+    """Both pipes read to their end and the exit awaited, within ``timeout`` s in all."""
+    if isinstance(proc, subprocess.Popen):
+        return proc.communicate(timeout=timeout)
+    texts: dict = {}
+    readers = [threading.Thread(target=lambda k=k, f=f: texts.__setitem__(k, f.read()), daemon=True)
+               for k, f in (("out", proc.stdout), ("err", proc.stderr))]
+    deadline = time.monotonic() + timeout
+    for reader in readers:
+        reader.start()
+    proc.wait(timeout=timeout)
+    for reader in readers:
+        reader.join(max(0.0, deadline - time.monotonic()))
+        if reader.is_alive():  # a grandchild holds the pipe open
+            raise subprocess.TimeoutExpired(proc.args, timeout)
+    return texts["out"], texts["err"]

@@ -287,7 +287,7 @@ def test_iteration_limit_makes_records_independent_of_the_pool(tmp_path):
         out = tmp_path / f"jobs{jobs}"
         completed = run(["robot_3r_bench", "--problem", str(problem), "--planners", *planners, "--budgets", "120",
                          "--iterations", "2", "--seeds", "2", "--jobs", jobs, "--out", str(out), "--no-plots",
-                         "--no-progress"], timeout=300)
+                         "--no-progress"], timeout=300, fresh=True)  # a hash seed each (rosutil.run)
         assert completed.returncode == 0, completed.stderr
         records.append({(r["planner"], r["seed"]): r for r in read_jsonl(out / "runs.jsonl")})
     one, two = records

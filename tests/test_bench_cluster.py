@@ -140,9 +140,9 @@ def user_problem(tmp_path_factory):
     return problem
 
 
-def bench(*arguments, timeout=600, env=None, cwd=None, progress=False):
+def bench(*arguments, timeout=600, env=None, cwd=None, progress=False, fresh=False):
     return run(["robot_3r_bench", *map(str, arguments), *([] if progress else ["--no-progress"]), "--no-plots"],
-               timeout=timeout, env=env, cwd=cwd)
+               timeout=timeout, env=env, cwd=cwd, fresh=fresh)
 
 
 def by_run(path) -> dict:
@@ -159,11 +159,12 @@ def test_cluster_records_equal_the_local_pools(ray_address, user_problem, tmp_pa
     for name, planners, iterations, shipped in sweeps:
         common = ["--problem", user_problem, *(["--problems", *shipped] if shipped else []), "--planners", *planners,
                   "--budgets", "120", "--iterations", iterations, "--seeds", "2"]
-        local = bench(*common, "--jobs", "2", "--out", tmp_path / f"{name}_pool")
+        # fresh processes (rosutil.run): two runs that must agree get a string-hash seed each
+        local = bench(*common, "--jobs", "2", "--out", tmp_path / f"{name}_pool", fresh=True)
         assert local.returncode == 0, local.stderr
         # run from another folder: nothing of the task may depend on the working directory
         remote = bench(*common, "--cluster", f"ray://{ray_address}", "--out", tmp_path / f"{name}_ray",
-                       cwd=tmp_path)
+                       cwd=tmp_path, fresh=True)
         assert remote.returncode == 0, remote.stderr
         assert "of the Ray cluster at" in remote.stdout
         pool, cluster = by_run(tmp_path / f"{name}_pool" / "runs.jsonl"), by_run(tmp_path / f"{name}_ray" / "runs.jsonl")

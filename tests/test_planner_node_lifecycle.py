@@ -240,4 +240,4 @@ def lab_planner(env: dict, *params: str) -> NodeProcess:
     argv = ["sampling_based_planner", "--ros-args"]
     for item in params:
         argv += ["-p", item]
-    return NodeProcess(argv, env=env)
+    return NodeProcess(argv, env=env, fresh=True)  # runs that must agree: a string-hash seed each

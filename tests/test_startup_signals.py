@@ -336,7 +336,7 @@ def _status(result: subprocess.CompletedProcess) -> int:
 @pytest.mark.slow
 def test_closed_pipe_ends_quietly():
     param = executable("robot_3r_param")
-    with NodeProcess(["simple_obstacle_publisher"]) as node:
+    with NodeProcess(["simple_obstacle_publisher"], fresh=True) as node:
         node.wait_for(r"Published \d+ obstacle markers", timeout=60)
         head = _pipe(f"{param} list /simple_obstacle_publisher | head -1")
         gone = _pipe(f"{param} list /simple_obstacle_publisher | true")  # reader gone before
@@ -408,7 +408,7 @@ needs_x86_64 = pytest.mark.skipif(os.uname().machine != "x86_64",
 def test_bringup_stops_when_another_thread_takes_the_ctrl_c():
     """--launch_planning_nodes false: the main thread only waits for the stop (it waited without a
     timeout, and then never stopped: test_bringup's rare "did not exit within 10 s")."""
-    with NodeProcess(["robot_3r_bringup", "--launch_planning_nodes", "false"]) as proc:
+    with NodeProcess(["robot_3r_bringup", "--launch_planning_nodes", "false"], fresh=True) as proc:
         proc.wait_for(r"^robot_3r_bringup: running ", timeout=30)
         _signal_every_other_thread(proc, settle=1.0)
         assert proc.wait_exit(timeout=10) == 0, proc.output
@@ -421,7 +421,7 @@ def test_bench_waits_for_its_workers_in_the_only_thread_that_takes_the_ctrl_c(tm
     signal, and the bench ran on until the record came; now no other thread exists to take it."""
     argv = ["robot_3r_bench", "--problems", "dense_g1", "--planners", "ours.RRTstar", "--budgets", "60",
             "--seeds", "1", "--jobs", "1", "--no-progress", "--no-plots", "--out", str(tmp_path)]
-    with NodeProcess(argv) as proc:
+    with NodeProcess(argv, fresh=True) as proc:
         proc.wait_for(r"^robot_3r_bench: \d+ runs", timeout=60)
         time.sleep(1.0)  # the run is under way in its worker
         assert _threads_taking(proc.proc.pid, signal.SIGINT) == []
