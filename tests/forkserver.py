@@ -38,7 +38,9 @@ What a forked process does not show, and where the tests exec instead (:func:`el
   server's (``os.environ`` and C's ``getenv`` see the requested environment; the name, ``ps``'s
   COMM, is the script's, as after exec).
 
-``ROBOT_3R_TEST_FORK=0`` execs every process (the suite as before, about a quarter slower).
+``ROBOT_3R_TEST_FORK=0`` execs every process (the suite as before, about a third more CPU).
+``ROBOT_3R_TEST_FORK_LOG=FILE`` makes each server append a JSON line per child it reaped: the
+program, its CPU-s (with its own reaped children) and its lifetime.
 """
 from __future__ import annotations
 
@@ -54,6 +56,7 @@ import socket
 import subprocess
 import sys
 import threading
+import time
 import traceback
 
 #: third-party modules every node imports: loaded once in the server (measured ~0.3 CPU-s a start)
@@ -204,6 +207,10 @@ def serve(control: socket.socket) -> None:
     signal.set_wakeup_fd(wake_w)
     signal.signal(signal.SIGCHLD, lambda *_: None)
     channels: dict[int, socket.socket] = {}  # pid -> the requester's status channel
+    # ROBOT_3R_TEST_FORK_LOG=FILE: a line per child (program, CPU-s with its reaped children, s)
+    log_path = os.environ.get("ROBOT_3R_TEST_FORK_LOG")
+    log = open(log_path, "a") if log_path else None  # kept open for the server's lifetime
+    names: dict[int, tuple[str, float]] = {}
     control.sendall(b"ready")
     while True:
         try:
@@ -214,12 +221,17 @@ def serve(control: socket.socket) -> None:
             os.read(wake_r, 512)
         while channels:
             try:
-                pid, status = os.waitpid(-1, os.WNOHANG)
+                pid, status, usage = os.wait4(-1, os.WNOHANG)
             except ChildProcessError:
                 break
             if pid == 0:
                 break
             channel = channels.pop(pid, None)
+            if log is not None:
+                name, started = names.pop(pid, ("?", 0.0))
+                log.write(json.dumps({"program": name, "cpu": round(usage.ru_utime + usage.ru_stime, 3),
+                                      "wall": round(time.monotonic() - started, 3)}) + "\n")
+                log.flush()
             if channel is not None:
                 try:
                     channel.sendall(b"exit %d" % status)
@@ -244,7 +256,11 @@ def serve(control: socket.socket) -> None:
             for fd in fds[:3]:
                 os.close(fd)
             channels[pid] = channel
-            channel.sendall(b"pid %d" % pid)
+            names[pid] = (os.path.basename(request["argv"][0]), time.monotonic())
+            try:
+                channel.sendall(b"pid %d" % pid)
+            except OSError:  # the requester is gone; the child is reaped all the same
+                pass
 
 
 def _server_main() -> None:
@@ -267,26 +283,33 @@ class ForkedProcess:
         self._lock = threading.Lock()
 
     def _collect(self, timeout: float | None) -> bool:
-        with self._lock:
-            if self.returncode is not None:
-                return True
-            ready, _, _ = select.select([self._channel], [], [], timeout)
-            if not ready:
-                return False
-            msg = self._channel.recv(64)
-            self._channel.close()
-            if msg.startswith(b"exit "):
-                self.returncode = os.waitstatus_to_exitcode(int(msg[5:]))
-            else:  # the server is gone; the child's fate is unknown
-                self.returncode = -signal.SIGKILL
+        """Whether the exit status is in (read from the server within ``timeout`` s)."""
+        if self.returncode is not None:
             return True
+        ready, _, _ = select.select([self._channel], [], [], timeout)
+        if not ready:
+            return False
+        msg = self._channel.recv(64)
+        self._channel.close()
+        if msg.startswith(b"exit "):
+            self.returncode = os.waitstatus_to_exitcode(int(msg[5:]))
+        else:  # the server is gone; the child's fate is unknown
+            self.returncode = -signal.SIGKILL
+        return True
 
     def poll(self) -> int | None:
-        self._collect(0)
+        # as Popen.poll: never waits behind a wait() in another thread
+        if self._lock.acquire(blocking=False):
+            try:
+                self._collect(0)
+            finally:
+                self._lock.release()
         return self.returncode
 
     def wait(self, timeout: float | None = None) -> int:
-        if not self._collect(timeout):
+        with self._lock:
+            done = self._collect(timeout)
+        if not done:
             raise subprocess.TimeoutExpired(self.args, timeout)
         assert self.returncode is not None
         return self.returncode
