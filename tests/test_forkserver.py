@@ -14,11 +14,15 @@ import forkserver
 from rosutil import NodeProcess, executable, run
 
 pytestmark = pytest.mark.ros
+#: with ROBOT_3R_TEST_FORK=0 every process is exec'd: only the switch itself is left to test
+forking = pytest.mark.skipif(os.environ.get("ROBOT_3R_TEST_FORK", "1") == "0",
+                             reason="ROBOT_3R_TEST_FORK=0: the fork server is switched off")
 
 #: rcutils' log stamp, the one thing two runs of the same command print differently
 STAMP = re.compile(r"\[\d+\.\d+\]")
 
 
+@forking
 @pytest.mark.parametrize("argv", [
     ["robot_3r_param", "--help"],
     ["robot_3r_param", "--frobnicate"],
@@ -58,6 +62,7 @@ def _pipes_and_sockets(pid: int) -> set[str]:
     return {link for link in links if link.startswith(("socket:", "pipe:"))}
 
 
+@forking
 def test_a_forked_node_has_its_own_session_environment_and_folder_and_stops_on_ctrl_c(tmp_path):
     # rcutils reads the format in rclpy.init: the C environment has the requested variables
     probe = {"RCUTILS_CONSOLE_OUTPUT_FORMAT": "[{severity}] fork probe: {message}"}
@@ -82,6 +87,7 @@ def test_a_forked_node_has_its_own_session_environment_and_folder_and_stops_on_c
     assert "Traceback" not in node.output
 
 
+@forking
 def test_a_killed_child_reports_the_signal_as_popen_does():
     with NodeProcess(["simple_obstacle_publisher"], env={"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}) as node:
         node.wait_for(r"Published \d+ obstacle markers", timeout=60)
@@ -104,6 +110,7 @@ def test_what_the_server_cannot_start_faithfully_is_execed(env, monkeypatch):
     assert "usage: robot_3r_param" in proc.output
 
 
+@forking
 def test_only_this_interpreters_console_scripts_are_forked(tmp_path):
     assert forkserver.eligible([executable("robot_3r_sim")], None)
     assert not forkserver.eligible(["/bin/sh", "-c", "true"], None)
