@@ -1,9 +1,10 @@
 """A fork server for the tests' node processes: each starts with numpy, rclpy and the messages
-already imported, instead of importing them again (about 0.3 CPU-s of each of ~450 starts).
+already imported, instead of importing them again (about 0.2 CPU-s of each of ~350 starts).
 
 Why: the suite starts several hundred processes of our console scripts (``robot_3r_sim``,
-``via_point_trajectory``, ``robot_3r_record`` ...), and each spent most of its CPU on importing the
-same third-party libraries. On 2 cores that was a quarter of the whole suite.
+``via_point_trajectory``, ``robot_3r_record`` ...), and a short-lived one spent most of its CPU on
+importing the same third-party libraries (``robot_3r_param --help``: 0.2 CPU-s exec'd, 0.03 forked).
+Interleaved whole-suite runs on 2 cores: 549 against 613-622 CPU-s, 4 min 44 s against 5 min 17-22 s.
 
 How: each pytest worker starts one server process (lazily, on its first request). The server
 imports :data:`PRELOAD`, then waits on a Unix socket. A request carries the command line, the
@@ -38,7 +39,7 @@ What a forked process does not show, and where the tests exec instead (:func:`el
   server's (``os.environ`` and C's ``getenv`` see the requested environment; the name, ``ps``'s
   COMM, is the script's, as after exec).
 
-``ROBOT_3R_TEST_FORK=0`` execs every process (the suite as before, about a third more CPU).
+``ROBOT_3R_TEST_FORK=0`` execs every process (the suite as before).
 ``ROBOT_3R_TEST_FORK_LOG=FILE`` makes each server append a JSON line per child it reaped: the
 program, its CPU-s (with its own reaped children) and its lifetime.
 """
