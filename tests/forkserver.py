@@ -115,8 +115,7 @@ def _child(request: dict, fds: list, keep_closed: list) -> None:
         signal.pthread_sigmask(signal.SIG_SETMASK, [])
         os.environ.clear()
         os.environ.update(request["env"])
-        if request["cwd"]:
-            os.chdir(request["cwd"])
+        os.chdir(request["cwd"])
         argv = request["argv"]
         _name_process(os.path.basename(argv[0]))
         sys.argv = list(argv)
@@ -421,7 +420,10 @@ def popen(argv: list, env: dict, cwd, stdin: int, stdout: int, stderr: int) -> F
     """Start ``argv`` from the fork server with these descriptors; None when it must be exec'd."""
     if not eligible(argv, cwd):
         return None
-    return _client.spawn(list(argv), dict(env), cwd, (stdin, stdout, stderr))
+    # Popen's child starts in the caller's folder of the moment (a test may have changed it),
+    # and a relative cwd is relative to it: the server's own folder is neither
+    folder = os.path.abspath(cwd) if cwd else os.getcwd()
+    return _client.spawn(list(argv), dict(env), folder, (stdin, stdout, stderr))
 
 
 if __name__ == "__main__":

@@ -88,6 +88,19 @@ def test_a_forked_node_has_its_own_session_environment_and_folder_and_stops_on_c
 
 
 @forking
+def test_a_child_starts_in_the_callers_folder_of_the_moment(tmp_path, monkeypatch):
+    """As Popen: no cwd is the caller's current folder, a relative one is relative to it."""
+    (tmp_path / "sub").mkdir()
+    assert run(["robot_3r_param", "--help"]).returncode == 0  # the server runs, in another folder
+    monkeypatch.chdir(tmp_path)
+    for cwd, expected in ((None, tmp_path), ("sub", tmp_path / "sub")):
+        with NodeProcess(["simple_obstacle_publisher"], cwd=cwd) as node:
+            node.wait_for(r"Published \d+ obstacle markers", timeout=60)
+            assert isinstance(node.proc, forkserver.ForkedProcess)
+            assert os.readlink(f"/proc/{node.proc.pid}/cwd") == str(expected)
+
+
+@forking
 def test_a_killed_child_reports_the_signal_as_popen_does():
     with NodeProcess(["simple_obstacle_publisher"], env={"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}) as node:
         node.wait_for(r"Published \d+ obstacle markers", timeout=60)
