@@ -60,7 +60,7 @@ import threading
 import time
 import traceback
 
-#: third-party modules every node imports: loaded once in the server (measured ~0.3 CPU-s a start)
+#: third-party modules every node imports: loaded once in the server (about 0.2 CPU-s a start)
 PRELOAD = (
     "numpy", "yaml", "fcl", "mcap.writer", "mcap.reader",
     "rclpy", "rclpy.node", "rclpy.action", "rclpy.executors", "rclpy.qos", "rclpy.parameter",
