@@ -56,6 +56,7 @@ class NodeProcess:
         if env:
             full_env.update(env)
         self.argv = cmd
+        self._faulthandler = bool(full_env.get("PYTHONFAULTHANDLER"))
         self.lines: list[str] = []
         self._cond = threading.Condition()
         self.proc = _start(cmd, full_env, cwd, fresh, merge_stderr=True)
@@ -107,12 +108,25 @@ class NodeProcess:
         try:
             code = self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired as exc:
+            self._dump_stacks()
             self.stop()
             raise AssertionError(
                 f"{os.path.basename(self.argv[0])} did not exit within {timeout:.0f} s; "
                 f"output:\n{self.output}") from exc
         self._reader.join(timeout=5)
         return code
+
+    def _dump_stacks(self, timeout: float = 5.0) -> None:
+        """Where a hung program is: SIGABRT makes faulthandler (PYTHONFAULTHANDLER, set by
+        conftest) print every thread's Python stack into the output, even with the GIL held."""
+        if not self._faulthandler or self.proc.poll() is not None:
+            return
+        try:
+            os.kill(self.proc.pid, signal.SIGABRT)
+            self.proc.wait(timeout=timeout)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            pass
+        self._reader.join(timeout=2)
 
     def stop(self, timeouts: Iterable[float] = (5.0, 3.0, 2.0)) -> int | None:
         """Stop with SIGINT, then SIGTERM, then SIGKILL (the project's one ladder); the exit code."""

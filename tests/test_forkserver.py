@@ -1,6 +1,6 @@
-"""The tests' fork server (forkserver.py) starts the same program an exec would: same output, same
-exit status, same session, environment and working directory; and it execs whatever it cannot
-start faithfully."""
+"""The tests' process harness (rosutil.py, forkserver.py). The fork server starts the same program
+an exec would: same output, same exit status, same session, environment and working directory; and
+it execs whatever it cannot start faithfully. A program that does not exit in time shows where."""
 from __future__ import annotations
 
 import os
@@ -131,3 +131,15 @@ def test_only_this_interpreters_console_scripts_are_forked(tmp_path):
     other = tmp_path / "robot_3r_sim"
     other.write_text("#!/bin/sh\necho hi\n")
     assert not forkserver.eligible([str(other)], None)
+
+
+@pytest.mark.parametrize("fresh", [False, True], ids=["forked", "execed"])
+def test_a_program_that_does_not_exit_in_time_shows_its_stacks(fresh):
+    """wait_exit's failure carries every thread's Python stack (faulthandler, on SIGABRT)."""
+    with NodeProcess(["robot_3r_param", "--timeout", "60", "list", "/no_such_node"], fresh=fresh) as waiting:
+        with pytest.raises(AssertionError, match="did not exit within 1 s") as failure:
+            waiting.wait_exit(timeout=1.0)
+    message = str(failure.value)
+    assert "Fatal Python error: Aborted" in message
+    assert re.search(r'Current thread 0x[0-9a-f]+ \(most recent call first\):\n  File "', message), message
+    assert waiting.proc.returncode == -signal.SIGABRT
